@@ -1,0 +1,384 @@
+//! Scenario inputs as functions of time (MODEL.md 3, 7.2, 8) and the step-wise switching rule.
+//!
+//! Inputs with a discontinuity in time (fault onset, PI switch-off, brake-ramp corners, the
+//! ends of a sine steer) define **breakpoints**. The run driver integrates segment by segment
+//! between breakpoints, and each segment uses one [`Phase`]: the model that holds on the open
+//! interval after the segment's start. The phase is decided by comparing breakpoint values with
+//! the segment's start *breakpoint value*, never a computed stage time, so a grid time such as
+//! `0.5000000000000001` can never switch a model one step late (MODEL.md 7.4, 11.3).
+
+use crate::error::ParamError;
+use crate::fault::Fault;
+use crate::math;
+use crate::params::{check, non_negative, positive};
+use crate::state::PerWheel;
+
+/// Steering-wheel input delta_H(t). Road-wheel angle is delta_H / i_s on both front wheels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Steering {
+    /// Constant steering-wheel angle [rad], positive left.
+    Constant {
+        /// delta_H [rad].
+        angle_rad: f64,
+    },
+    /// One full sine: `delta_H = A sin(2 pi (t - t_s) / T)` for `0 <= t - t_s <= T`, else 0.
+    Sine {
+        /// Amplitude A [rad].
+        amplitude_rad: f64,
+        /// Start t_s [s].
+        start_s: f64,
+        /// Period T [s].
+        period_s: f64,
+    },
+}
+
+/// Friction-brake torque ramp: `T_b,i = torque_i * clamp((t - t_on) / t_ramp, 0, 1)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BrakeRamp {
+    /// Final brake torque per wheel [N m] (>= 0, a magnitude opposing rotation).
+    pub torque_nm: PerWheel<f64>,
+    /// Ramp start t_on [s].
+    pub start_s: f64,
+    /// Ramp duration t_ramp [s] (> 0).
+    pub ramp_s: f64,
+}
+
+/// Everything the driver prescribes: speed command, steering, brakes, road.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Maneuver {
+    /// Speed command v_ref [m/s] of the PI controller (>= 0).
+    pub speed_ref_m_s: f64,
+    /// Steering-wheel input.
+    pub steering: Steering,
+    /// PI switch-off time t_off [s]: the PI is active iff t < t_off (`None`: always active).
+    pub speed_control_off_s: Option<f64>,
+    /// Open-loop motor torque commands while the PI is off [N m] (default 0).
+    pub open_loop_torque_nm: PerWheel<f64>,
+    /// Friction brakes, if any.
+    pub brake: Option<BrakeRamp>,
+    /// Road friction coefficient under each wheel [-] (> 0).
+    pub road_friction: PerWheel<f64>,
+}
+
+impl Default for Maneuver {
+    /// The paper's steady cornering: 74 deg steering wheel at 13.9 m/s on dry road.
+    fn default() -> Self {
+        Maneuver {
+            speed_ref_m_s: 13.9,
+            steering: Steering::Constant {
+                angle_rad: math::deg_to_rad(74.0),
+            },
+            speed_control_off_s: None,
+            open_loop_torque_nm: PerWheel::splat(0.0),
+            brake: None,
+            road_friction: PerWheel::splat(1.0),
+        }
+    }
+}
+
+const MU_FIELDS: [&str; 4] = ["road.mu_FL", "road.mu_FR", "road.mu_RL", "road.mu_RR"];
+
+impl Maneuver {
+    /// Checks the inputs.
+    ///
+    /// # Errors
+    /// The first invalid field by name (speed < 0, mu <= 0, non-finite values, ramp or period <= 0).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        non_negative("maneuver.speed_m_s", self.speed_ref_m_s)?;
+        match self.steering {
+            Steering::Constant { angle_rad } => check("maneuver.steer", angle_rad, true, "")?,
+            Steering::Sine {
+                amplitude_rad,
+                start_s,
+                period_s,
+            } => {
+                check("maneuver.steer.amplitude", amplitude_rad, true, "")?;
+                check("maneuver.steer.start_s", start_s, true, "")?;
+                positive("maneuver.steer.period_s", period_s)?;
+            }
+        }
+        if let Some(t) = self.speed_control_off_s {
+            check("maneuver.speed_control_off_s", t, true, "")?;
+        }
+        for (_, v) in self.open_loop_torque_nm.iter() {
+            check("maneuver.open_loop_torque_nm", v, true, "")?;
+        }
+        if let Some(b) = self.brake {
+            for (_, v) in b.torque_nm.iter() {
+                non_negative("maneuver.brake.torque_nm", v)?;
+            }
+            check("maneuver.brake.start_s", b.start_s, true, "")?;
+            positive("maneuver.brake.ramp_s", b.ramp_s)?;
+        }
+        for (w, mu) in self.road_friction.iter() {
+            positive(MU_FIELDS[w.index()], mu)?;
+        }
+        Ok(())
+    }
+
+    /// The mirror image: steering negated, left and right wheel inputs swapped.
+    #[must_use]
+    pub fn mirrored(&self) -> Maneuver {
+        let steering = match self.steering {
+            Steering::Constant { angle_rad } => Steering::Constant {
+                angle_rad: -angle_rad,
+            },
+            Steering::Sine {
+                amplitude_rad,
+                start_s,
+                period_s,
+            } => Steering::Sine {
+                amplitude_rad: -amplitude_rad,
+                start_s,
+                period_s,
+            },
+        };
+        Maneuver {
+            steering,
+            open_loop_torque_nm: self.open_loop_torque_nm.mirrored(),
+            brake: self.brake.map(|b| BrakeRamp {
+                torque_nm: b.torque_nm.mirrored(),
+                ..b
+            }),
+            road_friction: self.road_friction.mirrored(),
+            ..*self
+        }
+    }
+}
+
+/// Where a brake ramp stands in a segment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RampPhase {
+    /// Before t_on: no brake torque.
+    Before,
+    /// On the ramp: `u = (t - t_on) / t_ramp`.
+    Rising,
+    /// After the ramp: full torque.
+    Held,
+}
+
+/// The model that holds on one open time interval between breakpoints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Phase {
+    /// The fault replaces the faulty motors' torque.
+    pub fault_active: bool,
+    /// The speed PI commands the motors (else open-loop torques, z frozen).
+    pub speed_control_active: bool,
+    /// Brake ramp state.
+    pub brake: RampPhase,
+    /// Inside the sine steer's active window.
+    pub steer_active: bool,
+    /// Torques latched by a stuck fault at its onset [N m] (0 until latched).
+    pub stuck_torque_nm: PerWheel<f64>,
+}
+
+/// At most this many breakpoints per run.
+pub const MAX_BREAKPOINTS: usize = 6;
+
+/// The sorted, de-duplicated breakpoints of a run (no allocation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Breakpoints {
+    times: [f64; MAX_BREAKPOINTS],
+    len: usize,
+}
+
+impl Breakpoints {
+    /// Collects the breakpoints of `maneuver` and `fault` (MODEL.md 11.3), sorted.
+    pub fn new(maneuver: &Maneuver, fault: Option<&Fault>) -> Self {
+        let mut b = Breakpoints {
+            times: [0.0; MAX_BREAKPOINTS],
+            len: 0,
+        };
+        if let Some(f) = fault {
+            b.push(f.onset_s);
+        }
+        if let Some(t) = maneuver.speed_control_off_s {
+            b.push(t);
+        }
+        if let Some(r) = maneuver.brake {
+            b.push(r.start_s);
+            b.push(r.start_s + r.ramp_s);
+        }
+        if let Steering::Sine {
+            start_s, period_s, ..
+        } = maneuver.steering
+        {
+            b.push(start_s);
+            b.push(start_s + period_s);
+        }
+        b.times[..b.len].sort_unstable_by(f64::total_cmp);
+        b
+    }
+
+    fn push(&mut self, t: f64) {
+        if !self.times[..self.len].contains(&t) {
+            self.times[self.len] = t;
+            self.len += 1;
+        }
+    }
+
+    /// The breakpoints in increasing order.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.times[..self.len]
+    }
+
+    /// The breakpoints strictly inside `(t0, t1)`, in order.
+    pub fn inside(&self, t0: f64, t1: f64) -> impl Iterator<Item = f64> + '_ {
+        self.as_slice()
+            .iter()
+            .copied()
+            .filter(move |&b| b > t0 && b < t1)
+    }
+}
+
+impl Phase {
+    /// The phase of the segment starting at breakpoint value `start_s` (t0 or a breakpoint):
+    /// each switch counts as passed iff its breakpoint is `<= start_s`. The stuck torques are
+    /// left at zero; the driver latches them when the fault becomes active.
+    pub fn starting_at(maneuver: &Maneuver, fault: Option<&Fault>, start_s: f64) -> Phase {
+        let passed = |b: f64| b <= start_s;
+        let brake = match maneuver.brake {
+            None => RampPhase::Before,
+            Some(r) if passed(r.start_s + r.ramp_s) => RampPhase::Held,
+            Some(r) if passed(r.start_s) => RampPhase::Rising,
+            Some(_) => RampPhase::Before,
+        };
+        let steer_active = match maneuver.steering {
+            Steering::Constant { .. } => true,
+            Steering::Sine {
+                start_s: ts,
+                period_s,
+                ..
+            } => passed(ts) && !passed(ts + period_s),
+        };
+        Phase {
+            fault_active: fault.is_some_and(|f| passed(f.onset_s)),
+            speed_control_active: maneuver.speed_control_off_s.is_none_or(|t| !passed(t)),
+            brake,
+            steer_active,
+            stuck_torque_nm: PerWheel::splat(0.0),
+        }
+    }
+
+    /// The pre-roll phase (MODEL.md 8.0): inputs as at `t0`, no fault, PI always active.
+    pub fn preroll(maneuver: &Maneuver, t0_s: f64) -> Phase {
+        Phase {
+            fault_active: false,
+            speed_control_active: true,
+            ..Phase::starting_at(maneuver, None, t0_s)
+        }
+    }
+}
+
+impl Maneuver {
+    /// Steering-wheel angle delta_H [rad] at stage time `t_s` in `phase`.
+    #[inline(always)]
+    pub fn steering_wheel_angle_rad(&self, t_s: f64, phase: &Phase) -> f64 {
+        match self.steering {
+            Steering::Constant { angle_rad } => angle_rad,
+            Steering::Sine {
+                amplitude_rad,
+                start_s,
+                period_s,
+            } => {
+                if phase.steer_active {
+                    amplitude_rad * math::sin(math::TAU * (t_s - start_s) / period_s)
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Brake ramp fraction u in 0..=1 at stage time `t_s` in `phase` (0 without brakes).
+    #[inline(always)]
+    pub fn brake_fraction(&self, t_s: f64, phase: &Phase) -> f64 {
+        match (self.brake, phase.brake) {
+            (None, _) | (_, RampPhase::Before) => 0.0,
+            (Some(r), RampPhase::Rising) => (t_s - r.start_s) / r.ramp_s,
+            (_, RampPhase::Held) => 1.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fault::FaultKind;
+    use crate::state::{Wheel, WheelSet};
+
+    #[test]
+    fn phases_switch_on_breakpoint_values() {
+        let m = Maneuver {
+            steering: Steering::Sine {
+                amplitude_rad: 0.3,
+                start_s: 0.0,
+                period_s: 2.5,
+            },
+            speed_control_off_s: Some(1.0),
+            brake: Some(BrakeRamp {
+                torque_nm: PerWheel::splat(100.0),
+                start_s: 1.0,
+                ramp_s: 0.2,
+            }),
+            ..Maneuver::default()
+        };
+        let f = Fault {
+            kind: FaultKind::Open,
+            wheels: WheelSet::single(Wheel::Rl),
+            onset_s: 0.5,
+        };
+        let b = Breakpoints::new(&m, Some(&f));
+        assert_eq!(b.as_slice(), &[0.0, 0.5, 1.0, 1.2, 2.5]);
+        let p = Phase::starting_at(&m, Some(&f), -1.0);
+        assert!(
+            !p.fault_active
+                && p.speed_control_active
+                && !p.steer_active
+                && p.brake == RampPhase::Before
+        );
+        let p = Phase::starting_at(&m, Some(&f), 0.5);
+        assert!(p.fault_active && p.steer_active);
+        let p = Phase::starting_at(&m, Some(&f), 1.0);
+        assert!(!p.speed_control_active && p.brake == RampPhase::Rising);
+        assert!((m.brake_fraction(1.1, &p) - 0.5).abs() < 1e-12);
+        let p = Phase::starting_at(&m, Some(&f), 2.5);
+        assert!(!p.steer_active && p.brake == RampPhase::Held);
+        assert_eq!(m.steering_wheel_angle_rad(2.6, &p), 0.0);
+        let pre = Phase::preroll(&m, 1.0);
+        assert!(pre.speed_control_active && !pre.fault_active);
+    }
+
+    #[test]
+    fn validation_names_fields() {
+        let mut m = Maneuver::default();
+        m.validate().unwrap();
+        m.road_friction[Wheel::Rr] = 0.0;
+        assert!(matches!(
+            m.validate(),
+            Err(ParamError::OutOfRange {
+                field: "road.mu_RR",
+                ..
+            })
+        ));
+        let m = Maneuver {
+            speed_ref_m_s: -1.0,
+            ..Maneuver::default()
+        };
+        assert!(m.validate().is_err());
+    }
+
+    #[test]
+    fn mirror_negates_steer_and_swaps_sides() {
+        let mut m = Maneuver::default();
+        m.road_friction = PerWheel([1.0, 0.5, 1.0, 0.5]);
+        let mm = m.mirrored();
+        assert_eq!(mm.road_friction.0, [0.5, 1.0, 0.5, 1.0]);
+        assert_eq!(
+            mm.steering,
+            Steering::Constant {
+                angle_rad: -math::deg_to_rad(74.0)
+            }
+        );
+    }
+}

@@ -1,0 +1,363 @@
+//! The run driver: integrates a vehicle from x(t0) to t1 segment by segment between
+//! breakpoints, and hands output records on a fixed grid to an [`Observer`].
+//!
+//! Records are computed by evaluating the right-hand side at the grid point in the phase of
+//! the step that starts there (MODEL.md 10.1, 7.4). With RK4 the grid points are step points
+//! (the record's evaluation doubles as the step's first stage, so recording is nearly free);
+//! with RK45 they come from dense output, so recording never perturbs the integration.
+//!
+//! Decisions where MODEL.md leaves a choice:
+//! - RK4: every breakpoint inside (t0, t1) must lie on the step grid `t0 + k dt` (within
+//!   1e-6 of a step); otherwise the run is rejected with [`SimError::OffGrid`] rather than
+//!   silently shifted. The output grid spacing must be a multiple of dt; a spacing smaller
+//!   than dt is raised to dt.
+//! - The stop condition (`stop_below_speed_m_s`, MODEL.md 8.3) is checked at every RK4 step
+//!   point, and at every output grid point for RK45. The point where the run stops is always
+//!   recorded.
+//! - A stuck fault latches T_dem from the state at the start of the first faulted segment
+//!   (t_fault, or t0 if the fault is already active at t0).
+
+use core::ops::ControlFlow;
+
+use crate::error::{IntegrateError, SimError};
+use crate::fault::FaultKind;
+use crate::integrate::{Rk4, Rk45, StepStats, Tolerances};
+use crate::maneuver::{Breakpoints, Phase, MAX_BREAKPOINTS};
+use crate::math;
+use crate::record::Observer;
+use crate::state::{self, State, N_STATES};
+use crate::tire::TireModel;
+use crate::vehicle::{PhasedVehicle, Vehicle};
+
+/// Integration method of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Fixed-step classic RK4.
+    Rk4 {
+        /// Step [s] (MODEL.md reference: 1e-3; braking and acceleration 2e-4).
+        dt_s: f64,
+    },
+    /// Adaptive Dormand–Prince 5(4).
+    Rk45 {
+        /// Error tolerances.
+        tol: Tolerances,
+        /// Largest step [s].
+        h_max_s: f64,
+    },
+}
+
+/// Time span, method and output grid of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunConfig {
+    /// Start t0 [s]; the initial state is the steady state at t0.
+    pub t0_s: f64,
+    /// End t1 [s].
+    pub t1_s: f64,
+    /// Integrator.
+    pub method: Method,
+    /// Spacing of the output grid [s] (the metric grid of MODEL.md 10.3: 1e-3).
+    pub output_dt_s: f64,
+    /// End the run at the first grid point where hypot(v_x, v_y) falls below this [m/s].
+    pub stop_below_speed_m_s: Option<f64>,
+}
+
+/// What a finished run reports besides its records.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunStats {
+    /// Integrator work.
+    pub steps: StepStats,
+    /// Time where the run ended [s] (t1, or earlier on the stop condition or observer request).
+    pub t_end_s: f64,
+    /// State at `t_end_s`.
+    pub x_end: State,
+    /// Records handed to the observer.
+    pub records: u64,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Flow {
+    Go,
+    Stop,
+}
+
+struct Segments {
+    starts: [f64; MAX_BREAKPOINTS + 1],
+    len: usize,
+}
+
+impl Segments {
+    fn new(bp: &Breakpoints, t0: f64, t1: f64) -> Self {
+        let mut s = Segments {
+            starts: [t0; MAX_BREAKPOINTS + 1],
+            len: 1,
+        };
+        for b in bp.inside(t0, t1) {
+            s.starts[s.len] = b;
+            s.len += 1;
+        }
+        s
+    }
+}
+
+/// Sends one record (if wanted) and applies the stop rules.
+fn emit<T: TireModel, O: Observer>(
+    veh: &Vehicle<T>,
+    phase: &Phase,
+    obs: &mut O,
+    records: &mut u64,
+    t: f64,
+    x: &State,
+    stop_speed: Option<f64>,
+) -> Flow {
+    let mut flow = Flow::Go;
+    if obs.wants_records() {
+        let (_, rec) = veh.derivatives_and_record(t, x, phase);
+        *records += 1;
+        if obs.on_record(&rec) == ControlFlow::Break(()) {
+            flow = Flow::Stop;
+        }
+    }
+    if below(x, stop_speed) {
+        flow = Flow::Stop;
+    }
+    flow
+}
+
+#[inline(always)]
+fn below(x: &State, stop_speed: Option<f64>) -> bool {
+    stop_speed.is_some_and(|v| math::hypot(x[state::VX], x[state::VY]) < v)
+}
+
+/// The phase of the segment starting at `start_s`, with a stuck fault latched from `x`.
+fn phase_at<T: TireModel>(
+    veh: &Vehicle<T>,
+    start_s: f64,
+    t_s: f64,
+    x: &State,
+    prev: Option<&Phase>,
+) -> Phase {
+    let mut phase = Phase::starting_at(veh.maneuver(), veh.fault(), start_s);
+    if phase.fault_active {
+        match prev {
+            Some(p) if p.fault_active => phase.stuck_torque_nm = p.stuck_torque_nm,
+            _ => {
+                if matches!(veh.fault().map(|f| f.kind), Some(FaultKind::Stuck)) {
+                    phase.stuck_torque_nm = veh.demand_torques_nm(t_s, x, &phase);
+                }
+            }
+        }
+    }
+    phase
+}
+
+/// Runs `veh` from `x0` at `cfg.t0_s` to `cfg.t1_s`, handing records to `obs`.
+///
+/// # Errors
+/// A bad configuration (non-positive step, breakpoint off the RK4 grid), or an integration
+/// failure carrying the time and state (non-finite state, RK45 step underflow).
+pub fn simulate<T: TireModel, O: Observer>(
+    veh: &Vehicle<T>,
+    x0: &State,
+    cfg: &RunConfig,
+    obs: &mut O,
+) -> Result<RunStats, SimError> {
+    let (t0, t1) = (cfg.t0_s, cfg.t1_s);
+    if !(t0.is_finite() && t1.is_finite() && t1 > t0) {
+        return Err(SimError::Config {
+            field: "time",
+            reason: "end must be finite and after start",
+        });
+    }
+    if !(cfg.output_dt_s > 0.0 && cfg.output_dt_s.is_finite()) {
+        return Err(SimError::Config {
+            field: "output_dt_s",
+            reason: "must be > 0",
+        });
+    }
+    IntegrateError::check_finite(t0, x0)?;
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+    let segs = Segments::new(&bp, t0, t1);
+    match cfg.method {
+        Method::Rk4 { dt_s } => run_rk4(veh, x0, cfg, dt_s, &segs, obs),
+        Method::Rk45 { tol, h_max_s } => run_rk45(veh, x0, cfg, tol, h_max_s, &segs, obs),
+    }
+}
+
+fn run_rk4<T: TireModel, O: Observer>(
+    veh: &Vehicle<T>,
+    x0: &State,
+    cfg: &RunConfig,
+    dt: f64,
+    segs: &Segments,
+    obs: &mut O,
+) -> Result<RunStats, SimError> {
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SimError::Config {
+            field: "dt",
+            reason: "must be > 0",
+        });
+    }
+    let t0 = cfg.t0_s;
+    let n = math::round((cfg.t1_s - t0) / dt) as u64;
+    let every = if cfg.output_dt_s <= dt {
+        1
+    } else {
+        let m = math::round(cfg.output_dt_s / dt);
+        if math::abs(m * dt - cfg.output_dt_s) > 1e-9 * cfg.output_dt_s {
+            return Err(SimError::Config {
+                field: "output_dt_s",
+                reason: "must be a multiple of the RK4 step",
+            });
+        }
+        m as u64
+    };
+    // step index where each segment starts
+    let mut seg_k = [0u64; MAX_BREAKPOINTS + 1];
+    for (j, &b) in segs.starts[..segs.len].iter().enumerate().skip(1) {
+        let kf = (b - t0) / dt;
+        let k = math::round(kf);
+        if math::abs(kf - k) > 1e-6 {
+            return Err(SimError::OffGrid { t_s: b, dt_s: dt });
+        }
+        seg_k[j] = k as u64;
+    }
+    let wants = obs.wants_records();
+    let mut rk = Rk4::default();
+    let mut x = *x0;
+    let mut records = 0;
+    let mut seg = 0;
+    let mut phase = phase_at(veh, segs.starts[0], t0, &x, None);
+    let mut k = 0u64;
+    loop {
+        let t = t0 + k as f64 * dt;
+        while seg + 1 < segs.len && k >= seg_k[seg + 1] {
+            seg += 1;
+            phase = phase_at(veh, segs.starts[seg], t, &x, Some(&phase));
+        }
+        let due = wants && (k % every == 0 || k == n);
+        let stop_here = below(&x, cfg.stop_below_speed_m_s);
+        if k == n || stop_here {
+            if wants && (due || stop_here) {
+                let _ = emit(veh, &phase, obs, &mut records, t, &x, None);
+            }
+            return Ok(RunStats {
+                steps: rk.stats,
+                t_end_s: t,
+                x_end: x,
+                records,
+            });
+        }
+        let sys = PhasedVehicle {
+            vehicle: veh,
+            phase,
+            frozen_time_s: None,
+        };
+        x = if due {
+            let (k1, rec) = veh.derivatives_and_record(t, &x, &phase);
+            records += 1;
+            rk.stats.rhs_calls += 1;
+            if obs.on_record(&rec) == ControlFlow::Break(()) {
+                return Ok(RunStats {
+                    steps: rk.stats,
+                    t_end_s: t,
+                    x_end: x,
+                    records,
+                });
+            }
+            rk.step_with_k1(&sys, t, &x, dt, &k1)
+        } else {
+            rk.step(&sys, t, &x, dt)
+        };
+        k += 1;
+        IntegrateError::check_finite(t0 + k as f64 * dt, &x)?;
+    }
+}
+
+fn run_rk45<T: TireModel, O: Observer>(
+    veh: &Vehicle<T>,
+    x0: &State,
+    cfg: &RunConfig,
+    tol: Tolerances,
+    h_max_s: f64,
+    segs: &Segments,
+    obs: &mut O,
+) -> Result<RunStats, SimError> {
+    if !(tol.rtol > 0.0 && tol.atol > 0.0 && tol.rtol.is_finite() && tol.atol.is_finite()) {
+        return Err(SimError::Config {
+            field: "rtol/atol",
+            reason: "must be > 0",
+        });
+    }
+    let (t0, t1, h_out) = (cfg.t0_s, cfg.t1_s, cfg.output_dt_s);
+    let n_out = math::round((t1 - t0) / h_out) as u64;
+    let grid = |k: u64| t0 + k as f64 * h_out;
+    let eps = 1e-7 * h_out;
+    let stop = cfg.stop_below_speed_m_s;
+    let mut rk = Rk45::<N_STATES>::new(tol);
+    if h_max_s > 0.0 {
+        rk.h_max_s = h_max_s;
+    }
+    let mut x = *x0;
+    let mut t = t0;
+    let mut records = 0;
+    let mut next = 0u64;
+    let mut phase = phase_at(veh, t0, t0, &x, None);
+    let done = |rk: &Rk45<N_STATES>, t: f64, x: State, records: u64| RunStats {
+        steps: rk.stats,
+        t_end_s: t,
+        x_end: x,
+        records,
+    };
+    for j in 0..segs.len {
+        let start = segs.starts[j];
+        let end = if j + 1 < segs.len {
+            segs.starts[j + 1]
+        } else {
+            t1
+        };
+        if j > 0 {
+            phase = phase_at(veh, start, t, &x, Some(&phase));
+            rk.reset();
+        }
+        let sys = PhasedVehicle {
+            vehicle: veh,
+            phase,
+            frozen_time_s: None,
+        };
+        while next <= n_out && grid(next) <= start + eps {
+            let flow = emit(veh, &phase, obs, &mut records, grid(next), &x, stop);
+            next += 1;
+            if flow == Flow::Stop {
+                return Ok(done(&rk, t, x, records));
+            }
+        }
+        while t < end {
+            rk.step(&sys, &mut t, &mut x, end)
+                .map_err(|e| IntegrateError::StepSizeTooSmall {
+                    t_s: e.t_s,
+                    h_s: e.h_s,
+                    state: x,
+                })?;
+            IntegrateError::check_finite(t, &x)?;
+            while next <= n_out && grid(next) < t - eps {
+                let tg = grid(next);
+                let xg = rk.dense_output(tg);
+                let flow = emit(veh, &phase, obs, &mut records, tg, &xg, stop);
+                next += 1;
+                if flow == Flow::Stop {
+                    return Ok(done(&rk, tg, xg, records));
+                }
+            }
+            if t < end && next <= n_out && math::abs(grid(next) - t) <= eps {
+                let flow = emit(veh, &phase, obs, &mut records, grid(next), &x, stop);
+                next += 1;
+                if flow == Flow::Stop {
+                    return Ok(done(&rk, t, x, records));
+                }
+            }
+        }
+    }
+    // the end point t1 (on the grid or not) is always recorded
+    let _ = emit(veh, &phase, obs, &mut records, t1, &x, None);
+    Ok(done(&rk, t1, x, records))
+}

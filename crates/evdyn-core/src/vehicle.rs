@@ -1,0 +1,456 @@
+//! The two-track vehicle: right-hand side of MODEL.md sections 4–7 and the output record.
+//!
+//! Body equations in body-frame velocities (4.1), tire forces rotated by the steering angle
+//! (4.2), quasi-static load transfer from lagged accelerations (5.2), drag (5.3), HSRI tires
+//! behind [`TireModel`] (6), relaxation (6.5), wheel spin (7.3), motor limits (7.1), speed PI
+//! (7.2) and faults (7.4).
+//!
+//! Not modelled (MODEL.md 1): roll/pitch/heave dynamics, suspension kinematics, Ackermann
+//! geometry (both front wheels steer by the same angle), self-aligning torque, camber, grade,
+//! banking, side wind, motor electrical dynamics, reverse driving.
+
+use crate::control::speed_pi;
+use crate::drive::torque_limit_nm;
+use crate::error::SimError;
+use crate::fault::Fault;
+use crate::integrate::OdeSystem;
+use crate::maneuver::{Maneuver, Phase};
+use crate::math;
+use crate::params::VehicleParams;
+use crate::record::{Record, WheelRecord};
+use crate::state::{self, PerWheel, State, Wheel, N_STATES};
+use crate::tire::{relaxation::relaxed_slip_rate, Axle, Hsri, TireInput, TireModel};
+
+/// Wheel-kinematics parameters shared by every tire model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct SlipParams {
+    /// Lateral relaxation length sigma_y [m] (default: 0.25). > 0.
+    pub relaxation_length_m: f64,
+    /// Floor of the longitudinal slip denominator v_eps [m/s] (default: 1.0). > 0.
+    pub slip_speed_floor_m_s: f64,
+}
+
+impl Default for SlipParams {
+    fn default() -> Self {
+        SlipParams {
+            relaxation_length_m: 0.25,
+            slip_speed_floor_m_s: 1.0,
+        }
+    }
+}
+
+/// Per-run constants derived once from the parameters (hoisted out of the right-hand side).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Derived {
+    x_m: [f64; 4],
+    y_m: [f64; 4],
+    fz0_n: [f64; 4],
+    inv_mass: f64,
+    inv_yaw_inertia: f64,
+    inv_wheel_inertia: f64,
+    inv_steering_ratio: f64,
+    inv_lag: f64,
+    inv_sigma: f64,
+    inv_omega_s: f64,
+    drag_k: f64,
+    lat_front: f64,
+    lat_rear: f64,
+    two_l: f64,
+    wheel_torque_gain: f64,
+    rolling_torque_per_n: f64,
+    max_speed_rad_s: f64,
+    roll_k: f64,
+    pitch_k: f64,
+}
+
+impl Derived {
+    fn new(p: &VehicleParams, s: &SlipParams) -> Self {
+        let lf = p.cg_to_front_m;
+        let lr = p.cg_to_rear_m();
+        let (sf, sr) = (p.track_front_m, p.track_rear_m);
+        let (fz0f, fz0r) = (p.static_load_front_n(), p.static_load_rear_n());
+        let s_m = 0.5 * (sf + sr);
+        Derived {
+            x_m: [lf, lf, -lr, -lr],
+            y_m: [0.5 * sf, -0.5 * sf, 0.5 * sr, -0.5 * sr],
+            fz0_n: [fz0f, fz0f, fz0r, fz0r],
+            inv_mass: 1.0 / p.mass_kg,
+            inv_yaw_inertia: 1.0 / p.yaw_inertia_kg_m2,
+            inv_wheel_inertia: 1.0 / p.wheel_inertia_kg_m2,
+            inv_steering_ratio: 1.0 / p.steering_ratio,
+            inv_lag: 1.0 / p.load_transfer_lag_s,
+            inv_sigma: 1.0 / s.relaxation_length_m,
+            inv_omega_s: 1.0 / p.sign_smoothing_rad_s,
+            drag_k: 0.5 * p.air_density_kg_m3 * p.drag_coefficient * p.frontal_area_m2,
+            lat_front: p.roll_share_front * p.mass_kg * p.cg_height_m / sf,
+            lat_rear: (1.0 - p.roll_share_front) * p.mass_kg * p.cg_height_m / sr,
+            two_l: 2.0 * p.wheelbase_m,
+            wheel_torque_gain: p.gear_ratio * p.gear_efficiency,
+            rolling_torque_per_n: p.rolling_resistance * p.wheel_radius_m,
+            max_speed_rad_s: p.motor_max_speed_rad_s(),
+            roll_k: 1.0 / (p.roll_stiffness_n_m * s_m * s_m / 4.0),
+            pitch_k: 1.0 / (p.pitch_stiffness_n_m * p.wheelbase_m * p.wheelbase_m / 4.0),
+        }
+    }
+}
+
+/// A vehicle with its tire model, inputs and (optional) fault: everything a run needs.
+///
+/// Cheap to clone (a few hundred bytes, no heap). The right-hand side is a pure function of
+/// `(t, x, phase)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vehicle<T: TireModel = Hsri> {
+    params: VehicleParams,
+    slip: SlipParams,
+    tire: T,
+    maneuver: Maneuver,
+    fault: Option<Fault>,
+    d: Derived,
+}
+
+impl<T: TireModel> Vehicle<T> {
+    /// Validates everything and prepares the per-run constants.
+    ///
+    /// # Errors
+    /// The first invalid parameter, input or fault field, by name.
+    pub fn new(
+        params: VehicleParams,
+        slip: SlipParams,
+        tire: T,
+        maneuver: Maneuver,
+        fault: Option<Fault>,
+    ) -> Result<Self, SimError> {
+        params.validate()?;
+        crate::params::positive("relaxation_length_m", slip.relaxation_length_m)?;
+        crate::params::positive("slip_speed_floor_m_s", slip.slip_speed_floor_m_s)?;
+        maneuver.validate()?;
+        if let Some(f) = &fault {
+            f.validate()?;
+        }
+        Ok(Vehicle {
+            d: Derived::new(&params, &slip),
+            params,
+            slip,
+            tire,
+            maneuver,
+            fault,
+        })
+    }
+
+    /// The vehicle parameters.
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+    /// The slip kinematics parameters.
+    pub fn slip_params(&self) -> &SlipParams {
+        &self.slip
+    }
+    /// The tire model.
+    pub fn tire(&self) -> &T {
+        &self.tire
+    }
+    /// The inputs.
+    pub fn maneuver(&self) -> &Maneuver {
+        &self.maneuver
+    }
+    /// The fault, if any.
+    pub fn fault(&self) -> Option<&Fault> {
+        self.fault.as_ref()
+    }
+
+    /// Time derivative dx/dt at stage time `t_s` in `phase` (MODEL.md 4–7).
+    #[inline]
+    pub fn derivatives(&self, t_s: f64, x: &State, phase: &Phase) -> State {
+        self.eval::<false>(t_s, x, phase, &mut Record::default())
+    }
+
+    /// The derivative and the output record of MODEL.md 10.1 at `(t_s, x)` in `phase`.
+    pub fn derivatives_and_record(&self, t_s: f64, x: &State, phase: &Phase) -> (State, Record) {
+        let mut rec = Record::default();
+        let dx = self.eval::<true>(t_s, x, phase, &mut rec);
+        (dx, rec)
+    }
+
+    /// The demanded (clamped) motor torques T_dem,i [N m] at `(t_s, x)` in `phase`.
+    pub fn demand_torques_nm(&self, t_s: f64, x: &State, phase: &Phase) -> PerWheel<f64> {
+        self.derivatives_and_record(t_s, x, phase)
+            .1
+            .wheels
+            .map(|w| w.demand_torque_nm)
+    }
+
+    /// The right-hand side. With `REC`, fills `rec`; without, the compiler removes every
+    /// store to it.
+    #[inline(always)]
+    fn eval<const REC: bool>(&self, t: f64, x: &State, phase: &Phase, rec: &mut Record) -> State {
+        let p = &self.params;
+        let d = &self.d;
+        let m = &self.maneuver;
+        let psi = x[state::PSI];
+        let vx = x[state::VX];
+        let vy = x[state::VY];
+        let r = x[state::R];
+        let ax_lt = x[state::AX_LT];
+        let ay_lt = x[state::AY_LT];
+        let z = x[state::Z];
+
+        // steering (2)
+        let delta_h = m.steering_wheel_angle_rad(t, phase);
+        let delta = delta_h * d.inv_steering_ratio;
+        let (sd, cd) = math::sin_cos(delta);
+
+        // drag (5.3) and loads (5.2)
+        let f_w = d.drag_k * vx * math::abs(vx);
+        let dff = d.lat_front * ay_lt;
+        let dfr = d.lat_rear * ay_lt;
+        let dflon = (p.mass_kg * ax_lt * p.cg_height_m + f_w * p.drag_height_m) / d.two_l;
+        let fz = [
+            (d.fz0_n[0] - dff - dflon).max(0.0),
+            (d.fz0_n[1] + dff - dflon).max(0.0),
+            (d.fz0_n[2] - dfr + dflon).max(0.0),
+            (d.fz0_n[3] + dfr + dflon).max(0.0),
+        ];
+
+        // speed control (7.2)
+        let v = math::hypot(vx, vy);
+        let (t_cmd, dz) = if phase.speed_control_active {
+            let (tc, dz) = speed_pi(
+                m.speed_ref_m_s - v,
+                z,
+                p.speed_kp_nm_s_m,
+                p.speed_ki_nm_m,
+                p.speed_integral_limit_nm,
+            );
+            ([tc; 4], dz)
+        } else {
+            (m.open_loop_torque_nm.0, 0.0)
+        };
+        let brake_u = m.brake_fraction(t, phase);
+
+        let mut dx = State::zeros();
+        let mut sum_x = -f_w;
+        let mut sum_y = 0.0;
+        let mut m_z = 0.0;
+        for w in Wheel::ALL {
+            let i = w.index();
+            let (c, s, axle) = if w.is_front() {
+                (cd, sd, Axle::Front)
+            } else {
+                (1.0, 0.0, Axle::Rear)
+            };
+            // kinematics (6.1)
+            let v_xb = vx - r * d.y_m[i];
+            let v_yb = vy + r * d.x_m[i];
+            let (v_xw, v_yw) = if w.is_front() {
+                (v_xb * c + v_yb * s, -v_xb * s + v_yb * c)
+            } else {
+                (v_xb, v_yb)
+            };
+            let v_xa = math::abs(v_xw);
+            let omega = x[w.omega_index()];
+            let alpha_relaxed = x[w.alpha_index()];
+            let alpha = -math::atan2(v_yw, v_xa);
+            let kappa = ((p.wheel_radius_m * omega - v_xw)
+                / v_xa.max(self.slip.slip_speed_floor_m_s))
+            .max(-1.0);
+            // tire (6)
+            let tf = self.tire.forces(
+                axle,
+                &TireInput {
+                    fz_n: fz[i],
+                    fz0_n: d.fz0_n[i],
+                    kappa,
+                    alpha_rad: alpha_relaxed,
+                    v_xa_m_s: v_xa,
+                    mu_road: m.road_friction.0[i],
+                },
+            );
+            // body forces (4.2)
+            let (f_bx, f_by) = if w.is_front() {
+                (tf.fx_n * c - tf.fy_n * s, tf.fx_n * s + tf.fy_n * c)
+            } else {
+                (tf.fx_n, tf.fy_n)
+            };
+            sum_x += f_bx;
+            sum_y += f_by;
+            m_z += d.x_m[i] * f_by - d.y_m[i] * f_bx;
+            // drive (7.1, 7.2, 7.4)
+            let limit = torque_limit_nm(
+                p.gear_ratio * omega,
+                p.motor_peak_torque_nm,
+                p.motor_peak_power_w,
+                d.max_speed_rad_s,
+            );
+            let demand = math::clamp(t_cmd[i], -limit, limit);
+            let torque = match &self.fault {
+                Some(f) if phase.fault_active && f.affects(w) => {
+                    f.motor_torque_nm(t, demand, limit, phase.stuck_torque_nm.0[i])
+                }
+                _ => demand,
+            };
+            // wheel spin (7.3)
+            let sgn = tanh_sat(omega * d.inv_omega_s);
+            let t_b = match m.brake {
+                Some(b) => b.torque_nm.0[i] * brake_u,
+                None => 0.0,
+            };
+            dx[w.omega_index()] = (d.wheel_torque_gain * torque
+                - p.wheel_radius_m * tf.fx_n
+                - d.rolling_torque_per_n * fz[i] * sgn
+                - t_b * sgn)
+                * d.inv_wheel_inertia;
+            // relaxation (6.5)
+            dx[w.alpha_index()] = relaxed_slip_rate(v_xa, d.inv_sigma, alpha, alpha_relaxed);
+            if REC {
+                rec.wheels.0[i] = WheelRecord {
+                    alpha_relaxed_rad: alpha_relaxed,
+                    alpha_kinematic_rad: alpha,
+                    kappa,
+                    omega_rad_s: omega,
+                    fz_n: fz[i],
+                    fx_n: tf.fx_n,
+                    fy_n: tf.fy_n,
+                    mu: tf.mu,
+                    composite_slip: tf.composite_slip,
+                    motor_torque_nm: torque,
+                    demand_torque_nm: demand,
+                    brake_torque_nm: t_b,
+                };
+            }
+        }
+        // body (4.1) and lags (5.2)
+        let a_x = sum_x * d.inv_mass;
+        let a_y = sum_y * d.inv_mass;
+        let (sp, cp) = math::sin_cos(psi);
+        dx[state::X] = vx * cp - vy * sp;
+        dx[state::Y] = vx * sp + vy * cp;
+        dx[state::PSI] = r;
+        dx[state::VX] = a_x + r * vy;
+        dx[state::VY] = a_y - r * vx;
+        dx[state::R] = m_z * d.inv_yaw_inertia;
+        dx[state::AX_LT] = (a_x - ax_lt) * d.inv_lag;
+        dx[state::AY_LT] = (a_y - ay_lt) * d.inv_lag;
+        dx[state::Z] = dz;
+        if REC {
+            rec.t_s = t;
+            rec.delta_rad = delta;
+            rec.delta_h_rad = delta_h;
+            rec.v_m_s = v;
+            rec.vx_m_s = vx;
+            rec.vy_m_s = vy;
+            rec.beta_rad = math::atan2(vy, vx);
+            rec.yaw_rate_rad_s = r;
+            rec.ax_m_s2 = a_x;
+            rec.ay_m_s2 = a_y;
+            rec.x_m = x[state::X];
+            rec.y_m = x[state::Y];
+            rec.psi_rad = psi;
+            rec.drag_n = f_w;
+            rec.z_nm = z;
+            rec.roll_rad = p.mass_kg * ay_lt * p.cg_height_m * d.roll_k;
+            rec.pitch_rad =
+                -(p.mass_kg * ax_lt * p.cg_height_m + f_w * p.drag_height_m) * d.pitch_k;
+        }
+        dx
+    }
+}
+
+impl<T: TireModel + Clone> Vehicle<T> {
+    /// The same vehicle and inputs without the fault (the faultless twin).
+    #[must_use]
+    pub fn without_fault(&self) -> Self {
+        Vehicle {
+            fault: None,
+            ..self.clone()
+        }
+    }
+
+    /// The same vehicle with another fault (or none).
+    #[must_use]
+    pub fn with_fault(&self, fault: Option<Fault>) -> Self {
+        Vehicle {
+            fault,
+            ..self.clone()
+        }
+    }
+}
+
+/// `tanh(x)`, returning exactly ±1 for |x| > 19.1 where tanh already rounds to ±1 in f64
+/// (tanh(19.1) = 1 - 5e-17), so the result is identical and the call is skipped.
+#[inline(always)]
+fn tanh_sat(x: f64) -> f64 {
+    if x > 19.1 {
+        1.0
+    } else if x < -19.1 {
+        -1.0
+    } else {
+        math::tanh(x)
+    }
+}
+
+/// A vehicle bound to one [`Phase`]: the [`OdeSystem`] the integrators step.
+///
+/// With `frozen_time_s`, the model time passed to the right-hand side is fixed (the pre-roll
+/// of MODEL.md 8.0 evaluates all inputs at t0 in every stage).
+#[derive(Clone, Copy, Debug)]
+pub struct PhasedVehicle<'v, T: TireModel> {
+    /// The vehicle.
+    pub vehicle: &'v Vehicle<T>,
+    /// The model in force.
+    pub phase: Phase,
+    /// If set, every stage sees this time.
+    pub frozen_time_s: Option<f64>,
+}
+
+impl<T: TireModel> OdeSystem<N_STATES> for PhasedVehicle<'_, T> {
+    #[inline(always)]
+    fn rhs(&self, t_s: f64, x: &State) -> State {
+        self.vehicle
+            .derivatives(self.frozen_time_s.unwrap_or(t_s), x, &self.phase)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tanh_saturation_is_exact() {
+        for &x in &[19.1000001f64, 20.0, 40.0, 1e6] {
+            assert_eq!(x.tanh(), 1.0);
+            assert_eq!(tanh_sat(x), 1.0);
+            assert_eq!(tanh_sat(-x), -1.0);
+        }
+        assert_eq!(tanh_sat(0.3), 0.3f64.tanh());
+    }
+
+    #[test]
+    fn rest_stays_at_rest() {
+        let m = Maneuver {
+            speed_ref_m_s: 0.0,
+            steering: crate::maneuver::Steering::Constant { angle_rad: 0.0 },
+            ..Maneuver::default()
+        };
+        let v = Vehicle::new(
+            VehicleParams::default(),
+            SlipParams::default(),
+            Hsri::default(),
+            m,
+            None,
+        )
+        .unwrap();
+        let x = State::zeros();
+        let dx = v.derivatives(0.0, &x, &Phase::starting_at(&m, None, 0.0));
+        // load-lag states relax to the static state, which is exactly zero here
+        assert_eq!(dx, State::zeros());
+    }
+
+    #[test]
+    fn vehicle_is_send_and_sync() {
+        fn assert_send_sync<S: Send + Sync>() {}
+        assert_send_sync::<Vehicle<Hsri>>();
+        assert_send_sync::<State>();
+    }
+}
