@@ -2,3 +2,9 @@
 //! One test binary (ripgrep/nalgebra style).
 
 mod calibration;
+mod coastdown;
+mod convergence;
+mod faults;
+mod linear;
+mod properties;
+mod symmetry;
