@@ -3,6 +3,8 @@
 //! Builds vehicles for the MODEL.md scenarios directly from the core, independent of the
 //! scenario files, and collects records.
 
+#![allow(clippy::result_large_err)]
+
 use core::ops::ControlFlow;
 
 use evdyn_core::{

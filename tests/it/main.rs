@@ -7,4 +7,5 @@ mod convergence;
 mod faults;
 mod linear;
 mod properties;
+mod scenarios;
 mod symmetry;

@@ -370,8 +370,10 @@ mod tests {
 
     #[test]
     fn mirror_negates_steer_and_swaps_sides() {
-        let mut m = Maneuver::default();
-        m.road_friction = PerWheel([1.0, 0.5, 1.0, 0.5]);
+        let m = Maneuver {
+            road_friction: PerWheel([1.0, 0.5, 1.0, 0.5]),
+            ..Maneuver::default()
+        };
         let mm = m.mirrored();
         assert_eq!(mm.road_friction.0, [0.5, 1.0, 0.5, 1.0]);
         assert_eq!(

@@ -1,1 +1,39 @@
+//! # evdyn-scenario
+//!
+//! The `std` layer over `evdyn-core` shared by the CLI and the Python wheel: the YAML
+//! scenario format (with file/line/field errors), unit conversion at the user's edge, the run
+//! loop with its faultless twin, the metrics of MODEL.md 10.3 and time-series writers.
+#![deny(missing_docs)]
 
+pub mod bundled;
+pub mod error;
+pub mod locate;
+pub mod metrics;
+pub mod run;
+pub mod schema;
+pub mod timeseries;
+
+pub use error::{RunError, ScenarioError};
+pub use metrics::{Extras, Metrics, TwinTrack};
+pub use run::{run, run_from, RunOutput};
+pub use schema::{RunSpec, Scenario};
+
+impl Scenario {
+    /// A bundled scenario by name, e.g. `paper/cornering`.
+    ///
+    /// # Errors
+    /// Unknown name (the message lists the known ones).
+    pub fn bundled(name: &str) -> Result<Scenario, ScenarioError> {
+        let src = bundled::bundled(name).ok_or_else(|| {
+            let known: Vec<&str> = bundled::BUNDLED.iter().map(|(n, _)| *n).collect();
+            ScenarioError::new(
+                "",
+                format!("no bundled scenario {name:?} (known: {})", known.join(", ")),
+            )
+        })?;
+        Scenario::from_yaml_str(
+            src,
+            Some(std::path::Path::new(&format!("scenarios/{name}.yaml"))),
+        )
+    }
+}

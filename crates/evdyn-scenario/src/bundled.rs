@@ -1,0 +1,56 @@
+//! The scenario files shipped with evdyn, compiled into the library so the CLI and the
+//! Python wheel find them without a source tree.
+
+/// (name, YAML text) of every bundled scenario; the name is the path under `scenarios/`
+/// without `.yaml`.
+pub const BUNDLED: &[(&str, &str)] = &[
+    (
+        "paper/cornering",
+        include_str!("../../../scenarios/paper/cornering.yaml"),
+    ),
+    (
+        "paper/brake_rl",
+        include_str!("../../../scenarios/paper/brake_rl.yaml"),
+    ),
+    (
+        "paper/brake_rr",
+        include_str!("../../../scenarios/paper/brake_rr.yaml"),
+    ),
+    (
+        "paper/ripple_rl",
+        include_str!("../../../scenarios/paper/ripple_rl.yaml"),
+    ),
+    (
+        "paper/ripple_rr",
+        include_str!("../../../scenarios/paper/ripple_rr.yaml"),
+    ),
+    (
+        "paper/open_rl",
+        include_str!("../../../scenarios/paper/open_rl.yaml"),
+    ),
+    (
+        "lane_change",
+        include_str!("../../../scenarios/lane_change.yaml"),
+    ),
+    (
+        "lane_change_brake_rl",
+        include_str!("../../../scenarios/lane_change_brake_rl.yaml"),
+    ),
+    ("braking", include_str!("../../../scenarios/braking.yaml")),
+    (
+        "braking_split_mu",
+        include_str!("../../../scenarios/braking_split_mu.yaml"),
+    ),
+    (
+        "acceleration",
+        include_str!("../../../scenarios/acceleration.yaml"),
+    ),
+];
+
+/// The YAML of a bundled scenario by name (`paper/cornering`), if it exists.
+pub fn bundled(name: &str) -> Option<&'static str> {
+    let name = name
+        .trim_end_matches(".yaml")
+        .trim_start_matches("scenarios/");
+    BUNDLED.iter().find(|(n, _)| *n == name).map(|(_, y)| *y)
+}

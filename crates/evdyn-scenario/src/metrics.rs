@@ -1,0 +1,432 @@
+//! Run metrics of MODEL.md 10.3 and the other run records of 10.4, computed online on the
+//! 1 ms metric grid, never from what is written to files.
+//!
+//! Lateral deviation (10.2) is the signed distance from the faulty CG to the faultless twin's
+//! polyline. Searching all segments for every grid point is O(n^2); [`TwinTrack::lateral_deviation`]
+//! searches a window around a hint (the previous nearest segment, initially the same-time
+//! segment) and widens it until the minimum lies strictly inside, which a test shows equals
+//! the full search ([`TwinTrack::lateral_deviation_full`]) on the bundled scenarios.
+
+use core::ops::ControlFlow;
+
+use evdyn_core::{math, Observer, Record};
+use serde::{Deserialize, Serialize};
+
+/// The faultless twin's path on the metric grid.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TwinTrack {
+    /// Record times [s].
+    pub t_s: Vec<f64>,
+    /// CG positions (X, Y) [m].
+    pub xy_m: Vec<[f64; 2]>,
+    /// Yaw angles [rad].
+    pub psi_rad: Vec<f64>,
+    /// Yaw rates [rad/s].
+    pub r_rad_s: Vec<f64>,
+}
+
+impl Observer for TwinTrack {
+    fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
+        self.t_s.push(rec.t_s);
+        self.xy_m.push([rec.x_m, rec.y_m]);
+        self.psi_rad.push(rec.psi_rad);
+        self.r_rad_s.push(rec.yaw_rate_rad_s);
+        ControlFlow::Continue(())
+    }
+}
+
+fn segment_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> Option<(f64, f64)> {
+    let (bx, by) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = bx * bx + by * by;
+    if len2 <= 0.0 {
+        return None;
+    }
+    let (px, py) = (p[0] - a[0], p[1] - a[1]);
+    let u = math::clamp((px * bx + py * by) / len2, 0.0, 1.0);
+    let (qx, qy) = (a[0] + u * bx, a[1] + u * by);
+    let d = math::hypot(p[0] - qx, p[1] - qy);
+    let c = bx * py - by * px;
+    Some((d, c))
+}
+
+impl TwinTrack {
+    /// Signed lateral deviation of `p` by searching every segment (the definition).
+    pub fn lateral_deviation_full(&self, p: [f64; 2]) -> f64 {
+        self.search(p, 0, self.xy_m.len().saturating_sub(1))
+            .map_or(0.0, |(d, c, _)| math::copysign(d, c))
+    }
+
+    /// Smallest distance over segments `lo..hi` (first on a tie): (d, cross, index).
+    fn search(&self, p: [f64; 2], lo: usize, hi: usize) -> Option<(f64, f64, usize)> {
+        let mut best: Option<(f64, f64, usize)> = None;
+        for j in lo..hi.min(self.xy_m.len().saturating_sub(1)) {
+            if let Some((d, c)) = segment_distance(self.xy_m[j], self.xy_m[j + 1], p) {
+                if best.is_none_or(|b| d < b.0) {
+                    best = Some((d, c, j));
+                }
+            }
+        }
+        best
+    }
+
+    /// Signed lateral deviation of `p`, searching around segment `hint`; returns the
+    /// deviation and the nearest segment (the next call's hint).
+    pub fn lateral_deviation(&self, p: [f64; 2], hint: usize) -> (f64, usize) {
+        let n_seg = self.xy_m.len().saturating_sub(1);
+        if n_seg == 0 {
+            return (0.0, 0);
+        }
+        let mut w = 32usize;
+        loop {
+            let lo = hint.saturating_sub(w);
+            let hi = (hint + w + 1).min(n_seg);
+            match self.search(p, lo, hi) {
+                Some((d, c, j)) => {
+                    let at_edge = (j == lo && lo > 0) || (j + 1 == hi && hi < n_seg);
+                    if !at_edge || (lo == 0 && hi == n_seg) {
+                        return (math::copysign(d, c), j);
+                    }
+                }
+                None if lo == 0 && hi == n_seg => return (0.0, hint),
+                None => {}
+            }
+            w *= 4;
+        }
+    }
+}
+
+/// The run metrics of MODEL.md 10.3, under exactly its names and units.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct Metrics {
+    pub yaw_rate_1s_deg_s: f64,
+    pub ay_1s_m_s2: f64,
+    pub beta_1s_deg: f64,
+    pub v_1s_m_s: f64,
+    #[serde(rename = "alpha_FL_1s_deg")]
+    pub alpha_fl_1s_deg: f64,
+    #[serde(rename = "alpha_FR_1s_deg")]
+    pub alpha_fr_1s_deg: f64,
+    #[serde(rename = "alpha_RL_1s_deg")]
+    pub alpha_rl_1s_deg: f64,
+    #[serde(rename = "alpha_RR_1s_deg")]
+    pub alpha_rr_1s_deg: f64,
+    pub alpha_front_1s_deg: f64,
+    pub alpha_rear_1s_deg: f64,
+    pub dyaw_rate_1s_deg_s: f64,
+    pub lat_dev_1s_m: f64,
+    pub lat_dev_2s_m: Option<f64>,
+    pub lat_dev_max_m: f64,
+    pub off_lat_1s_m: f64,
+    pub off_lon_1s_m: f64,
+    pub beta_peak_deg: f64,
+    pub ay_peak_m_s2: f64,
+    pub dyaw_rate_peak_deg_s: f64,
+    pub lane_exit_s: Option<f64>,
+    pub unstable: bool,
+}
+
+impl Metrics {
+    /// The metric names in contract order (the summary's column order).
+    pub const NAMES: [&'static str; 21] = [
+        "yaw_rate_1s_deg_s",
+        "ay_1s_m_s2",
+        "beta_1s_deg",
+        "v_1s_m_s",
+        "alpha_FL_1s_deg",
+        "alpha_FR_1s_deg",
+        "alpha_RL_1s_deg",
+        "alpha_RR_1s_deg",
+        "alpha_front_1s_deg",
+        "alpha_rear_1s_deg",
+        "dyaw_rate_1s_deg_s",
+        "lat_dev_1s_m",
+        "lat_dev_2s_m",
+        "lat_dev_max_m",
+        "off_lat_1s_m",
+        "off_lon_1s_m",
+        "beta_peak_deg",
+        "ay_peak_m_s2",
+        "dyaw_rate_peak_deg_s",
+        "lane_exit_s",
+        "unstable",
+    ];
+
+    /// Values in [`Metrics::NAMES`] order as text (`""` for an empty cell), shortest
+    /// round-trip formatting so files are exact.
+    pub fn cells(&self) -> Vec<String> {
+        let f = |v: f64| format!("{v:?}");
+        let o = |v: Option<f64>| v.map_or(String::new(), f);
+        vec![
+            f(self.yaw_rate_1s_deg_s),
+            f(self.ay_1s_m_s2),
+            f(self.beta_1s_deg),
+            f(self.v_1s_m_s),
+            f(self.alpha_fl_1s_deg),
+            f(self.alpha_fr_1s_deg),
+            f(self.alpha_rl_1s_deg),
+            f(self.alpha_rr_1s_deg),
+            f(self.alpha_front_1s_deg),
+            f(self.alpha_rear_1s_deg),
+            f(self.dyaw_rate_1s_deg_s),
+            f(self.lat_dev_1s_m),
+            o(self.lat_dev_2s_m),
+            f(self.lat_dev_max_m),
+            f(self.off_lat_1s_m),
+            f(self.off_lon_1s_m),
+            f(self.beta_peak_deg),
+            f(self.ay_peak_m_s2),
+            f(self.dyaw_rate_peak_deg_s),
+            o(self.lane_exit_s),
+            self.unstable.to_string(),
+        ]
+    }
+}
+
+/// Other run records of MODEL.md 10.4 (whole run), for the scenario kinds that quote them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct Extras {
+    /// Record at t_fault: yaw rate, a_y, beta, slip angles, loads, T_m FL.
+    pub at_fault: Option<Snapshot>,
+    pub yaw_rate_drift_deg_s: f64,
+    pub v_drift_m_s: f64,
+    pub t_end_s: f64,
+    pub x_end_m: f64,
+    pub y_end_m: f64,
+    pub psi_end_deg: f64,
+    pub v_end_m_s: f64,
+    pub v_end_kmh: f64,
+    pub lat_dev_end_m: f64,
+    pub ay_abs_max_m_s2: f64,
+    pub yaw_rate_abs_max_deg_s: f64,
+    pub beta_abs_max_deg: f64,
+    /// a_x at t = 1 s (if inside the run).
+    pub ax_1s_m_s2: Option<f64>,
+    /// First record time with v >= 100 km/h.
+    pub t_100kmh_s: Option<f64>,
+}
+
+/// A few quantities at one instant.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct Snapshot {
+    pub t_s: f64,
+    pub yaw_rate_deg_s: f64,
+    pub ay_m_s2: f64,
+    pub beta_deg: f64,
+    /// Relaxed slip angles FL, FR, RL, RR [deg].
+    pub alpha_deg: [f64; 4],
+    /// Wheel loads FL, FR, RL, RR [N].
+    pub fz_n: [f64; 4],
+    /// Motor torques FL, FR, RL, RR [N m].
+    pub tm_nm: [f64; 4],
+}
+
+impl Snapshot {
+    fn of(r: &Record) -> Self {
+        Snapshot {
+            t_s: r.t_s,
+            yaw_rate_deg_s: math::rad_to_deg(r.yaw_rate_rad_s),
+            ay_m_s2: r.ay_m_s2,
+            beta_deg: math::rad_to_deg(r.beta_rad),
+            alpha_deg: r.wheels.0.map(|w| math::rad_to_deg(w.alpha_relaxed_rad)),
+            fz_n: r.wheels.0.map(|w| w.fz_n),
+            tm_nm: r.wheels.0.map(|w| w.motor_torque_nm),
+        }
+    }
+}
+
+/// Index of the grid point nearest to `t` (first on a tie) on a grid t0 + k dt, k < len.
+pub fn nearest_index(t0: f64, dt: f64, len: usize, t: f64) -> usize {
+    if len == 0 {
+        return 0;
+    }
+    let kf = ((t - t0) / dt).clamp(0.0, (len - 1) as f64);
+    let lo = kf.floor() as usize;
+    let hi = (lo + 1).min(len - 1);
+    let (tl, th) = (t0 + lo as f64 * dt, t0 + hi as f64 * dt);
+    if (th - t).abs() < (tl - t).abs() {
+        hi
+    } else {
+        lo
+    }
+}
+
+/// A record sink and its decimation: every n-th grid point goes to the sink.
+pub type DecimatedSink<'b> = &'b mut dyn FnMut(&Record);
+
+/// Computes metrics and extras from the faulty run's records, against the twin's track.
+pub struct MetricObserver<'a, 'b> {
+    twin: Option<&'a TwinTrack>,
+    dt: f64,
+    t_fault: f64,
+    k_e: usize,
+    k_2: Option<usize>,
+    lane_half_width_m: f64,
+    beta_limit_rad: f64,
+    k: usize,
+    hint: usize,
+    m: Metrics,
+    x: Extras,
+    r_min: f64,
+    r_max: f64,
+    v_min: f64,
+    v_max: f64,
+    last_dlat: f64,
+    /// Also forwards every n-th record (and the last) to a sink.
+    sink: Option<(DecimatedSink<'b>, u64)>,
+    last: Option<Record>,
+    last_forwarded: bool,
+}
+
+impl<'a, 'b> MetricObserver<'a, 'b> {
+    /// A collector for a run from `t0` to `t1` on grid `dt`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        twin: Option<&'a TwinTrack>,
+        t0: f64,
+        t1: f64,
+        dt: f64,
+        t_fault: f64,
+        lane_half_width_m: f64,
+        beta_limit_rad: f64,
+        sink: Option<(DecimatedSink<'b>, u64)>,
+    ) -> Self {
+        let len = (((t1 - t0) / dt).round() as usize) + 1;
+        let t2 = t_fault + 2.0;
+        MetricObserver {
+            twin,
+            dt,
+            t_fault,
+            k_e: nearest_index(t0, dt, len, t_fault + 1.0),
+            k_2: (t2 <= t1 + 1e-9 * dt.max(1.0)).then(|| nearest_index(t0, dt, len, t2)),
+            lane_half_width_m,
+            beta_limit_rad,
+            k: 0,
+            hint: 0,
+            m: Metrics::default(),
+            x: Extras::default(),
+            r_min: f64::INFINITY,
+            r_max: f64::NEG_INFINITY,
+            v_min: f64::INFINITY,
+            v_max: f64::NEG_INFINITY,
+            last_dlat: 0.0,
+            sink,
+            last: None,
+            last_forwarded: false,
+        }
+    }
+
+    /// The metrics and extras (after the run).
+    pub fn finish(mut self) -> (Metrics, Extras) {
+        if let (Some(last), Some((sink, _))) = (self.last, self.sink.as_mut()) {
+            if !self.last_forwarded {
+                sink(&last);
+            }
+        }
+        let m = &mut self.m;
+        m.unstable = m.beta_peak_deg > math::rad_to_deg(self.beta_limit_rad);
+        self.x.yaw_rate_drift_deg_s = math::rad_to_deg(self.r_max - self.r_min);
+        self.x.v_drift_m_s = self.v_max - self.v_min;
+        self.x.lat_dev_end_m = self.last_dlat;
+        if let Some(r) = &self.last {
+            self.x.t_end_s = r.t_s;
+            self.x.x_end_m = r.x_m;
+            self.x.y_end_m = r.y_m;
+            self.x.psi_end_deg = math::rad_to_deg(r.psi_rad);
+            self.x.v_end_m_s = r.v_m_s;
+            self.x.v_end_kmh = r.v_m_s * 3.6;
+        }
+        (self.m, self.x)
+    }
+}
+
+impl Observer for MetricObserver<'_, '_> {
+    fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
+        let k = self.k;
+        self.k += 1;
+        let deg = math::rad_to_deg;
+        let after_fault = rec.t_s >= self.t_fault - 1e-9 * self.dt;
+        // d_lat, offsets against the twin
+        let twin_at = self.twin.filter(|t| k < t.t_s.len());
+        let dlat = match self.twin {
+            Some(tw) if after_fault || k == self.k_e => {
+                if self.hint == 0 && k > 0 {
+                    self.hint = k.min(tw.xy_m.len().saturating_sub(2));
+                }
+                let (d, j) = tw.lateral_deviation([rec.x_m, rec.y_m], self.hint);
+                self.hint = j;
+                d
+            }
+            _ => 0.0,
+        };
+        self.last_dlat = dlat;
+        let dr = twin_at.map_or(0.0, |t| rec.yaw_rate_rad_s - t.r_rad_s[k]);
+        if k == self.k_e {
+            let m = &mut self.m;
+            m.yaw_rate_1s_deg_s = deg(rec.yaw_rate_rad_s);
+            m.ay_1s_m_s2 = rec.ay_m_s2;
+            m.beta_1s_deg = deg(rec.beta_rad);
+            m.v_1s_m_s = rec.v_m_s;
+            let a = rec.wheels.0.map(|w| deg(w.alpha_relaxed_rad));
+            m.alpha_fl_1s_deg = a[0];
+            m.alpha_fr_1s_deg = a[1];
+            m.alpha_rl_1s_deg = a[2];
+            m.alpha_rr_1s_deg = a[3];
+            m.alpha_front_1s_deg = 0.5 * (a[0] + a[1]);
+            m.alpha_rear_1s_deg = 0.5 * (a[2] + a[3]);
+            m.dyaw_rate_1s_deg_s = deg(dr);
+            m.lat_dev_1s_m = dlat;
+            if let Some(t) = twin_at {
+                let [qx, qy] = t.xy_m[k];
+                let (dx, dy) = (rec.x_m - qx, rec.y_m - qy);
+                let (s, c) = math::sin_cos(t.psi_rad[k]);
+                m.off_lat_1s_m = -dx * s + dy * c;
+                m.off_lon_1s_m = dx * c + dy * s;
+            }
+        }
+        if Some(k) == self.k_2 {
+            self.m.lat_dev_2s_m = Some(dlat);
+        }
+        if after_fault {
+            let m = &mut self.m;
+            m.beta_peak_deg = m.beta_peak_deg.max(deg(rec.beta_rad).abs());
+            m.ay_peak_m_s2 = m.ay_peak_m_s2.max(rec.ay_m_s2.abs());
+            m.dyaw_rate_peak_deg_s = m.dyaw_rate_peak_deg_s.max(deg(dr).abs());
+            if dlat.abs() > m.lat_dev_max_m.abs() {
+                m.lat_dev_max_m = dlat;
+            }
+            if m.lane_exit_s.is_none() && dlat.abs() > self.lane_half_width_m {
+                m.lane_exit_s = Some(rec.t_s - self.t_fault);
+            }
+        }
+        // 10.4 records over the whole run
+        let x = &mut self.x;
+        if x.at_fault.is_none() && after_fault {
+            x.at_fault = Some(Snapshot::of(rec));
+        }
+        self.r_min = self.r_min.min(rec.yaw_rate_rad_s);
+        self.r_max = self.r_max.max(rec.yaw_rate_rad_s);
+        self.v_min = self.v_min.min(rec.v_m_s);
+        self.v_max = self.v_max.max(rec.v_m_s);
+        x.ay_abs_max_m_s2 = x.ay_abs_max_m_s2.max(rec.ay_m_s2.abs());
+        x.yaw_rate_abs_max_deg_s = x.yaw_rate_abs_max_deg_s.max(deg(rec.yaw_rate_rad_s).abs());
+        x.beta_abs_max_deg = x.beta_abs_max_deg.max(deg(rec.beta_rad).abs());
+        if (rec.t_s - 1.0).abs() <= 0.5 * self.dt && x.ax_1s_m_s2.is_none() {
+            x.ax_1s_m_s2 = Some(rec.ax_m_s2);
+        }
+        if x.t_100kmh_s.is_none() && rec.v_m_s >= 100.0 / 3.6 {
+            x.t_100kmh_s = Some(rec.t_s);
+        }
+        self.last_forwarded = false;
+        if let Some((sink, every)) = self.sink.as_mut() {
+            if (k as u64) % *every == 0 {
+                sink(rec);
+                self.last_forwarded = true;
+            }
+        }
+        self.last = Some(*rec);
+        ControlFlow::Continue(())
+    }
+}

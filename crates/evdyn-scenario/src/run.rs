@@ -1,0 +1,206 @@
+//! The run loop: initial steady state, the faultless twin, the faulty run, metrics.
+
+use std::time::Instant;
+
+use evdyn_core::{simulate, steady, Hsri, Record, RunConfig, State, StepStats, Vehicle};
+use serde::{Deserialize, Serialize};
+
+use crate::error::RunError;
+use crate::metrics::{Extras, MetricObserver, Metrics, TwinTrack};
+use crate::schema::{RunSpec, METRIC_DT_S};
+
+/// How the initial state was found and what it cost.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InitInfo {
+    /// `trim` or `preroll`.
+    pub method: String,
+    /// Newton iterations or pre-roll steps.
+    pub iterations: u64,
+    /// Right-hand-side evaluations spent.
+    pub rhs_calls: u64,
+    /// Steadiness residual [SI].
+    pub residual: f64,
+}
+
+/// Everything a run produces besides its time series.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunOutput {
+    /// MODEL.md 10.3 metrics (differences against the twin).
+    pub metrics: Metrics,
+    /// MODEL.md 10.4 records of the (faulty) run.
+    pub extras: Extras,
+    /// Initial steady state.
+    pub init: InitInfo,
+    /// Integrator work of the faulty run (the faultless run when there is no fault).
+    pub steps: Steps,
+    /// Wall time of the whole run including the twin [s] (not deterministic; not in files
+    /// that must be reproducible).
+    #[serde(skip)]
+    pub wall_s: f64,
+}
+
+/// Integrator counters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Steps {
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Right-hand-side evaluations.
+    pub rhs_calls: u64,
+}
+
+impl From<StepStats> for Steps {
+    fn from(s: StepStats) -> Self {
+        Steps {
+            accepted: s.accepted,
+            rejected: s.rejected,
+            rhs_calls: s.rhs_calls,
+        }
+    }
+}
+
+/// Where time series go: called with every record due for the file.
+pub type SeriesSink<'a> = &'a mut dyn FnMut(&Record);
+
+/// The vehicle (with its fault) of a spec.
+///
+/// # Errors
+/// Invalid parameters.
+pub fn vehicle(spec: &RunSpec) -> Result<Vehicle<Hsri>, RunError> {
+    Ok(Vehicle::new(
+        spec.vehicle,
+        spec.slip,
+        Hsri::new(spec.tire)?,
+        spec.maneuver,
+        spec.fault,
+    )?)
+}
+
+impl From<evdyn_core::ParamError> for RunError {
+    fn from(e: evdyn_core::ParamError) -> Self {
+        RunError::Scenario(crate::schema::param_error(e))
+    }
+}
+
+fn config(spec: &RunSpec) -> RunConfig {
+    RunConfig {
+        t0_s: spec.t0_s,
+        t1_s: spec.t1_s,
+        method: spec.method,
+        output_dt_s: METRIC_DT_S,
+        stop_below_speed_m_s: spec.stop_below_speed_m_s,
+    }
+}
+
+/// The initial steady state of a spec (shared by a faulty run and its twin).
+///
+/// # Errors
+/// `NoSteadyState`.
+pub fn initial_state(spec: &RunSpec) -> Result<(State, InitInfo), RunError> {
+    let twin = vehicle(spec)?.without_fault();
+    let ss = steady::initial_state(&twin, spec.t0_s, spec.initial)?;
+    let (method, iterations) = match ss.method {
+        steady::SteadyMethod::Trim { iterations } => ("trim", u64::from(iterations)),
+        steady::SteadyMethod::PreRoll { steps } => ("preroll", steps),
+    };
+    Ok((
+        ss.x,
+        InitInfo {
+            method: method.into(),
+            iterations,
+            rhs_calls: ss.rhs_calls,
+            residual: ss.residual,
+        },
+    ))
+}
+
+/// Runs a spec: its twin (if it has a fault) and itself, from one initial state.
+/// `series` receives the faulty run's records every `spec.record_every` grid points and the
+/// last one; `twin_series` the twin's.
+///
+/// # Errors
+/// A failed run: no steady state, non-finite state, step underflow.
+pub fn run(
+    spec: &RunSpec,
+    series: Option<SeriesSink<'_>>,
+    twin_series: Option<SeriesSink<'_>>,
+) -> Result<RunOutput, RunError> {
+    let (x0, init) = initial_state(spec)?;
+    run_from(spec, &x0, init, series, twin_series)
+}
+
+/// Like [`run`], from a known initial state (e.g. one shared across a sweep's twin pair).
+///
+/// # Errors
+/// A failed run.
+pub fn run_from(
+    spec: &RunSpec,
+    x0: &State,
+    init: InitInfo,
+    series: Option<SeriesSink<'_>>,
+    twin_series: Option<SeriesSink<'_>>,
+) -> Result<RunOutput, RunError> {
+    let start = Instant::now();
+    let veh = vehicle(spec)?;
+    let cfg = config(spec);
+    let every = spec.record_every.max(1);
+    let twin_track = if veh.fault().is_some() {
+        let twin = veh.without_fault();
+        let mut track = TwinTrack::default();
+        match twin_series {
+            Some(sink) => {
+                let mut k = 0u64;
+                let mut both = TeeTrack {
+                    track: &mut track,
+                    sink,
+                    every,
+                    k: &mut k,
+                };
+                simulate(&twin, x0, &cfg, &mut both)?;
+            }
+            None => {
+                simulate(&twin, x0, &cfg, &mut track)?;
+            }
+        }
+        Some(track)
+    } else {
+        None
+    };
+    let mut obs = MetricObserver::new(
+        twin_track.as_ref(),
+        spec.t0_s,
+        spec.t1_s,
+        METRIC_DT_S,
+        spec.fault_time_s,
+        spec.lane_half_width_m,
+        spec.beta_limit_rad,
+        series.map(|s| (s, every)),
+    );
+    let stats = simulate(&veh, x0, &cfg, &mut obs)?;
+    let (metrics, extras) = obs.finish();
+    Ok(RunOutput {
+        metrics,
+        extras,
+        init,
+        steps: stats.steps.into(),
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+struct TeeTrack<'a, 'b> {
+    track: &'a mut TwinTrack,
+    sink: SeriesSink<'b>,
+    every: u64,
+    k: &'a mut u64,
+}
+
+impl evdyn_core::Observer for TeeTrack<'_, '_> {
+    fn on_record(&mut self, rec: &Record) -> core::ops::ControlFlow<()> {
+        if *self.k % self.every == 0 {
+            (self.sink)(rec);
+        }
+        *self.k += 1;
+        self.track.on_record(rec)
+    }
+}

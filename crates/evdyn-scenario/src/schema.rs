@@ -1,0 +1,864 @@
+//! The scenario file format (YAML through `serde_yaml_ng`, a maintained successor of the
+//! archived `serde_yaml`, with `serde_path_to_error` for field paths) and its resolution into
+//! core types. Degrees appear only here, in keys named `_deg`; everything resolved is SI/rad.
+//!
+//! ```yaml
+//! name: paper/brake_rl
+//! maneuver: {speed_m_s: 13.9, steer: {kind: constant, angle_deg: 74}}
+//! fault: {kind: brake, wheels: [RL], onset_s: 0.0, torque_nm: 255}
+//! time: {start_s: -1.0, end_s: 3.0}
+//! integrator: {method: rk4, dt: 0.001}
+//! ```
+//! Every section is optional and defaults to MODEL.md (the paper's steady cornering).
+
+use std::path::Path;
+
+use evdyn_core::{
+    math, steady::Initial, BrakeRamp, Fault, FaultKind, HsriParams, Maneuver, Method, ParamError,
+    PerWheel, RippleMin, SlipParams, Steering, Tolerances, VehicleParams, Wheel, WheelSet,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::error::ScenarioError;
+use crate::locate::locate;
+
+/// A scenario as written in a file (user units at the edge).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// Name, e.g. `paper/brake_rl`.
+    pub name: String,
+    /// Free text.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// Vehicle parameters (MODEL.md 9 defaults).
+    pub vehicle: VehicleParams,
+    /// HSRI tire parameters.
+    pub tire: HsriParams,
+    /// Slip kinematics (relaxation length, slip-speed floor).
+    pub slip: SlipParams,
+    /// Road friction.
+    pub road: Road,
+    /// Driver inputs.
+    pub maneuver: ManeuverSpec,
+    /// The fault, if any (`null` or absent: faultless).
+    pub fault: Option<FaultSpec>,
+    /// Time span.
+    pub time: TimeSpec,
+    /// Integrator.
+    pub integrator: IntegratorSpec,
+    /// Initial steady state.
+    pub initial: InitialSpec,
+    /// Output recording.
+    pub record: RecordSpec,
+    /// Metric options.
+    pub metrics: MetricSpec,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            name: "paper/cornering".into(),
+            description: String::new(),
+            vehicle: VehicleParams::default(),
+            tire: HsriParams::default(),
+            slip: SlipParams::default(),
+            road: Road::default(),
+            maneuver: ManeuverSpec::default(),
+            fault: None,
+            time: TimeSpec::default(),
+            integrator: IntegratorSpec::default(),
+            initial: InitialSpec::default(),
+            record: RecordSpec::default(),
+            metrics: MetricSpec::default(),
+        }
+    }
+}
+
+/// Road friction: one value for all wheels, or one per wheel (FL, FR, RL, RR).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Road {
+    /// mu_road of all four wheels [-] (default 1.0, dry asphalt). Must be in (0, 1.5].
+    pub mu: f64,
+    /// Per-wheel override [FL, FR, RL, RR] (e.g. split-mu `[1.0, 0.5, 1.0, 0.5]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mu_per_wheel: Option<[f64; 4]>,
+}
+
+impl Default for Road {
+    fn default() -> Self {
+        Road {
+            mu: 1.0,
+            mu_per_wheel: None,
+        }
+    }
+}
+
+/// Steering-wheel input.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SteerSpec {
+    /// Constant steering-wheel angle [deg], positive left.
+    Constant {
+        /// delta_H [deg].
+        angle_deg: f64,
+    },
+    /// One full sine of the steering wheel.
+    Sine {
+        /// Amplitude [deg].
+        amplitude_deg: f64,
+        /// Start t_s [s].
+        start_s: f64,
+        /// Period T [s].
+        period_s: f64,
+    },
+}
+
+/// A value for all four wheels or one per wheel.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Wheels4 {
+    /// Same for all wheels.
+    All(f64),
+    /// FL, FR, RL, RR.
+    Each([f64; 4]),
+}
+
+impl Wheels4 {
+    fn per_wheel(&self) -> PerWheel<f64> {
+        match self {
+            Wheels4::All(v) => PerWheel::splat(*v),
+            Wheels4::Each(a) => PerWheel(*a),
+        }
+    }
+}
+
+/// Friction-brake ramp.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BrakeSpec {
+    /// Final brake torque per wheel [N m] (>= 0).
+    pub torque_nm: Wheels4,
+    /// Ramp start t_on [s].
+    pub start_s: f64,
+    /// Ramp duration [s].
+    pub ramp_s: f64,
+}
+
+/// Driver inputs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ManeuverSpec {
+    /// Speed command v_ref [m/s] (default 13.9).
+    pub speed_m_s: f64,
+    /// Steering input (default constant 74 deg).
+    pub steer: SteerSpec,
+    /// PI switch-off time [s] (PI active iff t < this); absent: always on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_control_off_s: Option<f64>,
+    /// Open-loop motor torques while the PI is off [N m].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub open_loop_torque_nm: Option<Wheels4>,
+    /// Friction brakes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub brake: Option<BrakeSpec>,
+    /// End the run when the speed falls below this [m/s].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_below_speed_m_s: Option<f64>,
+}
+
+impl Default for ManeuverSpec {
+    fn default() -> Self {
+        ManeuverSpec {
+            speed_m_s: 13.9,
+            steer: SteerSpec::Constant { angle_deg: 74.0 },
+            speed_control_off_s: None,
+            open_loop_torque_nm: None,
+            brake: None,
+            stop_below_speed_m_s: None,
+        }
+    }
+}
+
+/// Fault kinds at the user's edge.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultKindName {
+    /// Braking torque.
+    Brake,
+    /// Torque ripple.
+    Ripple,
+    /// Open circuit.
+    Open,
+    /// Stuck torque.
+    Stuck,
+}
+
+impl FaultKindName {
+    /// Parses `brake`, `ripple`, `open`, `stuck`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "brake" => Some(Self::Brake),
+            "ripple" => Some(Self::Ripple),
+            "open" => Some(Self::Open),
+            "stuck" => Some(Self::Stuck),
+            _ => None,
+        }
+    }
+
+    /// The name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Brake => "brake",
+            Self::Ripple => "ripple",
+            Self::Open => "open",
+            Self::Stuck => "stuck",
+        }
+    }
+}
+
+/// How the ripple minimum is given.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RippleMinMode {
+    /// `min_torque_nm` is an absolute motor torque (default).
+    #[default]
+    Absolute,
+    /// `min_fraction` times the instantaneous torque limit (MODEL.md alternative: -0.1).
+    FractionOfLimit,
+    /// `min_fraction` times the demand (1.0 = zero-depth ripple).
+    FractionOfDemand,
+}
+
+/// A fault.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// `brake`, `ripple`, `open` or `stuck`.
+    pub kind: FaultKindName,
+    /// Faulty wheels: a list (`[RL, RR]`) or a `+`-joined string (`RL+RR`), all at once.
+    pub wheels: WheelList,
+    /// Onset t_fault [s] (default 0).
+    #[serde(default)]
+    pub onset_s: f64,
+    /// Brake: braking torque magnitude at the wheel [N m] (default 255).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque_nm: Option<f64>,
+    /// Ripple period [s] (default 0.05).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub period_s: Option<f64>,
+    /// Ripple minimum, absolute motor torque [N m] (default -2.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_torque_nm: Option<f64>,
+    /// How the ripple minimum is read.
+    #[serde(default)]
+    pub min_mode: RippleMinMode,
+    /// Ripple minimum as a fraction (for the fraction modes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_fraction: Option<f64>,
+}
+
+/// Wheels given as a list or a `+`-joined string.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum WheelList {
+    /// `RL+RR` or `RL`.
+    Joined(String),
+    /// `[RL, RR]`.
+    List(Vec<String>),
+}
+
+impl WheelList {
+    /// Parses the wheel names.
+    ///
+    /// # Errors
+    /// An unknown wheel name or an empty list.
+    pub fn to_set(&self) -> Result<WheelSet, String> {
+        let names: Vec<&str> = match self {
+            WheelList::Joined(s) => s.split('+').collect(),
+            WheelList::List(v) => v.iter().map(String::as_str).collect(),
+        };
+        let mut set = WheelSet::EMPTY;
+        for n in names {
+            let w = Wheel::parse(n)
+                .ok_or_else(|| format!("unknown wheel {n:?} (expected FL, FR, RL or RR)"))?;
+            set = set.with(w);
+        }
+        if set.is_empty() {
+            return Err("no wheel given".into());
+        }
+        Ok(set)
+    }
+}
+
+/// Time span.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TimeSpec {
+    /// t0 [s] (default -1).
+    pub start_s: f64,
+    /// t1 [s] (default 3).
+    pub end_s: f64,
+}
+
+impl Default for TimeSpec {
+    fn default() -> Self {
+        TimeSpec {
+            start_s: -1.0,
+            end_s: 3.0,
+        }
+    }
+}
+
+/// Integration method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MethodName {
+    /// Fixed-step RK4.
+    #[default]
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4).
+    Rk45,
+}
+
+/// Integrator settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IntegratorSpec {
+    /// `rk4` or `rk45`.
+    pub method: MethodName,
+    /// RK4 step [s] (default 0.001).
+    #[serde(alias = "dt_s")]
+    pub dt: f64,
+    /// RK45 relative tolerance (default 1e-6).
+    pub rtol: f64,
+    /// RK45 absolute tolerance (default 1e-9).
+    pub atol: f64,
+}
+
+impl Default for IntegratorSpec {
+    fn default() -> Self {
+        IntegratorSpec {
+            method: MethodName::Rk4,
+            dt: 1e-3,
+            rtol: 1e-6,
+            atol: 1e-9,
+        }
+    }
+}
+
+/// How the initial steady state is found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialMethodName {
+    /// Newton trim with pre-roll fallback (default).
+    #[default]
+    Trim,
+    /// The normative RK4 pre-roll.
+    Preroll,
+}
+
+/// Initial steady state settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InitialSpec {
+    /// `trim` or `preroll`.
+    pub method: InitialMethodName,
+    /// Pre-roll duration [s] (default 20).
+    pub duration_s: f64,
+    /// Pre-roll step [s] (default 0.001).
+    #[serde(alias = "dt_s")]
+    pub dt: f64,
+}
+
+impl Default for InitialSpec {
+    fn default() -> Self {
+        InitialSpec {
+            method: InitialMethodName::Trim,
+            duration_s: 20.0,
+            dt: 1e-3,
+        }
+    }
+}
+
+/// Output recording.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecordSpec {
+    /// Time-series rate [Hz] (default 100). Records are taken from the 1 ms metric grid, so
+    /// the rate must divide 1000.
+    pub rate_hz: f64,
+}
+
+impl Default for RecordSpec {
+    fn default() -> Self {
+        RecordSpec { rate_hz: 100.0 }
+    }
+}
+
+/// Metric options (MODEL.md 10.3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricSpec {
+    /// Lane half-width w for `lane_exit_s` [m] (default 0.5).
+    pub lane_half_width_m: f64,
+    /// Side-slip limit for `unstable` [deg] (default 10).
+    pub beta_limit_deg: f64,
+    /// Reference time t_fault of a faultless scenario [s] (default 0); a fault's onset wins.
+    pub fault_time_s: f64,
+}
+
+impl Default for MetricSpec {
+    fn default() -> Self {
+        MetricSpec {
+            lane_half_width_m: 0.5,
+            beta_limit_deg: 10.0,
+            fault_time_s: 0.0,
+        }
+    }
+}
+
+/// A scenario resolved into core types, ready to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSpec {
+    /// The scenario's name.
+    pub name: String,
+    /// Vehicle parameters.
+    pub vehicle: VehicleParams,
+    /// Tire parameters.
+    pub tire: HsriParams,
+    /// Slip kinematics.
+    pub slip: SlipParams,
+    /// Inputs.
+    pub maneuver: Maneuver,
+    /// The fault.
+    pub fault: Option<Fault>,
+    /// t0 [s].
+    pub t0_s: f64,
+    /// t1 [s].
+    pub t1_s: f64,
+    /// Integrator.
+    pub method: Method,
+    /// Initial state method.
+    pub initial: Initial,
+    /// Stop condition [m/s].
+    pub stop_below_speed_m_s: Option<f64>,
+    /// Write every n-th metric grid point to the time series.
+    pub record_every: u64,
+    /// Lane half-width [m].
+    pub lane_half_width_m: f64,
+    /// Side-slip limit [rad].
+    pub beta_limit_rad: f64,
+    /// t_fault for the metrics [s].
+    pub fault_time_s: f64,
+}
+
+/// The metric grid spacing of MODEL.md 10.3 [s].
+pub const METRIC_DT_S: f64 = 1e-3;
+
+/// Converts a core parameter error into a scenario error on a dotted path.
+pub(crate) fn param_error(e: ParamError) -> ScenarioError {
+    let (field, reason) = match e {
+        ParamError::OutOfRange { field, value, rule } => {
+            (field, format!("{value} is out of range: {rule}"))
+        }
+        ParamError::NotFinite { field, value } => (field, format!("{value} is not finite")),
+        _ => ("", e.to_string()),
+    };
+    ScenarioError::new(field, reason)
+}
+
+fn prefixed(prefix: &str, r: Result<(), ParamError>) -> Result<(), ScenarioError> {
+    r.map_err(|e| {
+        let mut s = param_error(e);
+        if !s.field.contains('.') {
+            s.field = format!("{prefix}.{}", s.field);
+        }
+        s
+    })
+}
+
+fn finite(field: &str, v: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ScenarioError::new(field, format!("{v} is not finite")))
+    }
+}
+
+impl Scenario {
+    /// Parses YAML text. `path` is used in messages only.
+    ///
+    /// # Errors
+    /// Syntax, type, unknown-field and range errors, each with line and field.
+    pub fn from_yaml_str(src: &str, path: Option<&Path>) -> Result<Scenario, ScenarioError> {
+        let de = serde_yaml_ng::Deserializer::from_str(src);
+        let parsed: Result<Scenario, _> = serde_path_to_error::deserialize(de);
+        let attach = |e: ScenarioError| match path {
+            Some(p) => e.in_file(p),
+            None => e,
+        };
+        let scenario = parsed.map_err(|e| {
+            let field = e.path().to_string();
+            let inner = e.into_inner();
+            let loc = inner.location();
+            let mut msg = inner.to_string();
+            // serde_yaml_ng appends " at line L column C"; we print the location ourselves
+            if let Some(i) = msg.find(" at line ") {
+                msg.truncate(i);
+            }
+            let field = if field == "." { String::new() } else { field };
+            attach(ScenarioError {
+                path: None,
+                line: loc.as_ref().map(|l| l.line()),
+                column: loc.as_ref().map(|l| l.column()),
+                field,
+                reason: msg,
+            })
+        })?;
+        scenario.resolve().map_err(|mut e| {
+            if let Some((l, c)) = locate(src, &e.field) {
+                e.line = Some(l);
+                e.column = Some(c);
+            }
+            attach(e)
+        })?;
+        Ok(scenario)
+    }
+
+    /// Reads and parses a scenario file.
+    ///
+    /// # Errors
+    /// Unreadable file, or any error of [`Scenario::from_yaml_str`], naming the file.
+    pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
+        let src = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::new("", format!("cannot read: {e}")).in_file(path))?;
+        Scenario::from_yaml_str(&src, Some(path))
+    }
+
+    /// The scenario as YAML.
+    pub fn to_yaml(&self) -> String {
+        serde_yaml_ng::to_string(self).expect("scenario serializes")
+    }
+
+    /// Resolves into core types, validating every value.
+    ///
+    /// # Errors
+    /// The first invalid field, by dotted path.
+    pub fn resolve(&self) -> Result<RunSpec, ScenarioError> {
+        prefixed("vehicle", self.vehicle.validate())?;
+        prefixed("tire", self.tire.validate())?;
+        for (f, v) in [
+            ("slip.relaxation_length_m", self.slip.relaxation_length_m),
+            ("slip.slip_speed_floor_m_s", self.slip.slip_speed_floor_m_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ScenarioError::new(
+                    f,
+                    format!("{v} is out of range: must be > 0"),
+                ));
+            }
+        }
+        let mu = match self.road.mu_per_wheel {
+            Some(a) => PerWheel(a),
+            None => PerWheel::splat(self.road.mu),
+        };
+        for (w, v) in mu.iter() {
+            let field = if self.road.mu_per_wheel.is_some() {
+                format!("road.mu_per_wheel.{}", w.name())
+            } else {
+                "road.mu".into()
+            };
+            if !(v.is_finite() && v > 0.0 && v <= 1.5) {
+                return Err(ScenarioError::new(
+                    field,
+                    format!("{v} is out of range: must be in (0, 1.5]"),
+                ));
+            }
+        }
+        let m = &self.maneuver;
+        let speed = finite("maneuver.speed_m_s", m.speed_m_s)?;
+        if speed < 0.0 {
+            return Err(ScenarioError::new(
+                "maneuver.speed_m_s",
+                format!("{speed} is out of range: must be >= 0"),
+            ));
+        }
+        let steering = match m.steer {
+            SteerSpec::Constant { angle_deg } => Steering::Constant {
+                angle_rad: math::deg_to_rad(finite("maneuver.steer.angle_deg", angle_deg)?),
+            },
+            SteerSpec::Sine {
+                amplitude_deg,
+                start_s,
+                period_s,
+            } => {
+                if !(period_s.is_finite() && period_s > 0.0) {
+                    return Err(ScenarioError::new(
+                        "maneuver.steer.period_s",
+                        format!("{period_s} is out of range: must be > 0"),
+                    ));
+                }
+                Steering::Sine {
+                    amplitude_rad: math::deg_to_rad(finite(
+                        "maneuver.steer.amplitude_deg",
+                        amplitude_deg,
+                    )?),
+                    start_s: finite("maneuver.steer.start_s", start_s)?,
+                    period_s,
+                }
+            }
+        };
+        let brake = m.brake.as_ref().map(|b| BrakeRamp {
+            torque_nm: b.torque_nm.per_wheel(),
+            start_s: b.start_s,
+            ramp_s: b.ramp_s,
+        });
+        let maneuver = Maneuver {
+            speed_ref_m_s: speed,
+            steering,
+            speed_control_off_s: m.speed_control_off_s,
+            open_loop_torque_nm: m
+                .open_loop_torque_nm
+                .as_ref()
+                .map_or(PerWheel::splat(0.0), Wheels4::per_wheel),
+            brake,
+            road_friction: mu,
+        };
+        prefixed("maneuver", maneuver.validate())?;
+        let fault = match &self.fault {
+            None => None,
+            Some(f) => Some(self.resolve_fault(f)?),
+        };
+        let (t0, t1) = (
+            finite("time.start_s", self.time.start_s)?,
+            finite("time.end_s", self.time.end_s)?,
+        );
+        if t1 <= t0 {
+            return Err(ScenarioError::new(
+                "time.end_s",
+                format!("{t1} must be after time.start_s = {t0}"),
+            ));
+        }
+        let i = &self.integrator;
+        let method = match i.method {
+            MethodName::Rk4 => {
+                if !(i.dt.is_finite() && i.dt > 0.0 && i.dt <= 0.01) {
+                    return Err(ScenarioError::new(
+                        "integrator.dt",
+                        format!("{} is out of range: must be in (0, 0.01] s", i.dt),
+                    ));
+                }
+                Method::Rk4 { dt_s: i.dt }
+            }
+            MethodName::Rk45 => {
+                for (f, v) in [("integrator.rtol", i.rtol), ("integrator.atol", i.atol)] {
+                    if !(v.is_finite() && v > 0.0 && v < 1.0) {
+                        return Err(ScenarioError::new(
+                            f,
+                            format!("{v} is out of range: must be in (0, 1)"),
+                        ));
+                    }
+                }
+                Method::Rk45 {
+                    tol: Tolerances {
+                        rtol: i.rtol,
+                        atol: i.atol,
+                    },
+                    h_max_s: 0.0,
+                }
+            }
+        };
+        let initial = match self.initial.method {
+            InitialMethodName::Trim => Initial::Trim,
+            InitialMethodName::Preroll => {
+                let (d, dt) = (self.initial.duration_s, self.initial.dt);
+                if !(d.is_finite() && d > 0.0) {
+                    return Err(ScenarioError::new(
+                        "initial.duration_s",
+                        format!("{d} is out of range: must be > 0"),
+                    ));
+                }
+                if !(dt.is_finite() && dt > 0.0 && dt <= 0.01) {
+                    return Err(ScenarioError::new(
+                        "initial.dt",
+                        format!("{dt} is out of range: must be in (0, 0.01] s"),
+                    ));
+                }
+                Initial::PreRoll {
+                    duration_s: d,
+                    dt_s: dt,
+                }
+            }
+        };
+        let rate = self.record.rate_hz;
+        let every = if rate.is_finite() && rate > 0.0 {
+            1.0 / (rate * METRIC_DT_S)
+        } else {
+            f64::NAN
+        };
+        if !(every.is_finite() && every >= 1.0 && (every - every.round()).abs() < 1e-9) {
+            return Err(ScenarioError::new(
+                "record.rate_hz",
+                format!("{rate} must divide 1000 Hz (the 1 ms metric grid)"),
+            ));
+        }
+        let mt = &self.metrics;
+        if !(mt.lane_half_width_m.is_finite() && mt.lane_half_width_m > 0.0) {
+            return Err(ScenarioError::new(
+                "metrics.lane_half_width_m",
+                "must be > 0",
+            ));
+        }
+        if !(mt.beta_limit_deg.is_finite() && mt.beta_limit_deg > 0.0) {
+            return Err(ScenarioError::new("metrics.beta_limit_deg", "must be > 0"));
+        }
+        if let Some(v) = m.stop_below_speed_m_s {
+            finite("maneuver.stop_below_speed_m_s", v)?;
+        }
+        Ok(RunSpec {
+            name: self.name.clone(),
+            vehicle: self.vehicle,
+            tire: self.tire,
+            slip: self.slip,
+            maneuver,
+            fault_time_s: fault.map_or(finite("metrics.fault_time_s", mt.fault_time_s)?, |f| {
+                f.onset_s
+            }),
+            fault,
+            t0_s: t0,
+            t1_s: t1,
+            method,
+            initial,
+            stop_below_speed_m_s: m.stop_below_speed_m_s,
+            record_every: every.round() as u64,
+            lane_half_width_m: mt.lane_half_width_m,
+            beta_limit_rad: math::deg_to_rad(mt.beta_limit_deg),
+        })
+    }
+
+    fn resolve_fault(&self, f: &FaultSpec) -> Result<Fault, ScenarioError> {
+        let wheels = f
+            .wheels
+            .to_set()
+            .map_err(|e| ScenarioError::new("fault.wheels", e))?;
+        let onset_s = finite("fault.onset_s", f.onset_s)?;
+        let unused = |name: &str, v: &Option<f64>| match v {
+            Some(_) => Err(ScenarioError::new(
+                format!("fault.{name}"),
+                format!("does not apply to a {} fault", f.kind.as_str()),
+            )),
+            None => Ok(()),
+        };
+        let kind = match f.kind {
+            FaultKindName::Brake => {
+                unused("period_s", &f.period_s)?;
+                unused("min_torque_nm", &f.min_torque_nm)?;
+                let t = f
+                    .torque_nm
+                    .unwrap_or(FaultKind::PAPER_BRAKE_WHEEL_TORQUE_NM);
+                if !(t.is_finite() && t >= 0.0) {
+                    return Err(ScenarioError::new("fault.torque_nm", format!("{t} is out of range: a braking torque magnitude at the wheel must be >= 0")));
+                }
+                FaultKind::brake_at_wheel(t, self.vehicle.gear_ratio, self.vehicle.gear_efficiency)
+            }
+            FaultKindName::Ripple => {
+                unused("torque_nm", &f.torque_nm)?;
+                let period_s = f.period_s.unwrap_or(0.05);
+                let min = match f.min_mode {
+                    RippleMinMode::Absolute => RippleMin::Absolute {
+                        torque_nm: f.min_torque_nm.unwrap_or(-2.0),
+                    },
+                    RippleMinMode::FractionOfLimit => RippleMin::FractionOfLimit {
+                        fraction: f.min_fraction.unwrap_or(-0.1),
+                    },
+                    RippleMinMode::FractionOfDemand => RippleMin::FractionOfDemand {
+                        fraction: f.min_fraction.unwrap_or(1.0),
+                    },
+                };
+                FaultKind::Ripple { period_s, min }
+            }
+            FaultKindName::Open | FaultKindName::Stuck => {
+                unused("torque_nm", &f.torque_nm)?;
+                unused("period_s", &f.period_s)?;
+                unused("min_torque_nm", &f.min_torque_nm)?;
+                if f.kind == FaultKindName::Open {
+                    FaultKind::Open
+                } else {
+                    FaultKind::Stuck
+                }
+            }
+        };
+        let fault = Fault {
+            kind,
+            wheels,
+            onset_s,
+        };
+        fault.validate().map_err(param_error)?;
+        Ok(fault)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_resolve_to_the_paper_cornering() {
+        let s = Scenario::from_yaml_str("name: x\n", None).unwrap();
+        let r = s.resolve().unwrap();
+        assert_eq!(r.maneuver, Maneuver::default());
+        assert_eq!(r.method, Method::Rk4 { dt_s: 1e-3 });
+        assert_eq!(r.record_every, 10);
+    }
+
+    #[test]
+    fn round_trips_through_yaml() {
+        let s = Scenario {
+            fault: Some(FaultSpec {
+                kind: FaultKindName::Brake,
+                wheels: WheelList::Joined("RL+RR".into()),
+                onset_s: 0.0,
+                torque_nm: Some(255.0),
+                period_s: None,
+                min_torque_nm: None,
+                min_mode: RippleMinMode::Absolute,
+                min_fraction: None,
+            }),
+            ..Scenario::default()
+        };
+        let y = s.to_yaml();
+        assert_eq!(Scenario::from_yaml_str(&y, None).unwrap(), s);
+    }
+
+    #[test]
+    fn errors_name_line_and_field() {
+        let e = Scenario::from_yaml_str(
+            "name: x\nvehicle:\n  mass_kg: -5\n",
+            Some(Path::new("f.yaml")),
+        )
+        .unwrap_err();
+        assert_eq!((e.line, e.field.as_str()), (Some(3), "vehicle.mass_kg"));
+        assert!(
+            e.to_string().starts_with("f.yaml:3:3: vehicle.mass_kg:"),
+            "{e}"
+        );
+        let e = Scenario::from_yaml_str("vehicle:\n  mass: 5\n", None).unwrap_err();
+        assert!(e.reason.contains("unknown field"), "{e}");
+        assert_eq!(e.line, Some(2));
+        let e = Scenario::from_yaml_str("road:\n  mu: fast\n", None).unwrap_err();
+        assert_eq!((e.field.as_str(), e.line), ("road.mu", Some(2)));
+        let e = Scenario::from_yaml_str("road: {mu: 0}\n", None).unwrap_err();
+        assert_eq!(e.field, "road.mu");
+        let e = Scenario::from_yaml_str("fault: {kind: brake, wheels: [RX]}\n", None).unwrap_err();
+        assert_eq!(e.field, "fault.wheels");
+        assert!(e.reason.contains("unknown wheel"));
+        let e = Scenario::from_yaml_str("fault: {kind: melt, wheels: [RL]}\n", None).unwrap_err();
+        assert!(e.reason.contains("unknown variant"), "{e}");
+        let e = Scenario::from_yaml_str("time: {start_s: 1, end_s: 0}\n", None).unwrap_err();
+        assert_eq!(e.field, "time.end_s");
+        let e = Scenario::from_yaml_str("name: [\n", None).unwrap_err();
+        assert!(e.line.is_some());
+    }
+}

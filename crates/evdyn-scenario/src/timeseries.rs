@@ -1,0 +1,173 @@
+//! Time-series columns of MODEL.md 10.1 (file units: degrees where named) and an atomic CSV
+//! writer (temp file + rename, so a file that exists is complete).
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use evdyn_core::{math::rad_to_deg, Record, Wheel};
+
+/// Column names, in the normative order.
+pub fn columns() -> Vec<String> {
+    let mut c: Vec<String> = [
+        "t",
+        "yaw_rate_deg_s",
+        "ay",
+        "beta_deg",
+        "X",
+        "Y",
+        "psi_deg",
+        "v",
+        "ax",
+        "delta_deg",
+        "delta_H_deg",
+        "roll_deg",
+        "pitch_deg",
+    ]
+    .iter()
+    .map(|s| (*s).to_string())
+    .collect();
+    for w in Wheel::ALL {
+        let n = w.name();
+        for q in [
+            "alpha_{}_deg",
+            "kappa_{}",
+            "Fz_{}",
+            "Fx_{}",
+            "Fy_{}",
+            "omega_{}",
+            "Tm_{}",
+        ] {
+            c.push(q.replace("{}", n));
+        }
+    }
+    c
+}
+
+/// A record's values in [`columns`] order.
+pub fn values(r: &Record) -> Vec<f64> {
+    let mut v = vec![
+        r.t_s,
+        rad_to_deg(r.yaw_rate_rad_s),
+        r.ay_m_s2,
+        rad_to_deg(r.beta_rad),
+        r.x_m,
+        r.y_m,
+        rad_to_deg(r.psi_rad),
+        r.v_m_s,
+        r.ax_m_s2,
+        rad_to_deg(r.delta_rad),
+        rad_to_deg(r.delta_h_rad),
+        rad_to_deg(r.roll_rad),
+        rad_to_deg(r.pitch_rad),
+    ];
+    for w in r.wheels.0 {
+        v.extend([
+            rad_to_deg(w.alpha_relaxed_rad),
+            w.kappa,
+            w.fz_n,
+            w.fx_n,
+            w.fy_n,
+            w.omega_rad_s,
+            w.motor_torque_nm,
+        ]);
+    }
+    v
+}
+
+/// A file written under a temporary name and renamed into place by [`AtomicFile::commit`];
+/// dropped without commit, the temporary file is removed.
+pub struct AtomicFile {
+    tmp: PathBuf,
+    dest: PathBuf,
+    out: Option<BufWriter<File>>,
+}
+
+impl AtomicFile {
+    /// Starts writing `dest` (as `dest.tmp-<pid>`).
+    ///
+    /// # Errors
+    /// The temporary file cannot be created.
+    pub fn create(dest: &Path) -> std::io::Result<Self> {
+        let mut name = dest.file_name().unwrap_or_default().to_os_string();
+        name.push(format!(".tmp-{}", std::process::id()));
+        let tmp = dest.with_file_name(name);
+        let out = BufWriter::new(File::create(&tmp)?);
+        Ok(AtomicFile {
+            tmp,
+            dest: dest.to_path_buf(),
+            out: Some(out),
+        })
+    }
+
+    /// The writer.
+    pub fn writer(&mut self) -> &mut BufWriter<File> {
+        self.out.as_mut().expect("not committed")
+    }
+
+    /// Flushes, syncs and renames into place.
+    ///
+    /// # Errors
+    /// Any I/O error (the temporary file is removed).
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let out = self.out.take().expect("not committed");
+        let file = out.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        std::fs::rename(&self.tmp, &self.dest)
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.out.is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Collects records into CSV text rows (shortest round-trip float formatting).
+#[derive(Default)]
+pub struct CsvSeries {
+    rows: Vec<Vec<f64>>,
+}
+
+impl CsvSeries {
+    /// Appends a record.
+    pub fn push(&mut self, r: &Record) {
+        self.rows.push(values(r));
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// True without rows.
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
+    /// Writes the series atomically to `path`.
+    ///
+    /// # Errors
+    /// I/O errors.
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        let mut f = AtomicFile::create(path)?;
+        {
+            let w = f.writer();
+            writeln!(w, "{}", columns().join(","))?;
+            let mut line = String::new();
+            for row in &self.rows {
+                line.clear();
+                for (i, v) in row.iter().enumerate() {
+                    if i > 0 {
+                        line.push(',');
+                    }
+                    line.push_str(&format!("{v:?}"));
+                }
+                writeln!(w, "{line}")?;
+            }
+        }
+        f.commit()
+    }
+}

@@ -1,0 +1,158 @@
+//! The bundled scenario files of MODEL.md 8 run and behave as 10.4 implies; the windowed
+//! lateral-deviation search equals the full search on them.
+
+use evdyn_core::{drive::torque_limit_nm, math, Record, VehicleParams};
+use evdyn_scenario::{bundled::BUNDLED, run, RunSpec, Scenario, TwinTrack};
+
+fn spec(name: &str) -> RunSpec {
+    Scenario::bundled(name).unwrap().resolve().unwrap()
+}
+
+fn run_collect(spec: &RunSpec) -> (evdyn_scenario::RunOutput, Vec<Record>) {
+    let mut recs = Vec::new();
+    let mut push = |r: &Record| recs.push(*r);
+    let mut spec = spec.clone();
+    spec.record_every = 1;
+    let out = run(&spec, Some(&mut push), None).unwrap();
+    (out, recs)
+}
+
+#[test]
+fn every_bundled_scenario_runs_with_finite_metrics() {
+    for (name, _) in BUNDLED {
+        let (out, recs) = run_collect(&spec(name));
+        assert!(
+            out.metrics.yaw_rate_1s_deg_s.is_finite() && out.metrics.lat_dev_max_m.is_finite(),
+            "{name}"
+        );
+        assert!(recs.len() > 10, "{name}");
+    }
+}
+
+#[test]
+fn lane_change_returns_to_straight_running_offset_to_the_left() {
+    let (out, _) = run_collect(&spec("lane_change"));
+    let x = &out.extras;
+    println!(
+        "lane change: Y {:.3} m, psi {:.3} deg, |ay| {:.2}, |r| {:.2} deg/s, |beta| {:.3} deg",
+        x.y_end_m, x.psi_end_deg, x.ay_abs_max_m_s2, x.yaw_rate_abs_max_deg_s, x.beta_abs_max_deg
+    );
+    assert!(x.y_end_m > 1.0, "moved left: {}", x.y_end_m);
+    assert!(
+        x.psi_end_deg.abs() < 2.0,
+        "heading nearly restored: {}",
+        x.psi_end_deg
+    );
+    assert!(x.ay_abs_max_m_s2 > 1.0 && x.ay_abs_max_m_s2 < 9.81);
+    let (faulty, _) = run_collect(&spec("lane_change_brake_rl"));
+    assert!(faulty.metrics.lat_dev_max_m.abs() > 0.05);
+}
+
+#[test]
+fn straight_braking_stops_and_split_mu_yaws_toward_the_dry_side() {
+    let (even, _) = run_collect(&spec("braking"));
+    let (split, recs) = run_collect(&spec("braking_split_mu"));
+    for (n, o) in [("braking", &even), ("split", &split)] {
+        println!(
+            "{n}: t_end {:.3} s, X {:.2} m, Y {:.3} m, psi {:.3} deg, ax(1s) {:?}, |r| {:.3}",
+            o.extras.t_end_s,
+            o.extras.x_end_m,
+            o.extras.y_end_m,
+            o.extras.psi_end_deg,
+            o.extras.ax_1s_m_s2,
+            o.extras.yaw_rate_abs_max_deg_s
+        );
+        assert!(
+            o.extras.v_end_m_s < 5.0 && o.extras.t_end_s < 10.0,
+            "{n} stopped at 5 m/s"
+        );
+        // 1740 N m of brake torque over r_w = 0.3 m on 1450 kg, plus drag: about -4.1 m/s^2
+        assert!(o.extras.ax_1s_m_s2.unwrap() < -3.5, "{n} decelerates");
+    }
+    assert!(even.extras.yaw_rate_abs_max_deg_s < 1e-6 && even.extras.y_end_m.abs() < 1e-6);
+    // left wheels on the dry side brake harder: CCW yaw, toward the left (high friction)
+    // (only FR saturates at mu 0.5 with these brake torques, so the effect is small but clear)
+    assert!(
+        split.extras.psi_end_deg > 0.005 && split.extras.y_end_m > 0.0,
+        "{:?}",
+        split.extras
+    );
+    assert!(split.extras.yaw_rate_abs_max_deg_s > 0.05);
+    assert!(
+        split.extras.x_end_m > even.extras.x_end_m,
+        "split-mu stops later"
+    );
+    // the last record is the stop point, below 5 m/s
+    assert!(recs.last().unwrap().v_m_s < 5.0);
+}
+
+#[test]
+fn acceleration_respects_the_motor_map() {
+    let (out, recs) = run_collect(&spec("acceleration"));
+    let p = VehicleParams::default();
+    let mut worst: f64 = f64::NEG_INFINITY;
+    for r in &recs {
+        for w in r.wheels.0 {
+            let limit = torque_limit_nm(
+                p.gear_ratio * w.omega_rad_s,
+                p.motor_peak_torque_nm,
+                p.motor_peak_power_w,
+                p.motor_max_speed_rad_s(),
+            );
+            worst = worst.max(w.motor_torque_nm - limit);
+        }
+    }
+    println!(
+        "acceleration: 100 km/h at {:?} s, final {:.1} km/h, worst T_m - T_max {worst:e}",
+        out.extras.t_100kmh_s, out.extras.v_end_kmh
+    );
+    assert!(worst <= 1e-12, "motor torque above its limit by {worst}");
+    // four 12 kW motors: top speed where the motor reaches n_max (35.9 m/s = 129 km/h)
+    assert!(out.extras.v_end_kmh > 100.0 && out.extras.v_end_kmh < 131.0);
+    assert!(out.extras.t_100kmh_s.unwrap() > 5.0);
+    // at launch, peak torque
+    assert!((recs[1].wheels.0[0].motor_torque_nm - 45.0).abs() < 1e-9);
+    let _ = math::TAU;
+}
+
+#[test]
+fn windowed_lateral_deviation_equals_the_full_search() {
+    for name in [
+        "paper/brake_rl",
+        "paper/brake_rr",
+        "paper/ripple_rr",
+        "lane_change_brake_rl",
+    ] {
+        let s = spec(name);
+        let veh = evdyn_scenario::run::vehicle(&s).unwrap();
+        let (x0, _) = evdyn_scenario::run::initial_state(&s).unwrap();
+        let cfg = evdyn_core::RunConfig {
+            t0_s: s.t0_s,
+            t1_s: s.t1_s,
+            method: s.method,
+            output_dt_s: 1e-3,
+            stop_below_speed_m_s: None,
+        };
+        let mut twin = TwinTrack::default();
+        evdyn_core::simulate(&veh.without_fault(), &x0, &cfg, &mut twin).unwrap();
+        let mut faulty = TwinTrack::default();
+        evdyn_core::simulate(&veh, &x0, &cfg, &mut faulty).unwrap();
+        let mut hint = 0;
+        let mut max: f64 = 0.0;
+        for (k, p) in faulty.xy_m.iter().enumerate() {
+            if hint == 0 {
+                hint = k.min(twin.xy_m.len() - 2);
+            }
+            let (d, j) = twin.lateral_deviation(*p, hint);
+            hint = j;
+            let full = twin.lateral_deviation_full(*p);
+            assert_eq!(
+                d.to_bits(),
+                full.to_bits(),
+                "{name} at k = {k}: {d} vs {full}"
+            );
+            max = max.max(d.abs());
+        }
+        assert!(max > 0.01, "{name}: deviation {max}");
+    }
+}
