@@ -8,8 +8,8 @@
 use core::ops::ControlFlow;
 
 use evdyn_core::{
-    simulate, steady, Fault, FaultKind, Hsri, Maneuver, Method, Observer, Record, RunConfig,
-    RunStats, SimError, SlipParams, State, Vehicle, VehicleParams, Wheel, WheelSet,
+    simulate, steady, Fault, FaultKind, Hsri, Maneuver, Method, Observer, Record, RunConfig, RunStats, SimError,
+    SlipParams, State, Vehicle, VehicleParams, Wheel, WheelSet,
 };
 
 /// All records of a run.
@@ -75,11 +75,7 @@ pub fn run(veh: &Vehicle<Hsri>, cfg: &RunConfig) -> Result<(Collect, RunStats), 
 }
 
 /// Runs from a given initial state, collecting records.
-pub fn run_from(
-    veh: &Vehicle<Hsri>,
-    x0: &State,
-    cfg: &RunConfig,
-) -> Result<(Collect, RunStats), SimError> {
+pub fn run_from(veh: &Vehicle<Hsri>, x0: &State, cfg: &RunConfig) -> Result<(Collect, RunStats), SimError> {
     let mut c = Collect::default();
     let stats = simulate(veh, x0, cfg, &mut c)?;
     Ok((c, stats))

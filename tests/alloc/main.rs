@@ -59,10 +59,7 @@ fn full_runs_allocate_nothing() {
     for method in [
         Method::Rk4 { dt_s: 1e-3 },
         Method::Rk45 {
-            tol: Tolerances {
-                rtol: 1e-6,
-                atol: 1e-9,
-            },
+            tol: Tolerances { rtol: 1e-6, atol: 1e-9 },
             h_max_s: 0.0,
         },
     ] {

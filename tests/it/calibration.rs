@@ -39,23 +39,18 @@ fn steady_cornering_matches_model_md_12_2_after_preroll() {
     let (rmin, rmax) = rec.0.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
         (a.min(deg(r.yaw_rate_rad_s)), b.max(deg(r.yaw_rate_rad_s)))
     });
-    let (vmin, vmax) = rec.0.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
-        (a.min(r.v_m_s), b.max(r.v_m_s))
-    });
-    println!(
-        "drift r {:.2e} deg/s, v {:.2e} m/s",
-        rmax - rmin,
-        vmax - vmin
-    );
+    let (vmin, vmax) = rec
+        .0
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), r| (a.min(r.v_m_s), b.max(r.v_m_s)));
+    println!("drift r {:.2e} deg/s, v {:.2e} m/s", rmax - rmin, vmax - vmin);
     assert!(rmax - rmin < 1e-9 && vmax - vmin < 1e-9);
 }
 
 #[test]
 fn steady_cornering_hits_the_paper_targets_of_12_1() {
     let veh = vehicle(Maneuver::default(), None);
-    let x0 = steady::initial_state(&veh, -1.0, steady::Initial::Trim)
-        .unwrap()
-        .x;
+    let x0 = steady::initial_state(&veh, -1.0, steady::Initial::Trim).unwrap().x;
     let (rec, _) = run_from(&veh, &x0, &config(-1.0, 0.5, RK4_1MS)).unwrap();
     let r0 = rec.at(0.0);
     let deg = f64::to_degrees;
@@ -75,8 +70,7 @@ fn trim_equals_preroll(mu: f64, preroll_s: f64) {
     let t = steady::trim(&veh, -1.0).unwrap();
     // the normative pre-roll, run as long as it takes to settle far below the 1e-9 criterion
     let steps = (preroll_s / 1e-3) as u64;
-    let x =
-        steady::preroll_from(&veh, -1.0, steady::initial_guess(&veh, -1.0), steps, 1e-3).unwrap();
+    let x = steady::preroll_from(&veh, -1.0, steady::initial_guess(&veh, -1.0), steps, 1e-3).unwrap();
     let residual = steady::steady_residual(&veh, -1.0, &x);
     println!(
         "mu {mu}: trim {:?} ({} rhs), pre-roll {preroll_s} s residual {residual:e}",

@@ -26,8 +26,7 @@ fn coast_down_follows_drag_and_rolling_resistance() {
     let mass = p.mass_kg + 4.0 * p.wheel_inertia_kg_m2 / (p.wheel_radius_m * p.wheel_radius_m);
     let a = 0.5 * p.air_density_kg_m3 * p.drag_coefficient * p.frontal_area_m2;
     let b = p.rolling_resistance * p.mass_kg * GRAVITY_M_S2;
-    let analytic =
-        |t: f64| (b / a).sqrt() * ((v0 * (a / b).sqrt()).atan() - (a * b).sqrt() * t / mass).tan();
+    let analytic = |t: f64| (b / a).sqrt() * ((v0 * (a / b).sqrt()).atan() - (a * b).sqrt() * t / mass).tan();
     let mut worst: f64 = 0.0;
     for t in [1.0, 5.0, 10.0, 20.0] {
         let got = rec.at(t).v_m_s;

@@ -41,28 +41,16 @@ fn rk45_at_tight_tolerance_agrees_with_rk4_at_1ms() {
         rtol: 1e-9,
         atol: 1e-10,
     };
-    let (b, stats) = run_from(
-        &veh,
-        &x0,
-        &config(-1.0, 3.0, Method::Rk45 { tol, h_max_s: 0.0 }),
-    )
-    .unwrap();
+    let (b, stats) = run_from(&veh, &x0, &config(-1.0, 3.0, Method::Rk45 { tol, h_max_s: 0.0 })).unwrap();
     assert_eq!(a.0.len(), b.0.len());
     println!("RK45 rtol 1e-9: {:?}", stats.steps);
     for t in [0.5, 1.0, 2.0, 3.0] {
         let (ra, rb) = (a.at(t), b.at(t));
-        assert!(
-            rel(rb.yaw_rate_rad_s, ra.yaw_rate_rad_s, 1e-12) < 1e-7,
-            "r at {t}"
-        );
+        assert!(rel(rb.yaw_rate_rad_s, ra.yaw_rate_rad_s, 1e-12) < 1e-7, "r at {t}");
         assert!(rel(rb.ay_m_s2, ra.ay_m_s2, 1e-12) < 1e-7, "a_y at {t}");
-        assert!(
-            (rb.beta_rad - ra.beta_rad).to_degrees().abs() < 1e-7,
-            "beta at {t}"
-        );
+        assert!((rb.beta_rad - ra.beta_rad).to_degrees().abs() < 1e-7, "beta at {t}");
         for i in 0..4 {
-            let d =
-                (rb.wheels.0[i].alpha_relaxed_rad - ra.wheels.0[i].alpha_relaxed_rad).to_degrees();
+            let d = (rb.wheels.0[i].alpha_relaxed_rad - ra.wheels.0[i].alpha_relaxed_rad).to_degrees();
             assert!(d.abs() < 1e-7, "alpha {i} at {t}: {d}");
         }
         assert!(

@@ -105,10 +105,7 @@ fn fault_switches_exactly_at_onset_and_stuck_holds_the_onset_demand() {
         assert_eq!(r.wheels[Wheel::Fl].motor_torque_nm, held);
     }
     let brake = run_fault(Some(brake_fault(Wheel::Rl)));
-    assert_eq!(
-        brake.at(0.0).wheels[Wheel::Rl].motor_torque_nm,
-        -255.0 / 7.0
-    );
+    assert_eq!(brake.at(0.0).wheels[Wheel::Rl].motor_torque_nm, -255.0 / 7.0);
     assert!(brake.at(-0.001).wheels[Wheel::Rl].motor_torque_nm > 0.0);
     // a multi-wheel fault hits both wheels
     let both = run_fault(Some(Fault {
@@ -116,9 +113,6 @@ fn fault_switches_exactly_at_onset_and_stuck_holds_the_onset_demand() {
         ..brake_fault(Wheel::Rl)
     }));
     let r = both.at(0.5);
-    assert_eq!(
-        r.wheels[Wheel::Rl].motor_torque_nm,
-        r.wheels[Wheel::Rr].motor_torque_nm
-    );
+    assert_eq!(r.wheels[Wheel::Rl].motor_torque_nm, r.wheels[Wheel::Rr].motor_torque_nm);
     assert!(r.wheels[Wheel::Fl].motor_torque_nm > 0.0);
 }

@@ -64,19 +64,8 @@ fn a_second_tire_model_plugs_in_and_matches_the_bicycle_closely() {
         },
         ..Maneuver::default()
     };
-    let veh = Vehicle::new(
-        VehicleParams::default(),
-        SlipParams::default(),
-        tire,
-        m,
-        None,
-    )
-    .unwrap();
+    let veh = Vehicle::new(VehicleParams::default(), SlipParams::default(), tire, m, None).unwrap();
     let x = steady::trim(&veh, 0.0).unwrap().x;
     let want = bicycle_yaw_rate(13.9, math::deg_to_rad(10.0) / veh.params().steering_ratio);
-    assert!(
-        rel(x[state::R], want, 1e-12) < 0.005,
-        "{} vs {want}",
-        x[state::R]
-    );
+    assert!(rel(x[state::R], want, 1e-12) < 0.005, "{} vs {want}", x[state::R]);
 }

@@ -2,9 +2,8 @@
 //! either yields finite records or a clean error. Tire forces never exceed mu F_z.
 
 use evdyn_core::{
-    math, simulate, steady, Axle, Fault, FaultKind, Hsri, HsriParams, Maneuver, Method, PerWheel,
-    RippleMin, SlipParams, Steering, TireInput, TireModel, Tolerances, Vehicle, VehicleParams,
-    Wheel, WheelSet,
+    math, simulate, steady, Axle, Fault, FaultKind, Hsri, HsriParams, Maneuver, Method, PerWheel, RippleMin,
+    SlipParams, Steering, TireInput, TireModel, Tolerances, Vehicle, VehicleParams, Wheel, WheelSet,
 };
 use evdyn_tests::{config, Collect};
 use proptest::prelude::*;
@@ -53,16 +52,16 @@ fn fault() -> impl Strategy<Value = Option<Fault>> {
         Just(FaultKind::Open),
         Just(FaultKind::Stuck),
     ];
-    prop::option::of(
-        (kind, 1u8..16, 0usize..200).prop_map(|(kind, mask, onset_ms)| Fault {
+    prop::option::of((kind, 1u8..16, 0usize..200).prop_map(|(kind, mask, onset_ms)| {
+        Fault {
             kind,
             wheels: Wheel::ALL
                 .into_iter()
                 .filter(|w| mask & (1 << w.index()) != 0)
                 .collect::<WheelSet>(),
             onset_s: onset_ms as f64 * 1e-3,
-        }),
-    )
+        }
+    }))
 }
 
 proptest! {

@@ -38,11 +38,7 @@ fn lane_change_returns_to_straight_running_offset_to_the_left() {
         x.y_end_m, x.psi_end_deg, x.ay_abs_max_m_s2, x.yaw_rate_abs_max_deg_s, x.beta_abs_max_deg
     );
     assert!(x.y_end_m > 1.0, "moved left: {}", x.y_end_m);
-    assert!(
-        x.psi_end_deg.abs() < 2.0,
-        "heading nearly restored: {}",
-        x.psi_end_deg
-    );
+    assert!(x.psi_end_deg.abs() < 2.0, "heading nearly restored: {}", x.psi_end_deg);
     assert!(x.ay_abs_max_m_s2 > 1.0 && x.ay_abs_max_m_s2 < 9.81);
     let (faulty, _) = run_collect(&spec("lane_change_brake_rl"));
     assert!(faulty.metrics.lat_dev_max_m.abs() > 0.05);
@@ -78,10 +74,7 @@ fn straight_braking_stops_and_split_mu_yaws_toward_the_dry_side() {
         split.extras
     );
     assert!(split.extras.yaw_rate_abs_max_deg_s > 0.05);
-    assert!(
-        split.extras.x_end_m > even.extras.x_end_m,
-        "split-mu stops later"
-    );
+    assert!(split.extras.x_end_m > even.extras.x_end_m, "split-mu stops later");
     // the last record is the stop point, below 5 m/s
     assert!(recs.last().unwrap().v_m_s < 5.0);
 }
@@ -146,11 +139,7 @@ fn windowed_lateral_deviation_equals_the_full_search() {
             let (d, j) = twin.lateral_deviation(*p, hint);
             hint = j;
             let full = twin.lateral_deviation_full(*p);
-            assert_eq!(
-                d.to_bits(),
-                full.to_bits(),
-                "{name} at k = {k}: {d} vs {full}"
-            );
+            assert_eq!(d.to_bits(), full.to_bits(), "{name} at k = {k}: {d} vs {full}");
             max = max.max(d.abs());
         }
         assert!(max > 0.01, "{name}: deviation {max}");

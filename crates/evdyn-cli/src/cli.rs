@@ -114,8 +114,7 @@ fn run_one(args: RunArgs) -> Result<u8> {
     }
     let spec = sc.resolve().map_err(|e| e.in_file(&args.scenario))?;
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
     }
     let (mut series, mut twin) = (CsvSeries::default(), CsvSeries::default());
     let mut push = |r: &evdyn_core::Record| series.push(r);

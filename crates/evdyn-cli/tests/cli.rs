@@ -15,17 +15,12 @@ fn run_prints_the_paper_cornering_metrics() {
         .args(["run", "scenarios/paper/cornering.yaml"])
         .assert()
         .success()
-        .stdout(
-            predicate::str::contains("yaw_rate_1s_deg_s").and(predicate::str::contains("21.3333")),
-        );
+        .stdout(predicate::str::contains("yaw_rate_1s_deg_s").and(predicate::str::contains("21.3333")));
 }
 
 #[test]
 fn run_json_has_the_metric_contract_and_twin_deviations() {
-    let out = evdyn()
-        .args(["run", "paper/brake_rl", "--json"])
-        .output()
-        .unwrap();
+    let out = evdyn().args(["run", "paper/brake_rl", "--json"]).output().unwrap();
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for name in evdyn_scenario::Metrics::NAMES {
@@ -41,11 +36,7 @@ fn integrator_override_agrees() {
         let mut args = vec!["run", "paper/brake_rr", "--json"];
         args.extend_from_slice(extra);
         let out = evdyn().args(&args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         v["metrics"]["yaw_rate_1s_deg_s"].as_f64().unwrap()
     };
@@ -73,13 +64,7 @@ fn run_out_writes_time_series_atomically() {
     assert!(dir.path().join("paper_ripple_rl_metrics.json").exists());
     let leftovers: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
-        .filter(|e| {
-            e.as_ref()
-                .unwrap()
-                .file_name()
-                .to_string_lossy()
-                .contains(".tmp")
-        })
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains(".tmp"))
         .collect();
     assert!(leftovers.is_empty());
 }
@@ -125,10 +110,11 @@ fn malformed_scenario_names_file_line_and_field() {
 
 #[test]
 fn scenarios_lists_the_bundled_files() {
-    evdyn().arg("scenarios").assert().success().stdout(
-        predicate::str::contains("paper/brake_rl")
-            .and(predicate::str::contains("braking_split_mu")),
-    );
+    evdyn()
+        .arg("scenarios")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("paper/brake_rl").and(predicate::str::contains("braking_split_mu")));
 }
 
 #[test]

@@ -12,12 +12,7 @@
 ///
 /// `peak_torque_nm` T_peak, `peak_power_w` P_max, `max_speed_rad_s` n_max in rad/s.
 #[inline(always)]
-pub fn torque_limit_nm(
-    omega_motor_rad_s: f64,
-    peak_torque_nm: f64,
-    peak_power_w: f64,
-    max_speed_rad_s: f64,
-) -> f64 {
+pub fn torque_limit_nm(omega_motor_rad_s: f64, peak_torque_nm: f64, peak_power_w: f64, max_speed_rad_s: f64) -> f64 {
     let w = crate::math::abs(omega_motor_rad_s);
     if w > max_speed_rad_s {
         0.0

@@ -119,17 +119,12 @@ impl Fault {
         }
         check("fault.onset_s", self.onset_s, true, "")?;
         match self.kind {
-            FaultKind::Brake { motor_torque_nm } => {
-                check("fault.torque_nm", motor_torque_nm, true, "")
-            }
+            FaultKind::Brake { motor_torque_nm } => check("fault.torque_nm", motor_torque_nm, true, ""),
             FaultKind::Ripple { period_s, min } => {
                 positive("fault.period_s", period_s)?;
                 match min {
-                    RippleMin::Absolute { torque_nm } => {
-                        check("fault.min_torque_nm", torque_nm, true, "")
-                    }
-                    RippleMin::FractionOfLimit { fraction }
-                    | RippleMin::FractionOfDemand { fraction } => {
+                    RippleMin::Absolute { torque_nm } => check("fault.min_torque_nm", torque_nm, true, ""),
+                    RippleMin::FractionOfLimit { fraction } | RippleMin::FractionOfDemand { fraction } => {
                         check("fault.min_fraction", fraction, true, "")
                     }
                 }
@@ -225,14 +220,8 @@ mod tests {
 
     #[test]
     fn open_and_stuck() {
-        assert_eq!(
-            fault(FaultKind::Open).motor_torque_nm(1.0, 30.0, 45.0, 7.0),
-            0.0
-        );
-        assert_eq!(
-            fault(FaultKind::Stuck).motor_torque_nm(1.0, 30.0, 45.0, 7.0),
-            7.0
-        );
+        assert_eq!(fault(FaultKind::Open).motor_torque_nm(1.0, 30.0, 45.0, 7.0), 0.0);
+        assert_eq!(fault(FaultKind::Stuck).motor_torque_nm(1.0, 30.0, 45.0, 7.0), 7.0);
     }
 
     #[test]

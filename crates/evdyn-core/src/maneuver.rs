@@ -120,9 +120,7 @@ impl Maneuver {
     #[must_use]
     pub fn mirrored(&self) -> Maneuver {
         let steering = match self.steering {
-            Steering::Constant { angle_rad } => Steering::Constant {
-                angle_rad: -angle_rad,
-            },
+            Steering::Constant { angle_rad } => Steering::Constant { angle_rad: -angle_rad },
             Steering::Sine {
                 amplitude_rad,
                 start_s,
@@ -199,10 +197,7 @@ impl Breakpoints {
             b.push(r.start_s);
             b.push(r.start_s + r.ramp_s);
         }
-        if let Steering::Sine {
-            start_s, period_s, ..
-        } = maneuver.steering
-        {
+        if let Steering::Sine { start_s, period_s, .. } = maneuver.steering {
             b.push(start_s);
             b.push(start_s + period_s);
         }
@@ -224,10 +219,7 @@ impl Breakpoints {
 
     /// The breakpoints strictly inside `(t0, t1)`, in order.
     pub fn inside(&self, t0: f64, t1: f64) -> impl Iterator<Item = f64> + '_ {
-        self.as_slice()
-            .iter()
-            .copied()
-            .filter(move |&b| b > t0 && b < t1)
+        self.as_slice().iter().copied().filter(move |&b| b > t0 && b < t1)
     }
 }
 
@@ -246,9 +238,7 @@ impl Phase {
         let steer_active = match maneuver.steering {
             Steering::Constant { .. } => true,
             Steering::Sine {
-                start_s: ts,
-                period_s,
-                ..
+                start_s: ts, period_s, ..
             } => passed(ts) && !passed(ts + period_s),
         };
         Phase {
@@ -331,12 +321,7 @@ mod tests {
         let b = Breakpoints::new(&m, Some(&f));
         assert_eq!(b.as_slice(), &[0.0, 0.5, 1.0, 1.2, 2.5]);
         let p = Phase::starting_at(&m, Some(&f), -1.0);
-        assert!(
-            !p.fault_active
-                && p.speed_control_active
-                && !p.steer_active
-                && p.brake == RampPhase::Before
-        );
+        assert!(!p.fault_active && p.speed_control_active && !p.steer_active && p.brake == RampPhase::Before);
         let p = Phase::starting_at(&m, Some(&f), 0.5);
         assert!(p.fault_active && p.steer_active);
         let p = Phase::starting_at(&m, Some(&f), 1.0);

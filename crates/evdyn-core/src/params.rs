@@ -108,12 +108,7 @@ impl Default for VehicleParams {
 pub const GRAVITY_M_S2: f64 = 9.81;
 
 /// Checks `value` is finite and satisfies `ok`, else names `field` and `rule`.
-pub(crate) fn check(
-    field: &'static str,
-    value: f64,
-    ok: bool,
-    rule: &'static str,
-) -> Result<(), ParamError> {
+pub(crate) fn check(field: &'static str, value: f64, ok: bool, rule: &'static str) -> Result<(), ParamError> {
     if !value.is_finite() {
         return Err(ParamError::NotFinite { field, value });
     }
@@ -224,10 +219,7 @@ mod tests {
         };
         assert!(matches!(
             p.validate(),
-            Err(ParamError::OutOfRange {
-                field: "mass_kg",
-                ..
-            })
+            Err(ParamError::OutOfRange { field: "mass_kg", .. })
         ));
         let p = VehicleParams {
             wheelbase_m: 0.0,

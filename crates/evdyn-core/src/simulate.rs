@@ -129,13 +129,7 @@ fn below(x: &State, stop_speed: Option<f64>) -> bool {
 }
 
 /// The phase of the segment starting at `start_s`, with a stuck fault latched from `x`.
-fn phase_at<T: TireModel>(
-    veh: &Vehicle<T>,
-    start_s: f64,
-    t_s: f64,
-    x: &State,
-    prev: Option<&Phase>,
-) -> Phase {
+fn phase_at<T: TireModel>(veh: &Vehicle<T>, start_s: f64, t_s: f64, x: &State, prev: Option<&Phase>) -> Phase {
     let mut phase = Phase::starting_at(veh.maneuver(), veh.fault(), start_s);
     if phase.fault_active {
         match prev {
@@ -310,11 +304,7 @@ fn run_rk45<T: TireModel, O: Observer>(
     };
     for j in 0..segs.len {
         let start = segs.starts[j];
-        let end = if j + 1 < segs.len {
-            segs.starts[j + 1]
-        } else {
-            t1
-        };
+        let end = if j + 1 < segs.len { segs.starts[j + 1] } else { t1 };
         if j > 0 {
             phase = phase_at(veh, start, t, &x, Some(&phase));
             rk.reset();

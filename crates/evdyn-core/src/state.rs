@@ -49,8 +49,8 @@ pub const Z: usize = 16;
 
 /// Short names of the states, in index order (for error messages and files).
 pub const STATE_NAMES: [&str; N_STATES] = [
-    "X", "Y", "psi", "v_x", "v_y", "r", "omega_FL", "omega_FR", "omega_RL", "omega_RR", "alpha_FL",
-    "alpha_FR", "alpha_RL", "alpha_RR", "a_x_lt", "a_y_lt", "z",
+    "X", "Y", "psi", "v_x", "v_y", "r", "omega_FL", "omega_FR", "omega_RL", "omega_RR", "alpha_FL", "alpha_FR",
+    "alpha_RL", "alpha_RR", "a_x_lt", "a_y_lt", "z",
 ];
 
 /// One of the four wheels, in the normative order FL, FR, RL, RR.
@@ -93,9 +93,7 @@ impl Wheel {
 
     /// Parses `FL`, `FR`, `RL`, `RR` (case-insensitive).
     pub fn parse(s: &str) -> Option<Wheel> {
-        Wheel::ALL
-            .into_iter()
-            .find(|w| w.name().eq_ignore_ascii_case(s.trim()))
+        Wheel::ALL.into_iter().find(|w| w.name().eq_ignore_ascii_case(s.trim()))
     }
 
     /// True for the front axle.
@@ -210,8 +208,7 @@ impl WheelSet {
     /// Left and right swapped.
     #[must_use]
     pub fn mirrored(self) -> Self {
-        self.iter()
-            .fold(WheelSet::EMPTY, |s, w| s.with(w.mirrored()))
+        self.iter().fold(WheelSet::EMPTY, |s, w| s.with(w.mirrored()))
     }
 }
 
@@ -259,10 +256,7 @@ mod tests {
         core::fmt::write(&mut w, format_args!("{s}")).unwrap();
         let len = w.1;
         assert_eq!(&buf[..len], b"RL+RR");
-        assert_eq!(
-            WheelSet::single(Wheel::Fl).mirrored(),
-            WheelSet::single(Wheel::Fr)
-        );
+        assert_eq!(WheelSet::single(Wheel::Fl).mirrored(), WheelSet::single(Wheel::Fr));
     }
 
     struct Writer<'a>(&'a mut [u8], usize);

@@ -113,9 +113,7 @@ pub fn initial_guess<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> State {
 /// Largest |derivative| of v_x, v_y, r, omega_i and alpha'_i at `x` under the pre-roll model.
 pub fn steady_residual<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, x: &State) -> f64 {
     let dx = veh.derivatives(t0_s, x, &Phase::preroll(veh.maneuver(), t0_s));
-    (state::VX..state::AX_LT)
-        .map(|i| math::abs(dx[i]))
-        .fold(0.0, f64::max)
+    (state::VX..state::AX_LT).map(|i| math::abs(dx[i])).fold(0.0, f64::max)
 }
 
 /// Integrates the pre-roll from `x` for `steps` RK4 steps of `dt_s` (inputs frozen at t0).
@@ -150,12 +148,7 @@ fn reset_position(mut x: State) -> State {
 ///
 /// # Errors
 /// `NoSteadyState` if 120 s do not settle; a non-finite state.
-pub fn preroll<T: TireModel>(
-    veh: &Vehicle<T>,
-    t0_s: f64,
-    duration_s: f64,
-    dt_s: f64,
-) -> Result<SteadyState, SimError> {
+pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s: f64) -> Result<SteadyState, SimError> {
     if !(dt_s > 0.0 && duration_s > 0.0 && dt_s.is_finite() && duration_s.is_finite()) {
         return Err(SimError::Config {
             field: "initial",
@@ -244,12 +237,9 @@ pub fn trim<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> Result<SteadyState, Si
             lambda *= 0.5;
         }
         let Some((xt, ft, nt)) = accepted else { break };
-        let step = du
-            .iter()
-            .zip(TRIM_STATES.iter())
-            .fold(0.0f64, |a, (d, &sj)| {
-                a.max(math::abs(lambda * d) / math::abs(x[sj]).max(1.0))
-            });
+        let step = du.iter().zip(TRIM_STATES.iter()).fold(0.0f64, |a, (d, &sj)| {
+            a.max(math::abs(lambda * d) / math::abs(x[sj]).max(1.0))
+        });
         x = xt;
         f = ft;
         f_norm = nt;
@@ -259,8 +249,7 @@ pub fn trim<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> Result<SteadyState, Si
     }
     let steady = steady_residual(veh, t0_s, &x);
     let z_ok = math::abs(x[state::Z]) <= veh.params().speed_integral_limit_nm;
-    let converged =
-        steady < STEADY_TOLERANCE && f_norm < STEADY_TOLERANCE && x.iter().all(|v| v.is_finite());
+    let converged = steady < STEADY_TOLERANCE && f_norm < STEADY_TOLERANCE && x.iter().all(|v| v.is_finite());
     if !(converged && z_ok) {
         return Err(SimError::NoSteadyState {
             residual: steady.max(f_norm),
@@ -279,11 +268,7 @@ pub fn trim<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> Result<SteadyState, Si
 ///
 /// # Errors
 /// `NoSteadyState` when neither trim nor a 120 s pre-roll settles.
-pub fn initial_state<T: TireModel>(
-    veh: &Vehicle<T>,
-    t0_s: f64,
-    method: Initial,
-) -> Result<SteadyState, SimError> {
+pub fn initial_state<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, method: Initial) -> Result<SteadyState, SimError> {
     match method {
         Initial::Trim => trim(veh, t0_s).or_else(|_| preroll(veh, t0_s, 20.0, 1e-3)),
         Initial::PreRoll { duration_s, dt_s } => preroll(veh, t0_s, duration_s, dt_s),

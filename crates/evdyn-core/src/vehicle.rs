@@ -252,9 +252,7 @@ impl<T: TireModel> Vehicle<T> {
             let omega = x[w.omega_index()];
             let alpha_relaxed = x[w.alpha_index()];
             let alpha = -math::atan2(v_yw, v_xa);
-            let kappa = ((p.wheel_radius_m * omega - v_xw)
-                / v_xa.max(self.slip.slip_speed_floor_m_s))
-            .max(-1.0);
+            let kappa = ((p.wheel_radius_m * omega - v_xw) / v_xa.max(self.slip.slip_speed_floor_m_s)).max(-1.0);
             // tire (6)
             let tf = self.tire.forces(
                 axle,
@@ -350,8 +348,7 @@ impl<T: TireModel> Vehicle<T> {
             rec.drag_n = f_w;
             rec.z_nm = z;
             rec.roll_rad = p.mass_kg * ay_lt * p.cg_height_m * d.roll_k;
-            rec.pitch_rad =
-                -(p.mass_kg * ax_lt * p.cg_height_m + f_w * p.drag_height_m) * d.pitch_k;
+            rec.pitch_rad = -(p.mass_kg * ax_lt * p.cg_height_m + f_w * p.drag_height_m) * d.pitch_k;
         }
         dx
     }
@@ -370,10 +367,7 @@ impl<T: TireModel + Clone> Vehicle<T> {
     /// The same vehicle with another fault (or none).
     #[must_use]
     pub fn with_fault(&self, fault: Option<Fault>) -> Self {
-        Vehicle {
-            fault,
-            ..self.clone()
-        }
+        Vehicle { fault, ..self.clone() }
     }
 }
 

@@ -8,14 +8,8 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "paper/cornering",
         include_str!("../../../scenarios/paper/cornering.yaml"),
     ),
-    (
-        "paper/brake_rl",
-        include_str!("../../../scenarios/paper/brake_rl.yaml"),
-    ),
-    (
-        "paper/brake_rr",
-        include_str!("../../../scenarios/paper/brake_rr.yaml"),
-    ),
+    ("paper/brake_rl", include_str!("../../../scenarios/paper/brake_rl.yaml")),
+    ("paper/brake_rr", include_str!("../../../scenarios/paper/brake_rr.yaml")),
     (
         "paper/ripple_rl",
         include_str!("../../../scenarios/paper/ripple_rl.yaml"),
@@ -24,14 +18,8 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "paper/ripple_rr",
         include_str!("../../../scenarios/paper/ripple_rr.yaml"),
     ),
-    (
-        "paper/open_rl",
-        include_str!("../../../scenarios/paper/open_rl.yaml"),
-    ),
-    (
-        "lane_change",
-        include_str!("../../../scenarios/lane_change.yaml"),
-    ),
+    ("paper/open_rl", include_str!("../../../scenarios/paper/open_rl.yaml")),
+    ("lane_change", include_str!("../../../scenarios/lane_change.yaml")),
     (
         "lane_change_brake_rl",
         include_str!("../../../scenarios/lane_change_brake_rl.yaml"),
@@ -41,16 +29,11 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "braking_split_mu",
         include_str!("../../../scenarios/braking_split_mu.yaml"),
     ),
-    (
-        "acceleration",
-        include_str!("../../../scenarios/acceleration.yaml"),
-    ),
+    ("acceleration", include_str!("../../../scenarios/acceleration.yaml")),
 ];
 
 /// The YAML of a bundled scenario by name (`paper/cornering`), if it exists.
 pub fn bundled(name: &str) -> Option<&'static str> {
-    let name = name
-        .trim_end_matches(".yaml")
-        .trim_start_matches("scenarios/");
+    let name = name.trim_end_matches(".yaml").trim_start_matches("scenarios/");
     BUNDLED.iter().find(|(n, _)| *n == name).map(|(_, y)| *y)
 }

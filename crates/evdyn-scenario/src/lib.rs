@@ -31,9 +31,6 @@ impl Scenario {
                 format!("no bundled scenario {name:?} (known: {})", known.join(", ")),
             )
         })?;
-        Scenario::from_yaml_str(
-            src,
-            Some(std::path::Path::new(&format!("scenarios/{name}.yaml"))),
-        )
+        Scenario::from_yaml_str(src, Some(std::path::Path::new(&format!("scenarios/{name}.yaml"))))
     }
 }

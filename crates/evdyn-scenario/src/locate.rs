@@ -24,20 +24,12 @@ pub fn locate(src: &str, path: &str) -> Option<(usize, usize)> {
         let Some(colon) = trimmed.find(':') else {
             continue;
         };
-        let key = trimmed[..colon]
-            .trim()
-            .trim_matches('"')
-            .trim_matches('\'')
-            .to_string();
+        let key = trimmed[..colon].trim().trim_matches('"').trim_matches('\'').to_string();
         while stack.last().is_some_and(|(i, _)| *i >= indent) {
             stack.pop();
         }
         stack.push((indent, key));
-        let depth = stack
-            .iter()
-            .zip(&parts)
-            .take_while(|((_, k), p)| k == *p)
-            .count();
+        let depth = stack.iter().zip(&parts).take_while(|((_, k), p)| k == *p).count();
         if depth == stack.len() && depth > best.map_or(0, |b| b.0) {
             best = Some((depth, ln + 1, indent + 1));
             if depth == parts.len() {
@@ -62,7 +54,8 @@ mod tests {
 
     #[test]
     fn finds_nested_keys() {
-        let src = "name: x\nvehicle:\n  mass_kg: -1\n  wheelbase_m: 2\nroad:\n  mu: 0\nintegrator: {method: rk4, dt: 0}\n";
+        let src =
+            "name: x\nvehicle:\n  mass_kg: -1\n  wheelbase_m: 2\nroad:\n  mu: 0\nintegrator: {method: rk4, dt: 0}\n";
         assert_eq!(locate(src, "vehicle.mass_kg"), Some((3, 3)));
         assert_eq!(locate(src, "road.mu"), Some((6, 3)));
         assert_eq!(locate(src, "integrator.dt"), Some((7, 27)));

@@ -14,8 +14,8 @@
 use std::path::Path;
 
 use evdyn_core::{
-    math, steady::Initial, BrakeRamp, Fault, FaultKind, HsriParams, Maneuver, Method, ParamError,
-    PerWheel, RippleMin, SlipParams, Steering, Tolerances, VehicleParams, Wheel, WheelSet,
+    math, steady::Initial, BrakeRamp, Fault, FaultKind, HsriParams, Maneuver, Method, ParamError, PerWheel, RippleMin,
+    SlipParams, Steering, Tolerances, VehicleParams, Wheel, WheelSet,
 };
 use serde::{Deserialize, Serialize};
 
@@ -281,8 +281,7 @@ impl WheelList {
         };
         let mut set = WheelSet::EMPTY;
         for n in names {
-            let w = Wheel::parse(n)
-                .ok_or_else(|| format!("unknown wheel {n:?} (expected FL, FR, RL or RR)"))?;
+            let w = Wheel::parse(n).ok_or_else(|| format!("unknown wheel {n:?} (expected FL, FR, RL or RR)"))?;
             set = set.with(w);
         }
         if set.is_empty() {
@@ -460,9 +459,7 @@ pub const METRIC_DT_S: f64 = 1e-3;
 /// Converts a core parameter error into a scenario error on a dotted path.
 pub(crate) fn param_error(e: ParamError) -> ScenarioError {
     let (field, reason) = match e {
-        ParamError::OutOfRange { field, value, rule } => {
-            (field, format!("{value} is out of range: {rule}"))
-        }
+        ParamError::OutOfRange { field, value, rule } => (field, format!("{value} is out of range: {rule}")),
         ParamError::NotFinite { field, value } => (field, format!("{value} is not finite")),
         _ => ("", e.to_string()),
     };
@@ -554,10 +551,7 @@ impl Scenario {
             ("slip.slip_speed_floor_m_s", self.slip.slip_speed_floor_m_s),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(ScenarioError::new(
-                    f,
-                    format!("{v} is out of range: must be > 0"),
-                ));
+                return Err(ScenarioError::new(f, format!("{v} is out of range: must be > 0")));
             }
         }
         let mu = match self.road.mu_per_wheel {
@@ -601,10 +595,7 @@ impl Scenario {
                     ));
                 }
                 Steering::Sine {
-                    amplitude_rad: math::deg_to_rad(finite(
-                        "maneuver.steer.amplitude_deg",
-                        amplitude_deg,
-                    )?),
+                    amplitude_rad: math::deg_to_rad(finite("maneuver.steer.amplitude_deg", amplitude_deg)?),
                     start_s: finite("maneuver.steer.start_s", start_s)?,
                     period_s,
                 }
@@ -655,10 +646,7 @@ impl Scenario {
             MethodName::Rk45 => {
                 for (f, v) in [("integrator.rtol", i.rtol), ("integrator.atol", i.atol)] {
                     if !(v.is_finite() && v > 0.0 && v < 1.0) {
-                        return Err(ScenarioError::new(
-                            f,
-                            format!("{v} is out of range: must be in (0, 1)"),
-                        ));
+                        return Err(ScenarioError::new(f, format!("{v} is out of range: must be in (0, 1)")));
                     }
                 }
                 Method::Rk45 {
@@ -706,10 +694,7 @@ impl Scenario {
         }
         let mt = &self.metrics;
         if !(mt.lane_half_width_m.is_finite() && mt.lane_half_width_m > 0.0) {
-            return Err(ScenarioError::new(
-                "metrics.lane_half_width_m",
-                "must be > 0",
-            ));
+            return Err(ScenarioError::new("metrics.lane_half_width_m", "must be > 0"));
         }
         if !(mt.beta_limit_deg.is_finite() && mt.beta_limit_deg > 0.0) {
             return Err(ScenarioError::new("metrics.beta_limit_deg", "must be > 0"));
@@ -723,9 +708,7 @@ impl Scenario {
             tire: self.tire,
             slip: self.slip,
             maneuver,
-            fault_time_s: fault.map_or(finite("metrics.fault_time_s", mt.fault_time_s)?, |f| {
-                f.onset_s
-            }),
+            fault_time_s: fault.map_or(finite("metrics.fault_time_s", mt.fault_time_s)?, |f| f.onset_s),
             fault,
             t0_s: t0,
             t1_s: t1,
@@ -739,10 +722,7 @@ impl Scenario {
     }
 
     fn resolve_fault(&self, f: &FaultSpec) -> Result<Fault, ScenarioError> {
-        let wheels = f
-            .wheels
-            .to_set()
-            .map_err(|e| ScenarioError::new("fault.wheels", e))?;
+        let wheels = f.wheels.to_set().map_err(|e| ScenarioError::new("fault.wheels", e))?;
         let onset_s = finite("fault.onset_s", f.onset_s)?;
         let unused = |name: &str, v: &Option<f64>| match v {
             Some(_) => Err(ScenarioError::new(
@@ -755,11 +735,12 @@ impl Scenario {
             FaultKindName::Brake => {
                 unused("period_s", &f.period_s)?;
                 unused("min_torque_nm", &f.min_torque_nm)?;
-                let t = f
-                    .torque_nm
-                    .unwrap_or(FaultKind::PAPER_BRAKE_WHEEL_TORQUE_NM);
+                let t = f.torque_nm.unwrap_or(FaultKind::PAPER_BRAKE_WHEEL_TORQUE_NM);
                 if !(t.is_finite() && t >= 0.0) {
-                    return Err(ScenarioError::new("fault.torque_nm", format!("{t} is out of range: a braking torque magnitude at the wheel must be >= 0")));
+                    return Err(ScenarioError::new(
+                        "fault.torque_nm",
+                        format!("{t} is out of range: a braking torque magnitude at the wheel must be >= 0"),
+                    ));
                 }
                 FaultKind::brake_at_wheel(t, self.vehicle.gear_ratio, self.vehicle.gear_efficiency)
             }
@@ -790,11 +771,7 @@ impl Scenario {
                 }
             }
         };
-        let fault = Fault {
-            kind,
-            wheels,
-            onset_s,
-        };
+        let fault = Fault { kind, wheels, onset_s };
         fault.validate().map_err(param_error)?;
         Ok(fault)
     }
@@ -834,16 +811,9 @@ mod tests {
 
     #[test]
     fn errors_name_line_and_field() {
-        let e = Scenario::from_yaml_str(
-            "name: x\nvehicle:\n  mass_kg: -5\n",
-            Some(Path::new("f.yaml")),
-        )
-        .unwrap_err();
+        let e = Scenario::from_yaml_str("name: x\nvehicle:\n  mass_kg: -5\n", Some(Path::new("f.yaml"))).unwrap_err();
         assert_eq!((e.line, e.field.as_str()), (Some(3), "vehicle.mass_kg"));
-        assert!(
-            e.to_string().starts_with("f.yaml:3:3: vehicle.mass_kg:"),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with("f.yaml:3:3: vehicle.mass_kg:"), "{e}");
         let e = Scenario::from_yaml_str("vehicle:\n  mass: 5\n", None).unwrap_err();
         assert!(e.reason.contains("unknown field"), "{e}");
         assert_eq!(e.line, Some(2));

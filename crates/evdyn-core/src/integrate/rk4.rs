@@ -14,13 +14,7 @@ pub struct Rk4 {
 impl Rk4 {
     /// One step of size `h_s` from `(t_s, x)`; returns x(t + h).
     #[inline]
-    pub fn step<const N: usize, S: OdeSystem<N>>(
-        &mut self,
-        sys: &S,
-        t_s: f64,
-        x: &Vector<N>,
-        h_s: f64,
-    ) -> Vector<N> {
+    pub fn step<const N: usize, S: OdeSystem<N>>(&mut self, sys: &S, t_s: f64, x: &Vector<N>, h_s: f64) -> Vector<N> {
         let k1 = sys.rhs(t_s, x);
         self.stats.rhs_calls += 1;
         self.step_with_k1(sys, t_s, x, h_s, &k1)

@@ -105,11 +105,7 @@ impl<const N: usize> Rk45<N> {
     fn initial_step<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, x: &Vector<N>, span: f64) -> f64 {
         let d0 = self.scaled_rms(x, x, x);
         let d1 = self.scaled_rms(&self.k1, x, x);
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        };
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
         let h0 = h0.min(span);
         let x1 = x + self.k1 * h0;
         let f1 = sys.rhs(t + h0, &x1);
@@ -159,10 +155,7 @@ impl<const N: usize> Rk45<N> {
             }
             let k2 = sys.rhs(t + C[1] * h, &(*x + k1 * (A21 * h)));
             let k3 = sys.rhs(t + C[2] * h, &(*x + (k1 * A3[0] + k2 * A3[1]) * h));
-            let k4 = sys.rhs(
-                t + C[3] * h,
-                &(*x + (k1 * A4[0] + k2 * A4[1] + k3 * A4[2]) * h),
-            );
+            let k4 = sys.rhs(t + C[3] * h, &(*x + (k1 * A4[0] + k2 * A4[1] + k3 * A4[2]) * h));
             let k5 = sys.rhs(
                 t + C[4] * h,
                 &(*x + (k1 * A5[0] + k2 * A5[1] + k3 * A5[2] + k4 * A5[3]) * h),
@@ -173,8 +166,7 @@ impl<const N: usize> Rk45<N> {
             let x5 = *x + (k1 * B[0] + k3 * B[2] + k4 * B[3] + k5 * B[4] + k6 * B[5]) * h;
             let k7 = sys.rhs(t_new, &x5);
             self.stats.rhs_calls += 6;
-            let err_vec =
-                (k1 * E[0] + k3 * E[2] + k4 * E[3] + k5 * E[4] + k6 * E[5] + k7 * E[6]) * h;
+            let err_vec = (k1 * E[0] + k3 * E[2] + k4 * E[3] + k5 * E[4] + k6 * E[5] + k7 * E[6]) * h;
             let err = self.scaled_rms(&err_vec, x, &x5);
             if err.is_finite() && err <= 1.0 {
                 // accepted: dense output, FSAL, next step size (PI control)
@@ -190,8 +182,7 @@ impl<const N: usize> Rk45<N> {
                 self.t_old = t;
                 self.h_old = h;
                 let fac11 = math::pow(err.max(1e-300), 0.2 - BETA * 0.75);
-                let fac = (fac11 / math::pow(self.err_old, BETA) / SAFETY)
-                    .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let fac = (fac11 / math::pow(self.err_old, BETA) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
                 let mut h_new = h / fac;
                 if self.rejected_last {
                     h_new = h_new.min(h);
@@ -251,11 +242,7 @@ mod tests {
             worst_dense = worst_dense.max((xm[0] - (2.0 * tm).cos()).abs());
         }
         assert_eq!(t, 5.0);
-        assert!(
-            (x[0] - 10.0f64.cos()).abs() < 1e-8,
-            "{}",
-            x[0] - 10.0f64.cos()
-        );
+        assert!((x[0] - 10.0f64.cos()).abs() < 1e-8, "{}", x[0] - 10.0f64.cos());
         assert!(worst_dense < 1e-8, "dense {worst_dense}");
         assert!(rk.stats.rhs_calls < 6 * rk.stats.accepted + 6 * rk.stats.rejected + 10);
     }
@@ -263,10 +250,7 @@ mod tests {
     #[test]
     fn lands_on_stop_times() {
         let sys = Oscillator { omega: 1.0 };
-        let mut rk = Rk45::<2>::new(Tolerances {
-            rtol: 1e-6,
-            atol: 1e-9,
-        });
+        let mut rk = Rk45::<2>::new(Tolerances { rtol: 1e-6, atol: 1e-9 });
         let (mut t, mut x) = (0.0, Vector::<2>::new(1.0, 0.0));
         for stop in [0.3, 0.30001, 1.0, 2.5] {
             while t < stop {
@@ -286,10 +270,7 @@ mod tests {
                 Vector::<1>::new(x[0] * x[0])
             }
         }
-        let mut rk = Rk45::<1>::new(Tolerances {
-            rtol: 1e-6,
-            atol: 1e-9,
-        });
+        let mut rk = Rk45::<1>::new(Tolerances { rtol: 1e-6, atol: 1e-9 });
         let (mut t, mut x) = (0.0, Vector::<1>::new(1.0));
         let mut res = Ok(());
         while t < 2.0 && res.is_ok() {

@@ -66,14 +66,8 @@ impl HsriParams {
     /// # Errors
     /// The first invalid field by name.
     pub fn validate(&self) -> Result<(), ParamError> {
-        positive(
-            "cornering_stiffness_front_n_rad",
-            self.cornering_stiffness_front_n_rad,
-        )?;
-        positive(
-            "cornering_stiffness_rear_n_rad",
-            self.cornering_stiffness_rear_n_rad,
-        )?;
+        positive("cornering_stiffness_front_n_rad", self.cornering_stiffness_front_n_rad)?;
+        positive("cornering_stiffness_rear_n_rad", self.cornering_stiffness_rear_n_rad)?;
         non_negative("cornering_load_exponent", self.cornering_load_exponent)?;
         non_negative("slip_stiffness_front_n", self.slip_stiffness_front_n)?;
         non_negative("slip_stiffness_rear_n", self.slip_stiffness_rear_n)?;
@@ -244,10 +238,7 @@ mod tests {
         for &(k, a) in &[(0.0, 0.3), (0.5, 0.0), (-0.5, 0.2), (-1.0, 0.1), (2.0, 1.0)] {
             let f = t.forces(Axle::Front, &input(k, a, 3000.0));
             let total = f.fx_n.hypot(f.fy_n);
-            assert!(
-                total <= f.mu * 3000.0 * (1.0 + 1e-12),
-                "k={k} a={a} F={total}"
-            );
+            assert!(total <= f.mu * 3000.0 * (1.0 + 1e-12), "k={k} a={a} F={total}");
         }
         // lambda = 1 from both sides: the two branches agree
         let a: f64 = 3000.0 * 0.999 / (2.0 * 82000.0); // tan(alpha) with lambda close to 1

@@ -13,12 +13,7 @@
 /// `v_xa_m_s` is |v_xw| [m/s], `inv_sigma_y` is 1/sigma_y [1/m], `alpha_rad` the kinematic slip
 /// angle and `alpha_relaxed_rad` the state.
 #[inline(always)]
-pub fn relaxed_slip_rate(
-    v_xa_m_s: f64,
-    inv_sigma_y: f64,
-    alpha_rad: f64,
-    alpha_relaxed_rad: f64,
-) -> f64 {
+pub fn relaxed_slip_rate(v_xa_m_s: f64, inv_sigma_y: f64, alpha_rad: f64, alpha_relaxed_rad: f64) -> f64 {
     v_xa_m_s * inv_sigma_y * (alpha_rad - alpha_relaxed_rad)
 }
 

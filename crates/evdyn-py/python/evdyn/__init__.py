@@ -1,0 +1,154 @@
+"""evdyn: fault studies of a four-wheel-drive electric vehicle, from Python.
+
+Units are SI with degrees only where a name says so (``yaw_rate_deg_s``). Column and metric
+names are the same contract as the CLI's (MODEL.md 10.1, 10.3).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+from typing import Any, Dict, Union
+
+
+from evdyn import _evdyn
+from evdyn._errors import EvdynError, ScenarioError, SimulationError
+
+__version__ = _evdyn.__version__
+__all__ = [
+    "EvdynError",
+    "Scenario",
+    "ScenarioError",
+    "SimulationError",
+    "bundled_scenarios",
+    "metric_names",
+    "run",
+    "simulate",
+]
+
+
+class Scenario:
+    """A validated scenario (vehicle, road, maneuver, fault, time, integrator).
+
+    Read fields with ``sc["vehicle"]["mass_kg"]`` or ``sc.get("vehicle.mass_kg")``; change them
+    with ``sc.set("vehicle.mass_kg", 1500.0)``, which validates and raises
+    :class:`ScenarioError` naming the field.
+    """
+
+    def __init__(self, data: Dict[str, Any]) -> None:
+        self._data = json.loads(_evdyn.normalize(json.dumps(data)))
+
+    @classmethod
+    def from_yaml(cls, path: Union[str, os.PathLike]) -> "Scenario":
+        """Loads a scenario file (YAML)."""
+        path = os.fspath(path)
+        try:
+            with open(path, encoding="utf-8") as f:
+                text = f.read()
+        except OSError as e:
+            raise ScenarioError(f"{path}: cannot read: {e}", "") from e
+        sc = cls.__new__(cls)
+        sc._data = json.loads(_evdyn.normalize(text, path=path))
+        return sc
+
+    @classmethod
+    def from_dict(cls, data: Dict[str, Any]) -> "Scenario":
+        """Builds a scenario from a dict with the file's keys (missing keys take defaults)."""
+        return cls(data)
+
+    @classmethod
+    def bundled(cls, name: str) -> "Scenario":
+        """A scenario shipped with evdyn, e.g. ``"paper/cornering"`` (see :func:`bundled_scenarios`)."""
+        sc = cls.__new__(cls)
+        sc._data = json.loads(_evdyn.bundled(name))
+        return sc
+
+    def to_dict(self) -> Dict[str, Any]:
+        """A deep copy of the scenario as a dict."""
+        return copy.deepcopy(self._data)
+
+    def __getitem__(self, key: str) -> Any:
+        return copy.deepcopy(self._data[key])
+
+    def get(self, path: str) -> Any:
+        """A field by dotted path, e.g. ``"maneuver.speed_m_s"``."""
+        node: Any = self._data
+        for part in path.split("."):
+            node = node[part]
+        return copy.deepcopy(node)
+
+    def set(self, path: str, value: Any) -> "Scenario":
+        """Sets a field by dotted path and validates; returns self for chaining."""
+        data = copy.deepcopy(self._data)
+        node = data
+        parts = path.split(".")
+        for part in parts[:-1]:
+            if node.get(part) is None:
+                node[part] = {}
+            node = node[part]
+        node[parts[-1]] = value
+        self._data = json.loads(_evdyn.normalize(json.dumps(data)))
+        return self
+
+    def __repr__(self) -> str:
+        fault = self._data.get("fault")
+        f = "none" if not fault else f"{fault['kind']} on {fault['wheels']}"
+        return f"Scenario({self._data.get('name')!r}, fault={f})"
+
+
+ScenarioLike = Union[Scenario, str, os.PathLike, Dict[str, Any]]
+
+
+def _as_scenario(s: ScenarioLike) -> Scenario:
+    if isinstance(s, Scenario):
+        return s
+    if isinstance(s, dict):
+        return Scenario.from_dict(s)
+    path = os.fspath(s)
+    if os.path.exists(path) or path.endswith(".yaml"):
+        return Scenario.from_yaml(path)
+    return Scenario.bundled(path)
+
+
+def run(scenario: ScenarioLike) -> Dict[str, Any]:
+    """Runs a scenario and its faultless twin; returns ``{"metrics", "extras", "init", "steps"}``.
+
+    Metric names and units are MODEL.md 10.3's (``yaw_rate_1s_deg_s``, ``lat_dev_1s_m``, ...).
+    Raises :class:`SimulationError` for a failed run.
+    """
+    sc = _as_scenario(scenario)
+    out, _, _ = _evdyn.simulate(json.dumps(sc._data))
+    return json.loads(out)
+
+
+def simulate(scenario: ScenarioLike, rate_hz: float = 100.0, *, as_numpy: bool = False):
+    """Time series of a run at ``rate_hz`` (must divide 1000).
+
+    Returns a pandas DataFrame indexed by ``t`` [s] with unit-named columns, its run output in
+    ``df.attrs["run"]``; with ``as_numpy=True`` a dict of numpy arrays (no copy) plus ``"run"``.
+    """
+    sc = _as_scenario(scenario)
+    out, cols, arrays = _evdyn.simulate(json.dumps(sc._data), rate_hz=float(rate_hz))
+    result = json.loads(out)
+    if as_numpy:
+        d: Dict[str, Any] = dict(zip(cols, arrays))
+        d["run"] = result
+        return d
+    import pandas as pd
+
+    df = pd.DataFrame(dict(zip(cols, arrays))).set_index("t")
+    df.attrs["run"] = result
+    return df
+
+
+def bundled_scenarios() -> list:
+    """Names of the bundled scenarios."""
+    return list(_evdyn.bundled_names())
+
+
+def metric_names() -> list:
+    """The metric names of MODEL.md 10.3 in contract order."""
+    return list(_evdyn.metric_names())
+
+

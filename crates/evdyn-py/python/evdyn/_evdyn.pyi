@@ -1,0 +1,22 @@
+from typing import List, Optional, Tuple
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class EvdynError(Exception): ...
+class SimulationError(EvdynError): ...
+
+def normalize(text: str, *, path: Optional[str] = None) -> str:
+    """Validates YAML/JSON scenario text; returns normalised JSON. Raises ScenarioError."""
+
+def bundled(name: str) -> str:
+    """A bundled scenario as normalised JSON."""
+
+def bundled_names() -> List[str]: ...
+def metric_names() -> List[str]: ...
+def simulate(
+    text: str, *, rate_hz: Optional[float] = None
+) -> Tuple[str, List[str], List[npt.NDArray[np.float64]]]:
+    """Runs a scenario: (run output JSON, column names, one array per column)."""

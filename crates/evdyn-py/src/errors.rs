@@ -1,0 +1,57 @@
+//! Python exceptions: one base `evdyn.EvdynError`, `ScenarioError` (also a `ValueError`) for
+//! bad input, `SimulationError` for failed runs. One conversion maps every Rust error.
+
+use evdyn_scenario::{RunError, ScenarioError};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::prelude::*;
+
+create_exception!(_evdyn, EvdynError, PyException, "Base class of every evdyn error.");
+create_exception!(
+    _evdyn,
+    SimulationError,
+    EvdynError,
+    "A run failed: divergence, non-finite state, no steady state."
+);
+
+/// `ScenarioError(EvdynError, ValueError)`: defined in Python (`evdyn/__init__.py` cannot
+/// express multiple inheritance through `create_exception!`), so it is built at import time.
+pub fn scenario_error_type(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyType>> {
+    let m = py.import("evdyn._errors")?;
+    Ok(m.getattr("ScenarioError")?.cast_into::<pyo3::types::PyType>()?)
+}
+
+/// Every Rust error this crate can meet.
+pub enum PyEvdynErr {
+    /// Bad input.
+    Scenario(ScenarioError),
+    /// A failed run.
+    Run(RunError),
+}
+
+impl From<ScenarioError> for PyEvdynErr {
+    fn from(e: ScenarioError) -> Self {
+        PyEvdynErr::Scenario(e)
+    }
+}
+
+impl From<RunError> for PyEvdynErr {
+    fn from(e: RunError) -> Self {
+        match e {
+            RunError::Scenario(s) => PyEvdynErr::Scenario(s),
+            other => PyEvdynErr::Run(other),
+        }
+    }
+}
+
+impl From<PyEvdynErr> for PyErr {
+    fn from(e: PyEvdynErr) -> PyErr {
+        match e {
+            PyEvdynErr::Scenario(s) => Python::attach(|py| match scenario_error_type(py) {
+                Ok(t) => PyErr::from_type(t, (s.to_string(), s.field.clone())),
+                Err(_) => PyValueError::new_err(s.to_string()),
+            }),
+            PyEvdynErr::Run(r) => SimulationError::new_err(r.to_string()),
+        }
+    }
+}

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The whole test suite, from a fresh clone: formatting, lints, the no_std core build, every
+# Rust test, then the Python wheel (venv + maturin) and its pytest suite.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TERM_COLOR=never
+
+step() { printf '\n== %s\n' "$*"; }
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+step "cargo clippy -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
+step "no_std core build"
+cargo build -p evdyn-core --no-default-features
+step "release CLI (used by the Python tests)"
+cargo build --release -p evdyn-cli
+step "Rust tests"
+if command -v cargo-nextest >/dev/null 2>&1; then
+  cargo nextest run --workspace --no-fail-fast
+  cargo test --workspace --doc
+else
+  cargo test --workspace
+fi
+
+step "Python wheel"
+VENV=.venv
+if [ ! -x "$VENV/bin/python" ]; then
+  python3 -m venv "$VENV"
+fi
+"$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
+"$VENV/bin/python" -m pip install -q "maturin>=1.5,<2" pytest numpy pandas
+rm -rf target/wheels
+"$VENV/bin/maturin" build --release -q -m crates/evdyn-py/Cargo.toml -o target/wheels
+"$VENV/bin/python" -m pip install -q --force-reinstall --no-deps target/wheels/evdyn-*.whl
+step "Python tests"
+EVDYN_BIN="$PWD/target/release/evdyn" "$VENV/bin/python" -m pytest -q crates/evdyn-py/tests
+step "all tests passed"
