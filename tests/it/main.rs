@@ -6,6 +6,7 @@ mod coastdown;
 mod convergence;
 mod faults;
 mod linear;
+mod math_mode;
 mod properties;
 mod scenarios;
 mod symmetry;

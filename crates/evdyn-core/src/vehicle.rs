@@ -63,10 +63,12 @@ struct Derived {
     max_speed_rad_s: f64,
     roll_k: f64,
     pitch_k: f64,
+    /// (delta_H, delta, sin delta, cos delta) of a constant steering input, computed once.
+    const_steer: Option<(f64, f64, f64, f64)>,
 }
 
 impl Derived {
-    fn new(p: &VehicleParams, s: &SlipParams) -> Self {
+    fn new(p: &VehicleParams, s: &SlipParams, m: &Maneuver) -> Self {
         let lf = p.cg_to_front_m;
         let lr = p.cg_to_rear_m();
         let (sf, sr) = (p.track_front_m, p.track_rear_m);
@@ -92,6 +94,14 @@ impl Derived {
             max_speed_rad_s: p.motor_max_speed_rad_s(),
             roll_k: 1.0 / (p.roll_stiffness_n_m * s_m * s_m / 4.0),
             pitch_k: 1.0 / (p.pitch_stiffness_n_m * p.wheelbase_m * p.wheelbase_m / 4.0),
+            const_steer: match m.steering {
+                crate::maneuver::Steering::Constant { angle_rad } => {
+                    let delta = angle_rad * (1.0 / p.steering_ratio);
+                    let (sd, cd) = math::sin_cos(delta);
+                    Some((angle_rad, delta, sd, cd))
+                }
+                crate::maneuver::Steering::Sine { .. } => None,
+            },
         }
     }
 }
@@ -107,6 +117,7 @@ pub struct Vehicle<T: TireModel = Hsri> {
     tire: T,
     maneuver: Maneuver,
     fault: Option<Fault>,
+    math: math::MathMode,
     d: Derived,
 }
 
@@ -130,13 +141,21 @@ impl<T: TireModel> Vehicle<T> {
             f.validate()?;
         }
         Ok(Vehicle {
-            d: Derived::new(&params, &slip),
+            d: Derived::new(&params, &slip, &maneuver),
             params,
             slip,
             tire,
             maneuver,
             fault,
+            math: math::MathMode::Fast,
         })
+    }
+
+    /// The same vehicle evaluating its kinematics with `mode` (see [`math::MathMode`]; the
+    /// tire model has its own setting).
+    #[must_use]
+    pub fn with_math(self, mode: math::MathMode) -> Self {
+        Vehicle { math: mode, ..self }
     }
 
     /// The vehicle parameters.
@@ -197,9 +216,16 @@ impl<T: TireModel> Vehicle<T> {
         let z = x[state::Z];
 
         // steering (2)
-        let delta_h = m.steering_wheel_angle_rad(t, phase);
-        let delta = delta_h * d.inv_steering_ratio;
-        let (sd, cd) = math::sin_cos(delta);
+        let (delta_h, delta, sd, cd) = match d.const_steer {
+            Some(c) => c,
+            None => {
+                let delta_h = m.steering_wheel_angle_rad(t, phase);
+                let delta = delta_h * d.inv_steering_ratio;
+                let (sd, cd) = math::sin_cos(delta);
+                (delta_h, delta, sd, cd)
+            }
+        };
+        let fast = self.math == math::MathMode::Fast;
 
         // drag (5.3) and loads (5.2)
         let f_w = d.drag_k * vx * math::abs(vx);
@@ -214,7 +240,11 @@ impl<T: TireModel> Vehicle<T> {
         ];
 
         // speed control (7.2)
-        let v = math::hypot(vx, vy);
+        let v = if fast {
+            math::sqrt(vx * vx + vy * vy)
+        } else {
+            math::hypot(vx, vy)
+        };
         let (t_cmd, dz) = if phase.speed_control_active {
             let (tc, dz) = speed_pi(
                 m.speed_ref_m_s - v,
@@ -233,90 +263,44 @@ impl<T: TireModel> Vehicle<T> {
         let mut sum_x = -f_w;
         let mut sum_y = 0.0;
         let mut m_z = 0.0;
-        for w in Wheel::ALL {
+        let brake_nm = match m.brake {
+            Some(b) => b.torque_nm.0.map(|tb| tb * brake_u),
+            None => [0.0; 4],
+        };
+        let faulty = match &self.fault {
+            Some(f) if phase.fault_active => Wheel::ALL.map(|w| f.affects(w)),
+            _ => [false; 4],
+        };
+        let ctx = WheelCtx {
+            t,
+            vx,
+            vy,
+            r,
+            cd,
+            sd,
+            fast,
+            fz: &fz,
+            t_cmd: &t_cmd,
+            brake_nm: &brake_nm,
+            faulty: &faulty,
+            phase,
+        };
+        // summation order 0, 1, 2, 3 (MODEL.md 4.2)
+        for (w, front) in [
+            (Wheel::Fl, true),
+            (Wheel::Fr, true),
+            (Wheel::Rl, false),
+            (Wheel::Rr, false),
+        ] {
             let i = w.index();
-            let (c, s, axle) = if w.is_front() {
-                (cd, sd, Axle::Front)
+            let (f_bx, f_by) = if front {
+                self.wheel::<true, REC>(w, &ctx, x, &mut dx, rec)
             } else {
-                (1.0, 0.0, Axle::Rear)
-            };
-            // kinematics (6.1)
-            let v_xb = vx - r * d.y_m[i];
-            let v_yb = vy + r * d.x_m[i];
-            let (v_xw, v_yw) = if w.is_front() {
-                (v_xb * c + v_yb * s, -v_xb * s + v_yb * c)
-            } else {
-                (v_xb, v_yb)
-            };
-            let v_xa = math::abs(v_xw);
-            let omega = x[w.omega_index()];
-            let alpha_relaxed = x[w.alpha_index()];
-            let alpha = -math::atan2(v_yw, v_xa);
-            let kappa = ((p.wheel_radius_m * omega - v_xw) / v_xa.max(self.slip.slip_speed_floor_m_s)).max(-1.0);
-            // tire (6)
-            let tf = self.tire.forces(
-                axle,
-                &TireInput {
-                    fz_n: fz[i],
-                    fz0_n: d.fz0_n[i],
-                    kappa,
-                    alpha_rad: alpha_relaxed,
-                    v_xa_m_s: v_xa,
-                    mu_road: m.road_friction.0[i],
-                },
-            );
-            // body forces (4.2)
-            let (f_bx, f_by) = if w.is_front() {
-                (tf.fx_n * c - tf.fy_n * s, tf.fx_n * s + tf.fy_n * c)
-            } else {
-                (tf.fx_n, tf.fy_n)
+                self.wheel::<false, REC>(w, &ctx, x, &mut dx, rec)
             };
             sum_x += f_bx;
             sum_y += f_by;
             m_z += d.x_m[i] * f_by - d.y_m[i] * f_bx;
-            // drive (7.1, 7.2, 7.4)
-            let limit = torque_limit_nm(
-                p.gear_ratio * omega,
-                p.motor_peak_torque_nm,
-                p.motor_peak_power_w,
-                d.max_speed_rad_s,
-            );
-            let demand = math::clamp(t_cmd[i], -limit, limit);
-            let torque = match &self.fault {
-                Some(f) if phase.fault_active && f.affects(w) => {
-                    f.motor_torque_nm(t, demand, limit, phase.stuck_torque_nm.0[i])
-                }
-                _ => demand,
-            };
-            // wheel spin (7.3)
-            let sgn = tanh_sat(omega * d.inv_omega_s);
-            let t_b = match m.brake {
-                Some(b) => b.torque_nm.0[i] * brake_u,
-                None => 0.0,
-            };
-            dx[w.omega_index()] = (d.wheel_torque_gain * torque
-                - p.wheel_radius_m * tf.fx_n
-                - d.rolling_torque_per_n * fz[i] * sgn
-                - t_b * sgn)
-                * d.inv_wheel_inertia;
-            // relaxation (6.5)
-            dx[w.alpha_index()] = relaxed_slip_rate(v_xa, d.inv_sigma, alpha, alpha_relaxed);
-            if REC {
-                rec.wheels.0[i] = WheelRecord {
-                    alpha_relaxed_rad: alpha_relaxed,
-                    alpha_kinematic_rad: alpha,
-                    kappa,
-                    omega_rad_s: omega,
-                    fz_n: fz[i],
-                    fx_n: tf.fx_n,
-                    fy_n: tf.fy_n,
-                    mu: tf.mu,
-                    composite_slip: tf.composite_slip,
-                    motor_torque_nm: torque,
-                    demand_torque_nm: demand,
-                    brake_torque_nm: t_b,
-                };
-            }
         }
         // body (4.1) and lags (5.2)
         let a_x = sum_x * d.inv_mass;
@@ -352,6 +336,109 @@ impl<T: TireModel> Vehicle<T> {
         }
         dx
     }
+}
+
+impl<T: TireModel> Vehicle<T> {
+    /// One wheel: kinematics (6.1), tire (6), body-frame forces (4.2), drive (7.1, 7.2, 7.4),
+    /// spin (7.3) and relaxation (6.5). Writes the wheel's derivatives into `dx` and returns
+    /// its body-frame force (F_X, F_Y). `FRONT` wheels steer; rear wheels have delta = 0, for
+    /// which the rotations are the identity and are skipped.
+    #[inline(always)]
+    fn wheel<const FRONT: bool, const REC: bool>(
+        &self,
+        w: Wheel,
+        c: &WheelCtx<'_>,
+        x: &State,
+        dx: &mut State,
+        rec: &mut Record,
+    ) -> (f64, f64) {
+        let p = &self.params;
+        let d = &self.d;
+        let i = w.index();
+        let v_xb = c.vx - c.r * d.y_m[i];
+        let v_yb = c.vy + c.r * d.x_m[i];
+        let (v_xw, v_yw) = if FRONT {
+            (v_xb * c.cd + v_yb * c.sd, -v_xb * c.sd + v_yb * c.cd)
+        } else {
+            (v_xb, v_yb)
+        };
+        let v_xa = math::abs(v_xw);
+        let omega = x[w.omega_index()];
+        let alpha_relaxed = x[w.alpha_index()];
+        let alpha = if c.fast {
+            -math::atan2_pos_x(v_yw, v_xa)
+        } else {
+            -math::atan2(v_yw, v_xa)
+        };
+        let kappa = ((p.wheel_radius_m * omega - v_xw) / v_xa.max(self.slip.slip_speed_floor_m_s)).max(-1.0);
+        let fz = c.fz[i];
+        let tf = self.tire.forces(
+            if FRONT { Axle::Front } else { Axle::Rear },
+            &TireInput {
+                fz_n: fz,
+                fz0_n: d.fz0_n[i],
+                kappa,
+                alpha_rad: alpha_relaxed,
+                v_xa_m_s: v_xa,
+                mu_road: self.maneuver.road_friction.0[i],
+            },
+        );
+        let body = if FRONT {
+            (tf.fx_n * c.cd - tf.fy_n * c.sd, tf.fx_n * c.sd + tf.fy_n * c.cd)
+        } else {
+            (tf.fx_n, tf.fy_n)
+        };
+        let limit = torque_limit_nm(
+            p.gear_ratio * omega,
+            p.motor_peak_torque_nm,
+            p.motor_peak_power_w,
+            d.max_speed_rad_s,
+        );
+        let demand = math::clamp(c.t_cmd[i], -limit, limit);
+        let torque = match &self.fault {
+            Some(f) if c.faulty[i] => f.motor_torque_nm(c.t, demand, limit, c.phase.stuck_torque_nm.0[i]),
+            _ => demand,
+        };
+        let sgn = tanh_sat(omega * d.inv_omega_s);
+        let t_b = c.brake_nm[i];
+        dx[w.omega_index()] =
+            (d.wheel_torque_gain * torque - p.wheel_radius_m * tf.fx_n - d.rolling_torque_per_n * fz * sgn - t_b * sgn)
+                * d.inv_wheel_inertia;
+        dx[w.alpha_index()] = relaxed_slip_rate(v_xa, d.inv_sigma, alpha, alpha_relaxed);
+        if REC {
+            rec.wheels.0[i] = WheelRecord {
+                alpha_relaxed_rad: alpha_relaxed,
+                alpha_kinematic_rad: alpha,
+                kappa,
+                omega_rad_s: omega,
+                fz_n: fz,
+                fx_n: tf.fx_n,
+                fy_n: tf.fy_n,
+                mu: tf.mu,
+                composite_slip: tf.composite_slip,
+                motor_torque_nm: torque,
+                demand_torque_nm: demand,
+                brake_torque_nm: t_b,
+            };
+        }
+        body
+    }
+}
+
+/// Per-evaluation quantities shared by the four wheels.
+struct WheelCtx<'a> {
+    t: f64,
+    vx: f64,
+    vy: f64,
+    r: f64,
+    cd: f64,
+    sd: f64,
+    fast: bool,
+    fz: &'a [f64; 4],
+    t_cmd: &'a [f64; 4],
+    brake_nm: &'a [f64; 4],
+    faulty: &'a [bool; 4],
+    phase: &'a Phase,
 }
 
 impl<T: TireModel + Clone> Vehicle<T> {

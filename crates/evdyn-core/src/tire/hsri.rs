@@ -115,6 +115,7 @@ impl LoadPower {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hsri {
     params: HsriParams,
+    math: math::MathMode,
     cornering_power: LoadPower,
     slip_power: LoadPower,
 }
@@ -128,9 +129,16 @@ impl Hsri {
         params.validate()?;
         Ok(Hsri {
             params,
+            math: math::MathMode::Fast,
             cornering_power: LoadPower::new(params.cornering_load_exponent),
             slip_power: LoadPower::new(params.slip_load_exponent),
         })
+    }
+
+    /// The same model evaluating `tan` with `mode` (see [`math::MathMode`]).
+    #[must_use]
+    pub fn with_math(self, mode: math::MathMode) -> Self {
+        Hsri { math: mode, ..self }
     }
 
     /// The parameters.
@@ -155,7 +163,10 @@ impl TireModel for Hsri {
         };
         let fz = inp.fz_n;
         let kappa = inp.kappa;
-        let ta = math::tan(inp.alpha_rad);
+        let ta = match self.math {
+            math::MathMode::Fast => math::tan_fast(inp.alpha_rad),
+            math::MathMode::Literal => math::tan(inp.alpha_rad),
+        };
         // 6.2 slip speed and friction reduction
         let v_s = inp.v_xa_m_s * math::sqrt(kappa * kappa + ta * ta);
         let mu = (inp.mu_road * (1.0 - p.friction_slip_speed_s_m * v_s)).max(0.0);
