@@ -12,6 +12,9 @@ use std::time::Instant;
 use evdyn_benches::{four_seconds, paper_brake_rl, trimmed, RK45_1E6, RK4_1MS};
 use evdyn_core::{simulate, steady, Method, Phase};
 
+/// One round: (rhs, rk4, rk45, trim, C proxy (wall, ns/rhs)) [s].
+type Round = (f64, f64, f64, f64, Option<(f64, f64)>);
+
 fn min_time(reps: usize, mut f: impl FnMut()) -> f64 {
     let mut best = f64::INFINITY;
     for _ in 0..reps {
@@ -44,7 +47,7 @@ fn main() {
     let run = |m: Method| simulate(&veh, &x0, &four_seconds(m), &mut ()).unwrap();
     let rk4_rhs = run(RK4_1MS).steps.rhs_calls as f64;
     let rk45_stats = run(RK45_1E6).steps;
-    let mut rows = Vec::new();
+    let mut rows: Vec<Round> = Vec::new();
     for round in 0..5 {
         let c = proxy.as_deref().and_then(c_proxy);
         let rhs = min_time(20, || {
@@ -72,8 +75,7 @@ fn main() {
         );
         rows.push((rhs, rk4, rk45, trim, c));
     }
-    let best =
-        |f: &dyn Fn(&(f64, f64, f64, f64, Option<(f64, f64)>)) -> f64| rows.iter().map(f).fold(f64::INFINITY, f64::min);
+    let best = |f: &dyn Fn(&Round) -> f64| rows.iter().map(f).fold(f64::INFINITY, f64::min);
     let (rhs, rk4, rk45, trim) = (best(&|r| r.0), best(&|r| r.1), best(&|r| r.2), best(&|r| r.3));
     println!("\nbest of 5 rounds (min over repeats):");
     println!("  ns per RHS (bare)            {:.1}", rhs * 1e9);
