@@ -8,9 +8,11 @@
 pub mod bundled;
 pub mod error;
 pub mod locate;
+pub mod mcap_out;
 pub mod metrics;
 pub mod run;
 pub mod schema;
+pub mod sweep;
 pub mod timeseries;
 
 pub use error::{RunError, ScenarioError};
@@ -19,6 +21,19 @@ pub use run::{run, run_from, RunOutput};
 pub use schema::{RunSpec, Scenario};
 
 impl Scenario {
+    /// A scenario file, or a bundled scenario by name when no such file exists.
+    ///
+    /// # Errors
+    /// Unreadable or invalid file.
+    pub fn load(path_or_name: &str) -> Result<Scenario, ScenarioError> {
+        let p = std::path::Path::new(path_or_name);
+        if p.exists() || bundled::bundled(path_or_name).is_none() {
+            Scenario::from_path(p)
+        } else {
+            Scenario::bundled(path_or_name)
+        }
+    }
+
     /// A bundled scenario by name, e.g. `paper/cornering`.
     ///
     /// # Errors

@@ -142,33 +142,32 @@ pub fn run_from(
     twin_series: Option<SeriesSink<'_>>,
 ) -> Result<RunOutput, RunError> {
     let start = Instant::now();
-    let veh = vehicle(spec)?;
-    let cfg = config(spec);
-    let every = spec.record_every.max(1);
-    let twin_track = if veh.fault().is_some() {
-        let twin = veh.without_fault();
-        let mut track = TwinTrack::default();
-        match twin_series {
-            Some(sink) => {
-                let mut k = 0u64;
-                let mut both = TeeTrack {
-                    track: &mut track,
-                    sink,
-                    every,
-                    k: &mut k,
-                };
-                simulate(&twin, x0, &cfg, &mut both)?;
-            }
-            None => {
-                simulate(&twin, x0, &cfg, &mut track)?;
-            }
-        }
-        Some(track)
-    } else {
-        None
+    let twin = match spec.fault {
+        Some(_) => Some(run_twin(spec, x0, init.clone(), twin_series)?.1),
+        None => None,
     };
-    let mut obs = MetricObserver::new(
-        twin_track.as_ref(),
+    let mut out = run_against(spec, x0, init, twin.as_ref(), series)?;
+    out.wall_s = start.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// Runs the faultless twin of `spec` (its fault removed): its own metrics (a faultless run is
+/// its own twin: all differences 0) and its track for the faulty runs' deviations.
+///
+/// # Errors
+/// A failed run.
+pub fn run_twin(
+    spec: &RunSpec,
+    x0: &State,
+    init: InitInfo,
+    series: Option<SeriesSink<'_>>,
+) -> Result<(RunOutput, TwinTrack), RunError> {
+    let start = Instant::now();
+    let veh = vehicle(spec)?.without_fault();
+    let mut track = TwinTrack::default();
+    let every = spec.record_every.max(1);
+    let metrics = MetricObserver::new(
+        None,
         spec.t0_s,
         spec.t1_s,
         METRIC_DT_S,
@@ -177,7 +176,44 @@ pub fn run_from(
         spec.beta_limit_rad,
         series.map(|s| (s, every)),
     );
-    let stats = simulate(&veh, x0, &cfg, &mut obs)?;
+    let mut both = Tee(metrics, &mut track);
+    let stats = simulate(&veh, x0, &config(spec), &mut both)?;
+    let (metrics, extras) = both.0.finish();
+    let out = RunOutput {
+        metrics,
+        extras,
+        init,
+        steps: stats.steps.into(),
+        wall_s: start.elapsed().as_secs_f64(),
+    };
+    Ok((out, track))
+}
+
+/// Runs `spec` (with its fault) against a twin's track (`None`: the run is its own twin).
+///
+/// # Errors
+/// A failed run.
+pub fn run_against(
+    spec: &RunSpec,
+    x0: &State,
+    init: InitInfo,
+    twin: Option<&TwinTrack>,
+    series: Option<SeriesSink<'_>>,
+) -> Result<RunOutput, RunError> {
+    let start = Instant::now();
+    let veh = vehicle(spec)?;
+    let every = spec.record_every.max(1);
+    let mut obs = MetricObserver::new(
+        twin,
+        spec.t0_s,
+        spec.t1_s,
+        METRIC_DT_S,
+        spec.fault_time_s,
+        spec.lane_half_width_m,
+        spec.beta_limit_rad,
+        series.map(|s| (s, every)),
+    );
+    let stats = simulate(&veh, x0, &config(spec), &mut obs)?;
     let (metrics, extras) = obs.finish();
     Ok(RunOutput {
         metrics,
@@ -188,19 +224,17 @@ pub fn run_from(
     })
 }
 
-struct TeeTrack<'a, 'b> {
-    track: &'a mut TwinTrack,
-    sink: SeriesSink<'b>,
-    every: u64,
-    k: &'a mut u64,
-}
+/// Hands every record to two observers (the first one's `Break` wins).
+pub struct Tee<A, B>(pub A, pub B);
 
-impl evdyn_core::Observer for TeeTrack<'_, '_> {
+impl<A: evdyn_core::Observer, B: evdyn_core::Observer> evdyn_core::Observer for Tee<A, B> {
     fn on_record(&mut self, rec: &Record) -> core::ops::ControlFlow<()> {
-        if *self.k % self.every == 0 {
-            (self.sink)(rec);
+        let a = self.0.on_record(rec);
+        let b = self.1.on_record(rec);
+        if a.is_break() {
+            a
+        } else {
+            b
         }
-        *self.k += 1;
-        self.track.on_record(rec)
     }
 }

@@ -1,0 +1,354 @@
+//! One run's time series as an MCAP file: topics `/vehicle/state`, `/wheel/FL` .. `/wheel/RR`
+//! (one shared schema), `/fault/events` and a final `/metrics` message; the resolved scenario
+//! as metadata and as an attachment. Log time is simulation time counted from the run's start
+//! t0 (so runs line up in Foxglove); each message also carries `t`, the model time.
+//!
+//! Default encoding: `ros2msg` schemas with `cdr` messages (little-endian CDR), which
+//! Foxglove plots and Python decodes with `mcap-ros2-support`. `json` (JSON Schema + JSON)
+//! is for debugging. zstd chunks; the writer's own compression threads are off (0), since
+//! the sweep already runs one writer per rayon worker. The writer is finished explicitly so
+//! errors are returned, never swallowed on drop.
+
+use std::collections::BTreeMap;
+use std::io::{BufWriter, Cursor, Seek, Write};
+use std::path::Path;
+
+use evdyn_core::{Record, Wheel};
+
+use crate::metrics::Metrics;
+use crate::timeseries::{columns, values, AtomicFile};
+
+/// Message encoding of an MCAP file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// ros2msg schema + CDR (compact, default).
+    #[default]
+    Cdr,
+    /// JSON Schema + JSON (readable).
+    Json,
+}
+
+/// The fields of `/vehicle/state` (file units) and their record columns.
+const STATE_FIELDS: [&str; 13] = [
+    "t",
+    "yaw_rate_deg_s",
+    "ay",
+    "beta_deg",
+    "x",
+    "y",
+    "psi_deg",
+    "v",
+    "ax",
+    "delta_deg",
+    "delta_h_deg",
+    "roll_deg",
+    "pitch_deg",
+];
+/// The fields of `/wheel/*`.
+const WHEEL_FIELDS: [&str; 8] = ["t", "alpha_deg", "kappa", "fz", "fx", "fy", "omega", "tm"];
+
+fn ros2_schema(fields: &[&str]) -> String {
+    fields.iter().map(|f| format!("float64 {f}\n")).collect()
+}
+
+fn json_schema(fields: &[&str], extra: &str) -> String {
+    let props: Vec<String> = fields
+        .iter()
+        .map(|f| format!("\"{f}\":{{\"type\":\"number\"}}"))
+        .collect();
+    format!("{{\"type\":\"object\",\"properties\":{{{}{extra}}}}}", props.join(","))
+}
+
+/// Little-endian CDR with the 4-byte encapsulation header; alignment is relative to the
+/// byte after the header.
+struct Cdr(Vec<u8>);
+
+impl Cdr {
+    fn new() -> Self {
+        Cdr(vec![0x00, 0x01, 0x00, 0x00])
+    }
+    fn align(&mut self, n: usize) {
+        while (self.0.len() - 4) % n != 0 {
+            self.0.push(0);
+        }
+    }
+    fn f64(&mut self, v: f64) {
+        self.align(8);
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn string(&mut self, s: &str) {
+        self.align(4);
+        self.0.extend_from_slice(&((s.len() + 1) as u32).to_le_bytes());
+        self.0.extend_from_slice(s.as_bytes());
+        self.0.push(0);
+    }
+    fn bool(&mut self, b: bool) {
+        self.0.push(u8::from(b));
+    }
+}
+
+fn json_obj(fields: &[&str], vals: &[f64]) -> String {
+    let parts: Vec<String> = fields
+        .iter()
+        .zip(vals)
+        .map(|(f, v)| {
+            if v.is_finite() {
+                format!("\"{f}\":{v:?}")
+            } else {
+                format!("\"{f}\":null")
+            }
+        })
+        .collect();
+    format!("{{{}}}", parts.join(","))
+}
+
+/// A fault event for `/fault/events`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FaultEvent {
+    /// Onset [s].
+    pub t_s: f64,
+    /// `brake`, `ripple`, ...
+    pub kind: String,
+    /// `RL+RR`.
+    pub wheels: String,
+    /// Free text.
+    pub description: String,
+}
+
+/// Everything one run file holds.
+pub struct RunFile<'a> {
+    /// Records in time order.
+    pub records: &'a [Record],
+    /// Run start t0 [s] (log time origin).
+    pub t0_s: f64,
+    /// The fault, if any.
+    pub fault: Option<FaultEvent>,
+    /// Final metrics (`None` for a failed run).
+    pub metrics: Option<&'a Metrics>,
+    /// Status and error of the run.
+    pub status: (&'a str, &'a str),
+    /// Resolved scenario YAML.
+    pub scenario_yaml: &'a str,
+}
+
+fn ns(t: f64, t0: f64) -> u64 {
+    ((t - t0) * 1e9).round().max(0.0) as u64
+}
+
+/// Writes `file` to `dest` atomically.
+///
+/// # Errors
+/// I/O or MCAP errors.
+pub fn write_run_mcap(dest: &Path, file: &RunFile<'_>, enc: Encoding) -> std::io::Result<()> {
+    let mut out = AtomicFile::create(dest)?;
+    write_mcap(out.writer(), file, enc).map_err(std::io::Error::other)?;
+    out.commit()
+}
+
+/// Serialises `file` into memory (used for size estimates and tests).
+///
+/// # Errors
+/// MCAP errors.
+pub fn mcap_bytes(file: &RunFile<'_>, enc: Encoding) -> Result<Vec<u8>, mcap::McapError> {
+    let mut buf = Cursor::new(Vec::new());
+    write_mcap(&mut buf, file, enc)?;
+    Ok(buf.into_inner())
+}
+
+fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Result<(), mcap::McapError> {
+    let opts = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_threads(0)
+        .profile(if enc == Encoding::Cdr { "ros2" } else { "" })
+        .library(concat!("evdyn ", env!("CARGO_PKG_VERSION")));
+    let mut m = opts.create(BufWriter::new(w))?;
+    let (schema_enc, msg_enc) = match enc {
+        Encoding::Cdr => ("ros2msg", "cdr"),
+        Encoding::Json => ("jsonschema", "json"),
+    };
+    let schema = |fields: &[&str], extra_ros: &str, extra_json: &str| match enc {
+        Encoding::Cdr => format!("{}{extra_ros}", ros2_schema(fields)),
+        Encoding::Json => json_schema(fields, extra_json),
+    };
+    let no_meta = BTreeMap::new();
+    let s_state = m.add_schema(
+        "evdyn_msgs/msg/VehicleState",
+        schema_enc,
+        schema(&STATE_FIELDS, "", "").as_bytes(),
+    )?;
+    let s_wheel = m.add_schema(
+        "evdyn_msgs/msg/WheelState",
+        schema_enc,
+        schema(&WHEEL_FIELDS, "", "").as_bytes(),
+    )?;
+    let s_fault = m.add_schema(
+        "evdyn_msgs/msg/FaultEvent",
+        schema_enc,
+        schema(
+            &["t"],
+            "string kind\nstring wheels\nstring description\n",
+            ",\"kind\":{\"type\":\"string\"},\"wheels\":{\"type\":\"string\"},\"description\":{\"type\":\"string\"}",
+        )
+        .as_bytes(),
+    )?;
+    let metric_fields: Vec<&str> = Metrics::NAMES[..20].to_vec();
+    let metric_fields_lc: Vec<String> = metric_fields.iter().map(|s| s.to_ascii_lowercase()).collect();
+    let metric_refs: Vec<&str> = metric_fields_lc.iter().map(String::as_str).collect();
+    let s_metrics = m.add_schema(
+        "evdyn_msgs/msg/RunMetrics",
+        schema_enc,
+        schema(
+            &metric_refs,
+            "bool unstable\nstring status\nstring error\n",
+            ",\"unstable\":{\"type\":\"boolean\"},\"status\":{\"type\":\"string\"},\"error\":{\"type\":\"string\"}",
+        )
+        .as_bytes(),
+    )?;
+    let c_state = m.add_channel(s_state, "/vehicle/state", msg_enc, &no_meta)?;
+    let c_wheels: Vec<u16> = Wheel::ALL
+        .iter()
+        .map(|w| m.add_channel(s_wheel, &format!("/wheel/{}", w.name()), msg_enc, &no_meta))
+        .collect::<Result<_, _>>()?;
+    let c_fault = m.add_channel(s_fault, "/fault/events", msg_enc, &no_meta)?;
+    let c_metrics = m.add_channel(s_metrics, "/metrics", msg_enc, &no_meta)?;
+    let t0 = file.t0_s;
+    let mut seq = 0u32;
+    let mut put = |m: &mut mcap::Writer<_>, ch: u16, t: f64, data: &[u8]| -> Result<(), mcap::McapError> {
+        seq += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: seq,
+            log_time: ns(t, t0),
+            publish_time: ns(t, t0),
+        };
+        m.write_to_known_channel(&header, data)
+    };
+    let n_cols = columns().len();
+    let mut fault_written = file.fault.is_none();
+    for rec in file.records {
+        let v = values(rec);
+        debug_assert_eq!(v.len(), n_cols);
+        if !fault_written {
+            if let Some(f) = &file.fault {
+                if rec.t_s >= f.t_s - 1e-12 {
+                    put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
+                    fault_written = true;
+                }
+            }
+        }
+        let state = &v[..13];
+        let data = match enc {
+            Encoding::Cdr => {
+                let mut c = Cdr::new();
+                state.iter().for_each(|x| c.f64(*x));
+                c.0
+            }
+            Encoding::Json => json_obj(&STATE_FIELDS, state).into_bytes(),
+        };
+        put(&mut m, c_state, rec.t_s, &data)?;
+        for (i, ch) in c_wheels.iter().enumerate() {
+            let mut wv = vec![rec.t_s];
+            wv.extend_from_slice(&v[13 + 7 * i..20 + 7 * i]);
+            let data = match enc {
+                Encoding::Cdr => {
+                    let mut c = Cdr::new();
+                    wv.iter().for_each(|x| c.f64(*x));
+                    c.0
+                }
+                Encoding::Json => json_obj(&WHEEL_FIELDS, &wv).into_bytes(),
+            };
+            put(&mut m, *ch, rec.t_s, &data)?;
+        }
+    }
+    if let (false, Some(f)) = (fault_written, &file.fault) {
+        put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
+    }
+    let t_end = file.records.last().map_or(t0, |r| r.t_s);
+    let vals: Vec<f64> = match file.metrics {
+        Some(mt) => metric_values(mt),
+        None => vec![f64::NAN; 20],
+    };
+    let unstable = file.metrics.is_some_and(|mt| mt.unstable);
+    let data = match enc {
+        Encoding::Cdr => {
+            let mut c = Cdr::new();
+            vals.iter().for_each(|x| c.f64(*x));
+            c.bool(unstable);
+            c.string(file.status.0);
+            c.string(file.status.1);
+            c.0
+        }
+        Encoding::Json => {
+            let base = json_obj(&metric_refs, &vals);
+            format!(
+                "{},\"unstable\":{unstable},\"status\":{},\"error\":{}}}",
+                &base[..base.len() - 1],
+                serde_json::to_string(file.status.0).unwrap_or_default(),
+                serde_json::to_string(file.status.1).unwrap_or_default()
+            )
+            .into_bytes()
+        }
+    };
+    put(&mut m, c_metrics, t_end, &data)?;
+    let mut meta = BTreeMap::new();
+    meta.insert("scenario_yaml".to_string(), file.scenario_yaml.to_string());
+    meta.insert("t0_s".to_string(), format!("{:?}", file.t0_s));
+    meta.insert("status".to_string(), file.status.0.to_string());
+    m.write_metadata(&mcap::records::Metadata {
+        name: "evdyn.scenario".into(),
+        metadata: meta,
+    })?;
+    m.attach(&mcap::Attachment {
+        log_time: 0,
+        create_time: 0,
+        name: "scenario.yaml".into(),
+        media_type: "application/yaml".into(),
+        data: std::borrow::Cow::Borrowed(file.scenario_yaml.as_bytes()),
+    })?;
+    m.finish()?;
+    Ok(())
+}
+
+fn fault_msg(f: &FaultEvent, enc: Encoding) -> Vec<u8> {
+    match enc {
+        Encoding::Cdr => {
+            let mut c = Cdr::new();
+            c.f64(f.t_s);
+            c.string(&f.kind);
+            c.string(&f.wheels);
+            c.string(&f.description);
+            c.0
+        }
+        Encoding::Json => {
+            serde_json::json!({"t": f.t_s, "kind": f.kind, "wheels": f.wheels, "description": f.description})
+                .to_string()
+                .into_bytes()
+        }
+    }
+}
+
+/// The 20 numeric metrics in [`Metrics::NAMES`] order (NaN for an empty cell).
+fn metric_values(m: &Metrics) -> Vec<f64> {
+    vec![
+        m.yaw_rate_1s_deg_s,
+        m.ay_1s_m_s2,
+        m.beta_1s_deg,
+        m.v_1s_m_s,
+        m.alpha_fl_1s_deg,
+        m.alpha_fr_1s_deg,
+        m.alpha_rl_1s_deg,
+        m.alpha_rr_1s_deg,
+        m.alpha_front_1s_deg,
+        m.alpha_rear_1s_deg,
+        m.dyaw_rate_1s_deg_s,
+        m.lat_dev_1s_m,
+        m.lat_dev_2s_m.unwrap_or(f64::NAN),
+        m.lat_dev_max_m,
+        m.off_lat_1s_m,
+        m.off_lon_1s_m,
+        m.beta_peak_deg,
+        m.ay_peak_m_s2,
+        m.dyaw_rate_peak_deg_s,
+        m.lane_exit_s.unwrap_or(f64::NAN),
+    ]
+}

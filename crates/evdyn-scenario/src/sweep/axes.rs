@@ -1,0 +1,295 @@
+//! The sweep grammar, one meaning for the CLI flags, sweep files and Python:
+//!
+//! - `a..b`: 8 evenly spaced points from a to b inclusive;
+//! - `a..b:step`: a, a + step, ... computed as `a + k*step` (no accumulation); b is included
+//!   when it lies on the grid within 1e-9 relative;
+//! - `a..b/n`: n evenly spaced points from a to b inclusive;
+//! - `a,b,c`: a list (items may themselves be ranges); a single number is one point.
+//!
+//! Decision: grid values are rounded to 12 significant digits, so `0.2..1.0:0.1` gives
+//! `0.3`, not `0.30000000000000004` (the rounding is far below any physical resolution and
+//! keeps run ids and summary cells readable). Repeated values are dropped (first one kept).
+
+use evdyn_core::WheelSet;
+
+use crate::schema::{FaultKindName, WheelList};
+
+/// A malformed axis: which flag, what text, why.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("--{axis} {text:?}: {reason}")]
+pub struct AxisError {
+    /// The axis (flag name without dashes).
+    pub axis: String,
+    /// The text given.
+    pub text: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+fn err(axis: &str, text: &str, reason: impl Into<String>) -> AxisError {
+    AxisError {
+        axis: axis.into(),
+        text: text.into(),
+        reason: reason.into(),
+    }
+}
+
+/// Rounds to 12 significant digits (see the module docs).
+pub fn tidy(v: f64) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+fn number(axis: &str, text: &str, s: &str) -> Result<f64, AxisError> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| err(axis, text, format!("{:?} is not a number", s.trim())))?;
+    if !v.is_finite() {
+        return Err(err(axis, text, "values must be finite"));
+    }
+    Ok(v)
+}
+
+/// One comma-separated item: a number or a range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Item {
+    /// A single value.
+    Point(f64),
+    /// `a..b`, `a..b:step` or `a..b/n`, with its expansion rule.
+    Range {
+        /// Start.
+        a: f64,
+        /// End (inclusive).
+        b: f64,
+        /// How it expands.
+        rule: RangeRule,
+    },
+}
+
+/// How a range expands into points.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RangeRule {
+    /// n evenly spaced points (plain `a..b` is n = 8).
+    Count(usize),
+    /// A fixed step.
+    Step(f64),
+}
+
+fn parse_item(axis: &str, text: &str, s: &str) -> Result<Item, AxisError> {
+    let s = s.trim();
+    if s.is_empty() {
+        return Err(err(axis, text, "empty value"));
+    }
+    let Some((a, rest)) = s.split_once("..") else {
+        return Ok(Item::Point(number(axis, text, s)?));
+    };
+    let a = number(axis, text, a)?;
+    let (b, rule) = if let Some((b, step)) = rest.split_once(':') {
+        let step = number(axis, text, step)?;
+        if step <= 0.0 {
+            return Err(err(axis, text, "the step must be > 0"));
+        }
+        (number(axis, text, b)?, RangeRule::Step(step))
+    } else if let Some((b, n)) = rest.split_once('/') {
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| err(axis, text, format!("{:?} is not a point count", n.trim())))?;
+        if n == 0 {
+            return Err(err(axis, text, "the point count must be >= 1"));
+        }
+        (number(axis, text, b)?, RangeRule::Count(n))
+    } else {
+        (number(axis, text, rest)?, RangeRule::Count(8))
+    };
+    if b < a {
+        return Err(err(axis, text, format!("reversed range: {b} < {a}")));
+    }
+    if b == a {
+        return Err(err(
+            axis,
+            text,
+            "empty range: start equals end (give a single number instead)",
+        ));
+    }
+    Ok(Item::Range { a, b, rule })
+}
+
+/// Parses an axis into its items.
+///
+/// # Errors
+/// Malformed numbers, empty, reversed or zero-step ranges.
+pub fn parse_items(axis: &str, text: &str) -> Result<Vec<Item>, AxisError> {
+    if text.trim().is_empty() {
+        return Err(err(axis, text, "no values given"));
+    }
+    text.split(',').map(|s| parse_item(axis, text, s)).collect()
+}
+
+impl Item {
+    /// The points of this item.
+    pub fn points(&self) -> Vec<f64> {
+        match *self {
+            Item::Point(v) => vec![v],
+            Item::Range {
+                a,
+                b,
+                rule: RangeRule::Count(n),
+            } => {
+                if n == 1 {
+                    return vec![a];
+                }
+                (0..n)
+                    .map(|k| {
+                        if k + 1 == n {
+                            b
+                        } else {
+                            tidy(a + k as f64 * (b - a) / (n - 1) as f64)
+                        }
+                    })
+                    .collect()
+            }
+            Item::Range {
+                a,
+                b,
+                rule: RangeRule::Step(step),
+            } => {
+                let kf = (b - a) / step;
+                let k_round = kf.round();
+                let on_grid = (a + k_round * step - b).abs() <= 1e-9 * b.abs().max(f64::MIN_POSITIVE);
+                let last = if on_grid { k_round as usize } else { kf.floor() as usize };
+                (0..=last)
+                    .map(|k| {
+                        if on_grid && k == last {
+                            b
+                        } else {
+                            tidy(a + k as f64 * step)
+                        }
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    /// Bounds (for sampling): the range, or the point twice.
+    pub fn bounds(&self) -> (f64, f64) {
+        match *self {
+            Item::Point(v) => (v, v),
+            Item::Range { a, b, .. } => (a, b),
+        }
+    }
+}
+
+/// Expands an axis into its points, checking each with `check` (which returns a reason).
+///
+/// # Errors
+/// A malformed axis or a value `check` rejects.
+pub fn parse_values(
+    axis: &str,
+    text: &str,
+    check: impl Fn(f64) -> Option<&'static str>,
+) -> Result<Vec<f64>, AxisError> {
+    let mut out: Vec<f64> = Vec::new();
+    for item in parse_items(axis, text)? {
+        for v in item.points() {
+            if let Some(reason) = check(v) {
+                return Err(err(axis, text, format!("{v}: {reason}")));
+            }
+            if !out.contains(&v) {
+                out.push(v);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Parses `--wheels RL,RR,RL+RR` (each item one fault on those wheels at once).
+///
+/// # Errors
+/// Unknown wheel names, empty items.
+pub fn parse_wheels(text: &str) -> Result<Vec<WheelSet>, AxisError> {
+    let mut out = Vec::new();
+    for item in text.split(',') {
+        let set = WheelList::Joined(item.trim().to_string())
+            .to_set()
+            .map_err(|e| err("wheels", text, e))?;
+        if !out.contains(&set) {
+            out.push(set);
+        }
+    }
+    Ok(out)
+}
+
+/// Parses `--fault brake,ripple,open,stuck`.
+///
+/// # Errors
+/// Unknown kinds.
+pub fn parse_faults(text: &str) -> Result<Vec<FaultKindName>, AxisError> {
+    let mut out = Vec::new();
+    for item in text.split(',') {
+        let k = FaultKindName::parse(item).ok_or_else(|| {
+            err(
+                "fault",
+                text,
+                format!(
+                    "unknown fault kind {:?} (expected brake, ripple, open or stuck)",
+                    item.trim()
+                ),
+            )
+        })?;
+        if !out.contains(&k) {
+            out.push(k);
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vals(s: &str) -> Vec<f64> {
+        parse_values("mu", s, |_| None).unwrap()
+    }
+
+    #[test]
+    fn grammar() {
+        assert_eq!(vals("0.3..1.0"), vec![0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]);
+        assert_eq!(vals("50..300:50"), vec![50.0, 100.0, 150.0, 200.0, 250.0, 300.0]);
+        assert_eq!(vals("0.2..1.0:0.1"), vec![0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]);
+        assert_eq!(vals("0..1:0.3"), vec![0.0, 0.3, 0.6, 0.9]);
+        assert_eq!(vals("10..30/3"), vec![10.0, 20.0, 30.0]);
+        assert_eq!(vals("1,2,3"), vec![1.0, 2.0, 3.0]);
+        assert_eq!(vals("0.5"), vec![0.5]);
+        assert_eq!(vals("1,1,2"), vec![1.0, 2.0]);
+        assert_eq!(vals("0..1/2,5"), vec![0.0, 1.0, 5.0]);
+    }
+
+    #[test]
+    fn bad_axes_say_why() {
+        for (s, why) in [
+            ("1..0", "reversed"),
+            ("1..1", "empty range"),
+            ("0..1:0", "step must be > 0"),
+            ("0..1:-1", "step must be > 0"),
+            ("0..1/0", "point count"),
+            ("", "no values"),
+            ("a..1", "not a number"),
+            ("1,,2", "empty value"),
+        ] {
+            let e = parse_values("mu", s, |_| None).unwrap_err();
+            assert!(e.to_string().contains(why), "{s}: {e}");
+        }
+        let e = parse_values("mu", "0..2", |v| (v > 1.5).then_some("must be in (0, 1.5]")).unwrap_err();
+        assert!(e.to_string().contains("1.5"));
+        assert!(parse_wheels("RL,XX").unwrap_err().to_string().contains("unknown wheel"));
+        assert_eq!(parse_wheels("RL,RR,RL+RR").unwrap().len(), 3);
+        assert!(parse_faults("brake,melt")
+            .unwrap_err()
+            .to_string()
+            .contains("unknown fault kind"));
+    }
+}

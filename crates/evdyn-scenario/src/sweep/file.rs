@@ -1,0 +1,146 @@
+//! Sweep files: YAML with a base scenario (a path relative to the file, a bundled name, or an
+//! inline scenario) and an `axes:` map whose keys and value syntax are the CLI flags'
+//! (`mu: 0.3..1.0`, `wheels: RL,RR`; numbers and lists work too), plus optional `samples:`
+//! and `seed:` for a Latin-hypercube sample. A plain scenario file is a sweep with no axes.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Deserialize;
+use serde_yaml_ng::Value;
+
+use super::plan::AxisTexts;
+use crate::error::ScenarioError;
+use crate::schema::Scenario;
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    base: Option<Value>,
+    #[serde(default)]
+    axes: BTreeMap<String, Value>,
+    samples: Option<usize>,
+    seed: Option<u64>,
+}
+
+/// What a sweep file (or plain scenario) gives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepInput {
+    /// The base scenario.
+    pub base: Scenario,
+    /// Its axes.
+    pub axes: AxisTexts,
+    /// Latin-hypercube sample size.
+    pub samples: Option<usize>,
+    /// Sample seed.
+    pub seed: Option<u64>,
+}
+
+/// An axis value as grammar text.
+///
+/// # Errors
+/// A value that is neither a number, a string nor a list of those.
+pub fn axis_text(v: &Value) -> Result<String, String> {
+    Ok(match v {
+        Value::String(s) => s.clone(),
+        Value::Number(n) => n.to_string(),
+        Value::Sequence(items) => items.iter().map(axis_text).collect::<Result<Vec<_>, _>>()?.join(","),
+        other => return Err(format!("{other:?} is not a number, range string or list")),
+    })
+}
+
+/// Sets axis `key` (flag name, `-` or `_`) to `value`.
+///
+/// # Errors
+/// Unknown axis name.
+pub fn set_axis(axes: &mut AxisTexts, key: &str, value: String) -> Result<(), String> {
+    let slot = match key {
+        "fault" => &mut axes.fault,
+        "wheels" => &mut axes.wheels,
+        "torque" => &mut axes.torque,
+        "mu" => &mut axes.mu,
+        "speed" => &mut axes.speed,
+        "steer-deg" | "steer_deg" => &mut axes.steer_deg,
+        "fault-time" | "fault_time" => &mut axes.fault_time,
+        other => {
+            return Err(format!(
+                "unknown axis {other:?} (fault, wheels, torque, mu, speed, steer-deg, fault-time)"
+            ))
+        }
+    };
+    *slot = Some(value);
+    Ok(())
+}
+
+/// Loads a sweep file or a scenario (path or bundled name); `None` is the paper's cornering.
+///
+/// # Errors
+/// Unreadable or malformed files, naming file and field.
+pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
+    let plain = |base| SweepInput {
+        base,
+        axes: AxisTexts::default(),
+        samples: None,
+        seed: None,
+    };
+    let Some(p) = path else {
+        return Ok(plain(Scenario::bundled("paper/cornering")?));
+    };
+    let file = Path::new(p);
+    if !file.exists() {
+        return Ok(plain(Scenario::load(p)?));
+    }
+    let text =
+        std::fs::read_to_string(file).map_err(|e| ScenarioError::new("", format!("cannot read: {e}")).in_file(file))?;
+    let is_sweep = text.lines().any(|l| l.starts_with("axes:") || l.starts_with("base:"));
+    if !is_sweep {
+        return Ok(plain(Scenario::from_yaml_str(&text, Some(file))?));
+    }
+    let sf: SweepFile = serde_yaml_ng::from_str(&text).map_err(|e| {
+        let loc = e.location();
+        let mut msg = e.to_string();
+        if let Some(i) = msg.find(" at line ") {
+            msg.truncate(i);
+        }
+        ScenarioError {
+            path: Some(file.into()),
+            line: loc.as_ref().map(|l| l.line()),
+            column: loc.map(|l| l.column()),
+            field: String::new(),
+            reason: msg,
+        }
+    })?;
+    let base = match &sf.base {
+        None => Scenario::bundled("paper/cornering")?,
+        Some(Value::String(b)) => {
+            let rel = file.parent().unwrap_or(Path::new(".")).join(b);
+            if rel.exists() {
+                Scenario::from_path(&rel)?
+            } else {
+                Scenario::load(b)?
+            }
+        }
+        Some(inline) => {
+            let y = serde_yaml_ng::to_string(inline)
+                .map_err(|e| ScenarioError::new("base", e.to_string()).in_file(file))?;
+            Scenario::from_yaml_str(&y, Some(file)).map_err(|mut e| {
+                e.field = format!("base.{}", e.field);
+                e.line = None;
+                e.column = None;
+                e
+            })?
+        }
+    };
+    let mut axes = AxisTexts::default();
+    for (k, v) in &sf.axes {
+        let field = format!("axes.{k}");
+        let t = axis_text(v).map_err(|r| ScenarioError::new(field.clone(), r).in_file(file))?;
+        set_axis(&mut axes, k, t).map_err(|r| ScenarioError::new(field, r).in_file(file))?;
+    }
+    Ok(SweepInput {
+        base,
+        axes,
+        samples: sf.samples,
+        seed: sf.seed,
+    })
+}

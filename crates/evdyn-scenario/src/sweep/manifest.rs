@@ -1,0 +1,269 @@
+//! `manifest.yaml`: the resolved sweep definition, the evdyn version and the command line,
+//! so a study can be rerun exactly; its `sweep_id` (a hash of the definition, not of the
+//! command line or thread count) tells a resumable directory from a foreign one.
+
+use std::fs;
+use std::io::Write;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::exec::{RecordMode, SeriesFormat, SUMMARY};
+use super::plan::{AxisTexts, Sampling};
+use crate::mcap_out::Encoding;
+use crate::schema::Scenario;
+use crate::timeseries::AtomicFile;
+
+/// Everything that determines a sweep's outputs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepDef {
+    /// The base scenario, resolved (all defaults filled, overrides applied).
+    pub base: Scenario,
+    /// The axes as given.
+    pub axes: AxisTexts,
+    /// Grid or sample.
+    pub sampling: Sampling,
+    /// `(index, count)` of a shard.
+    pub shard: Option<(usize, usize)>,
+    /// Which runs get files: `summary`, `all`, `failed`.
+    pub record: String,
+    /// `mcap` or `csv`.
+    pub format: String,
+    /// `cdr` or `json`.
+    pub encoding: String,
+}
+
+impl SweepDef {
+    /// The definition's id (FNV-1a over its canonical JSON; the shard is included, so the
+    /// shards of one study have distinct ids and a merge gets the unsharded id).
+    pub fn id(&self) -> String {
+        let json = serde_json::to_string(self).expect("serialises");
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in json.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}
+
+/// Names used in the manifest.
+pub fn record_name(r: RecordMode) -> &'static str {
+    match r {
+        RecordMode::Summary => "summary",
+        RecordMode::All => "all",
+        RecordMode::Failed => "failed",
+    }
+}
+/// Names used in the manifest.
+pub fn format_name(f: SeriesFormat) -> &'static str {
+    match f {
+        SeriesFormat::Mcap => "mcap",
+        SeriesFormat::Csv => "csv",
+    }
+}
+/// Names used in the manifest.
+pub fn encoding_name(e: Encoding) -> &'static str {
+    match e {
+        Encoding::Cdr => "cdr",
+        Encoding::Json => "json",
+    }
+}
+
+/// The manifest file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// evdyn version that wrote it.
+    pub evdyn_version: String,
+    /// [`SweepDef::id`].
+    pub sweep_id: String,
+    /// Rows in the (shard's) plan.
+    pub rows: usize,
+    /// True once `summary.csv` is complete.
+    pub complete: bool,
+    /// The command line (the only non-reproducible field).
+    pub command_line: Vec<String>,
+    /// The definition.
+    pub sweep: SweepDef,
+}
+
+/// Why an output directory cannot take a sweep.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OutDirError {
+    /// It holds another sweep.
+    #[error("{dir} holds a different sweep (sweep_id {found}, this one is {expected}); choose another --out")]
+    Different {
+        /// The directory.
+        dir: String,
+        /// The id found.
+        found: String,
+        /// This sweep's id.
+        expected: String,
+    },
+    /// It holds this sweep, but `--resume` was not given.
+    #[error("{dir} already holds this sweep ({state}); pass --resume to finish it, or choose another --out")]
+    NeedsResume {
+        /// The directory.
+        dir: String,
+        /// `complete` or `interrupted`.
+        state: &'static str,
+    },
+    /// Not empty and not a sweep.
+    #[error("{dir} is not empty and holds no evdyn sweep (no manifest.yaml); choose another --out")]
+    Foreign {
+        /// The directory.
+        dir: String,
+    },
+    /// `--resume` with nothing to resume.
+    #[error("{dir} holds no sweep to resume")]
+    NothingToResume {
+        /// The directory.
+        dir: String,
+    },
+    /// I/O.
+    #[error("{dir}: {reason}")]
+    Io {
+        /// The directory.
+        dir: String,
+        /// The error.
+        reason: String,
+    },
+}
+
+/// Reads a manifest.
+///
+/// # Errors
+/// I/O or YAML errors, as text.
+pub fn read_manifest(dir: &Path) -> Result<Manifest, String> {
+    let p = dir.join("manifest.yaml");
+    let text = fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+    serde_yaml_ng::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+/// Checks that `dir` can take the sweep `def` (a new, empty or absent directory; or, with
+/// `resume`, an unfinished run of the same sweep), creates it and writes the manifest.
+///
+/// # Errors
+/// See [`OutDirError`].
+pub fn prepare(
+    dir: &Path,
+    def: &SweepDef,
+    rows: usize,
+    resume: bool,
+    command_line: &[String],
+) -> Result<(), OutDirError> {
+    let d = dir.display().to_string();
+    let io = |e: std::io::Error| OutDirError::Io {
+        dir: d.clone(),
+        reason: e.to_string(),
+    };
+    let id = def.id();
+    if dir.join("manifest.yaml").exists() {
+        let m = read_manifest(dir).map_err(|reason| OutDirError::Io { dir: d.clone(), reason })?;
+        if m.sweep_id != id {
+            return Err(OutDirError::Different {
+                dir: d,
+                found: m.sweep_id,
+                expected: id,
+            });
+        }
+        if !resume {
+            let state = if dir.join(SUMMARY).exists() {
+                "complete"
+            } else {
+                "interrupted"
+            };
+            return Err(OutDirError::NeedsResume { dir: d, state });
+        }
+    } else if resume {
+        return Err(OutDirError::NothingToResume { dir: d });
+    } else if dir.exists() && fs::read_dir(dir).map_err(io)?.next().is_some() {
+        return Err(OutDirError::Foreign { dir: d });
+    }
+    fs::create_dir_all(dir).map_err(io)?;
+    write(dir, def, rows, false, command_line).map_err(io)
+}
+
+/// Writes the manifest atomically.
+///
+/// # Errors
+/// I/O.
+pub fn write(dir: &Path, def: &SweepDef, rows: usize, complete: bool, command_line: &[String]) -> std::io::Result<()> {
+    let m = Manifest {
+        evdyn_version: env!("CARGO_PKG_VERSION").into(),
+        sweep_id: def.id(),
+        rows,
+        complete,
+        command_line: command_line.to_vec(),
+        sweep: def.clone(),
+    };
+    let mut f = AtomicFile::create(&dir.join("manifest.yaml"))?;
+    f.writer()
+        .write_all(serde_yaml_ng::to_string(&m).map_err(std::io::Error::other)?.as_bytes())?;
+    f.commit()
+}
+
+/// Joins complete shard outputs into `out`: one summary in shard order (which is plan
+/// order), the run files copied, and a manifest with the unsharded definition.
+///
+/// # Errors
+/// Missing, incomplete, foreign or overlapping shards; I/O.
+pub fn merge(dirs: &[&Path], out: &Path, command_line: &[String]) -> Result<usize, String> {
+    let mut shards = Vec::new();
+    for d in dirs {
+        let m = read_manifest(d)?;
+        if !m.complete || !d.join(SUMMARY).exists() {
+            return Err(format!(
+                "{} is not a complete sweep (finish it with --resume)",
+                d.display()
+            ));
+        }
+        let Some((i, n)) = m.sweep.shard else {
+            return Err(format!("{} is not a shard (no --shard)", d.display()));
+        };
+        shards.push((i, n, m, *d));
+    }
+    shards.sort_by_key(|s| s.0);
+    let n = shards.first().map_or(0, |s| s.1);
+    let mut unsharded = shards.first().ok_or("no shard directories given")?.2.sweep.clone();
+    unsharded.shard = None;
+    let indices: Vec<usize> = shards.iter().map(|s| s.0).collect();
+    if indices != (0..n).collect::<Vec<_>>() || shards.iter().any(|s| s.1 != n) {
+        return Err(format!("shards {indices:?} of {n} do not cover 0..{n} exactly once"));
+    }
+    for s in &shards {
+        let mut d = s.2.sweep.clone();
+        d.shard = None;
+        if d != unsharded {
+            return Err(format!("{} belongs to another sweep", s.3.display()));
+        }
+    }
+    if out.join("manifest.yaml").exists()
+        || (out.exists() && fs::read_dir(out).map_err(|e| e.to_string())?.next().is_some())
+    {
+        return Err(format!("{} is not empty; merge into a new directory", out.display()));
+    }
+    fs::create_dir_all(out.join("runs")).map_err(|e| e.to_string())?;
+    let mut f = AtomicFile::create(&out.join(SUMMARY)).map_err(|e| e.to_string())?;
+    let mut rows = 0;
+    for (k, s) in shards.iter().enumerate() {
+        let text = fs::read_to_string(s.3.join(SUMMARY)).map_err(|e| e.to_string())?;
+        for (j, line) in text.lines().enumerate() {
+            if j == 0 && k > 0 {
+                continue;
+            }
+            writeln!(f.writer(), "{line}").map_err(|e| e.to_string())?;
+            rows += usize::from(j > 0);
+        }
+        let runs = s.3.join("runs");
+        if runs.is_dir() {
+            for e in fs::read_dir(&runs).map_err(|e| e.to_string())? {
+                let e = e.map_err(|e| e.to_string())?;
+                fs::copy(e.path(), out.join("runs").join(e.file_name())).map_err(|e| e.to_string())?;
+            }
+        }
+    }
+    f.commit().map_err(|e| e.to_string())?;
+    write(out, &unsharded, rows, true, command_line).map_err(|e| e.to_string())?;
+    Ok(rows)
+}
