@@ -109,13 +109,13 @@ pub struct SweepArgs {
     #[arg(long)]
     pub wheels: Option<String>,
     /// Braking torque magnitude at the wheel [N m] (brake faults only).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub torque: Option<String>,
     /// Road friction of all four wheels, in (0, 1.5].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub mu: Option<String>,
     /// Speed command v_ref [m/s].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub speed: Option<String>,
     /// Steering-wheel angle [deg] (road wheel = steer / i_s).
     #[arg(long = "steer-deg", allow_hyphen_values = true)]

@@ -79,7 +79,9 @@ pub enum RunError {
 impl From<evdyn_core::SimError> for RunError {
     fn from(e: evdyn_core::SimError) -> Self {
         match e {
-            evdyn_core::SimError::NoSteadyState { .. } => RunError::NoSteadyState { detail: e.to_string() },
+            evdyn_core::SimError::NoSteadyState { residual, method } => RunError::NoSteadyState {
+                detail: format!("residual {residual:.2e} after {method}"),
+            },
             evdyn_core::SimError::Param(p) => RunError::Scenario(crate::schema::param_error(p)),
             other => RunError::Simulation(other.to_string()),
         }

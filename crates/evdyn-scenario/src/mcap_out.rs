@@ -7,7 +7,8 @@
 //! Foxglove plots and Python decodes with `mcap-ros2-support`. `json` (JSON Schema + JSON)
 //! is for debugging. zstd chunks; the writer's own compression threads are off (0), since
 //! the sweep already runs one writer per rayon worker. The writer is finished explicitly so
-//! errors are returned, never swallowed on drop.
+//! errors are returned, never swallowed on drop. Files are byte-reproducible (see the writer
+//! options below).
 
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Cursor, Seek, Write};
@@ -159,6 +160,12 @@ fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Resul
     let opts = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .compression_threads(0)
+        // The mcap crate (0.24) writes the summary's schema and channel records in HashMap
+        // order, which differs between processes; without them (and without the chunk
+        // indexes that would need them) the file is byte-reproducible. Readers then scan the
+        // data section, which holds every schema and channel record (tiny files, one run).
+        .emit_summary_records(false)
+        .emit_chunk_indexes(false)
         .profile(if enc == Encoding::Cdr { "ros2" } else { "" })
         .library(concat!("evdyn ", env!("CARGO_PKG_VERSION")));
     let mut m = opts.create(BufWriter::new(w))?;

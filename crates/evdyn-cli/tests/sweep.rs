@@ -1,0 +1,419 @@
+//! `evdyn sweep` and `evdyn merge`, driving the real binary.
+
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+
+fn evdyn() -> Command {
+    let mut c = Command::cargo_bin("evdyn").unwrap();
+    c.current_dir(ROOT);
+    c
+}
+
+fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = vec![(
+        PathBuf::from("summary.csv"),
+        std::fs::read(dir.join("summary.csv")).unwrap(),
+    )];
+    if dir.join("runs").is_dir() {
+        let mut runs: Vec<_> = std::fs::read_dir(dir.join("runs"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        runs.sort();
+        for r in runs {
+            out.push((PathBuf::from(r.file_name().unwrap()), std::fs::read(&r).unwrap()));
+        }
+    }
+    out
+}
+
+fn assert_same_outputs(a: &Path, b: &Path) {
+    let (fa, fb) = (files(a), files(b));
+    assert_eq!(fa.len(), fb.len(), "file count");
+    for ((na, da), (nb, db)) in fa.iter().zip(&fb) {
+        assert_eq!(na, nb);
+        assert!(da == db, "{} differs", na.display());
+    }
+}
+
+const SMALL: &[&str] = &[
+    "sweep",
+    "--fault",
+    "brake,ripple",
+    "--wheels",
+    "RL,RR,RL+RR",
+    "--mu",
+    "0.6,1.0",
+    "--speed",
+    "10,13.9",
+];
+
+#[test]
+fn small_sweep_end_to_end_with_mcap_read_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    evdyn()
+        .args(SMALL)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("rows (0 failed)"));
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let lines: Vec<&str> = summary.lines().collect();
+    // 4 groups x (1 twin + 6 faulty)
+    assert_eq!(lines.len(), 1 + 4 * 7);
+    assert!(lines[0].starts_with(
+        "run_id,status,error,fault,wheels,torque_nm,mu,speed_m_s,steer_deg,fault_time_s,yaw_rate_1s_deg_s"
+    ));
+    assert!(lines[1].contains(",none,"));
+    assert!(!out.join("summary.csv.partial").exists());
+    let manifest = std::fs::read_to_string(out.join("manifest.yaml")).unwrap();
+    assert!(manifest.contains("command_line") && manifest.contains("sweep_id") && manifest.contains("complete: true"));
+    let runs: Vec<PathBuf> = std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(runs.len(), 28);
+    let f = runs
+        .iter()
+        .find(|p| p.file_name().unwrap().to_string_lossy().starts_with("brake-RL-"))
+        .unwrap();
+    let bytes = std::fs::read(f).unwrap();
+    let mut topics = std::collections::BTreeMap::<String, usize>::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        assert_eq!(m.channel.message_encoding, "cdr");
+        assert_eq!(m.channel.schema.as_ref().unwrap().encoding, "ros2msg");
+        *topics.entry(m.channel.topic.clone()).or_default() += 1;
+    }
+    assert_eq!(topics["/vehicle/state"], 401);
+    assert_eq!(topics["/wheel/RR"], 401);
+    assert_eq!(topics["/fault/events"], 1);
+    assert_eq!(topics["/metrics"], 1);
+}
+
+#[test]
+fn summary_rows_equal_single_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    evdyn()
+        .args([
+            "sweep", "--fault", "brake", "--wheels", "RL,RR", "--record", "summary", "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let header: Vec<&str> = summary.lines().next().unwrap().split(',').collect();
+    for (wheel, file) in [
+        ("RL", "scenarios/paper/brake_rl.yaml"),
+        ("RR", "scenarios/paper/brake_rr.yaml"),
+    ] {
+        let row: Vec<&str> = summary
+            .lines()
+            .find(|l| l.contains(&format!(",brake,{wheel},")))
+            .unwrap()
+            .split(',')
+            .collect();
+        let run = evdyn().args(["run", file, "--json"]).output().unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        for name in evdyn_scenario::Metrics::NAMES {
+            let cell = row[header.iter().position(|h| *h == name).unwrap()];
+            match &v["metrics"][name] {
+                serde_json::Value::Number(n) => {
+                    assert_eq!(cell.parse::<f64>().unwrap(), n.as_f64().unwrap(), "{wheel} {name}")
+                }
+                serde_json::Value::Null => assert_eq!(cell, "", "{name}"),
+                serde_json::Value::Bool(b) => assert_eq!(cell, b.to_string()),
+                other => panic!("{other}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn outputs_are_identical_for_1_and_2_jobs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    evdyn()
+        .args(SMALL)
+        .args(["--jobs", "1", "--out"])
+        .arg(&a)
+        .assert()
+        .success();
+    evdyn()
+        .args(SMALL)
+        .args(["--jobs", "2", "--out"])
+        .arg(&b)
+        .assert()
+        .success();
+    assert_same_outputs(&a, &b);
+}
+
+#[test]
+fn shards_merge_into_the_unsharded_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    evdyn().args(SMALL).arg("--out").arg(&whole).assert().success();
+    let parts: Vec<PathBuf> = (0..3).map(|i| dir.path().join(format!("p{i}"))).collect();
+    for (i, p) in parts.iter().enumerate() {
+        evdyn()
+            .args(SMALL)
+            .args(["--shard", &format!("{i}/3"), "--out"])
+            .arg(p)
+            .assert()
+            .success();
+    }
+    let merged = dir.path().join("merged");
+    evdyn()
+        .arg("merge")
+        .args(&parts)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+    assert_same_outputs(&whole, &merged);
+    // an incomplete set is refused
+    evdyn()
+        .arg("merge")
+        .args(&parts[..2])
+        .arg("--out")
+        .arg(dir.path().join("m2"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("cover"));
+}
+
+const LONG: &[&str] = &[
+    "sweep",
+    "--fault",
+    "brake,open",
+    "--wheels",
+    "RL,RR",
+    "--mu",
+    "0.5..1.0/6",
+    "--speed",
+    "8..20/10",
+    "--jobs",
+    "2",
+    "--rate",
+    "10",
+];
+
+#[test]
+fn sigint_then_resume_equals_an_uninterrupted_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let (full, cut) = (dir.path().join("full"), dir.path().join("cut"));
+    // some points of this study have no steady state: they are failed rows, exit code 1
+    evdyn().args(LONG).arg("--out").arg(&full).assert().code(1);
+    assert!(std::fs::read_to_string(full.join("summary.csv"))
+        .unwrap()
+        .contains(",failed,no steady state"));
+    let bin = assert_cmd::cargo::cargo_bin("evdyn");
+    let child = std::process::Command::new(&bin)
+        .current_dir(ROOT)
+        .args(LONG)
+        .arg("--out")
+        .arg(&cut)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // wait until some rows are done, then interrupt
+    let start = Instant::now();
+    loop {
+        let rows = std::fs::read_to_string(cut.join("summary.csv.partial")).map_or(0, |s| s.lines().count());
+        if rows > 20 || start.elapsed() > Duration::from_secs(30) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(child.id() as i32),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("--resume"), "{stderr}");
+    assert!(!cut.join("summary.csv").exists(), "no final summary after an interrupt");
+    let leftovers = std::fs::read_dir(cut.join("runs"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains(".tmp"))
+        .count();
+    assert_eq!(leftovers, 0, "no half-written files");
+    let done = std::fs::read_to_string(cut.join("summary.csv.partial"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    // without --resume the directory is refused
+    evdyn()
+        .args(LONG)
+        .arg("--out")
+        .arg(&cut)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--resume"));
+    let resumed = evdyn()
+        .args(LONG)
+        .arg("--out")
+        .arg(&cut)
+        .arg("--resume")
+        .assert()
+        .code(1);
+    let text = String::from_utf8_lossy(&resumed.get_output().stdout).to_string();
+    let total = 1 + std::fs::read_to_string(full.join("summary.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 2;
+    assert!(
+        text.contains(&format!("{} rows", total - done)),
+        "resumed only the rest: {text}"
+    );
+    assert_same_outputs(&full, &cut);
+}
+
+#[test]
+fn bad_input_is_rejected_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["--fault", "brake", "--wheels", "RL,XX"], "unknown wheel"),
+        (
+            &["--fault", "brake", "--wheels", "RL", "--mu", "1.0..0.3"],
+            "reversed range",
+        ),
+        (
+            &["--fault", "brake", "--wheels", "RL", "--mu", "0.5..0.5"],
+            "empty range",
+        ),
+        (
+            &["--fault", "brake", "--wheels", "RL", "--mu", "0.2..1.0:0"],
+            "step must be > 0",
+        ),
+        (&["--fault", "brake", "--wheels", "RL", "--mu", "0..1.0"], "(0, 1.5]"),
+        (&["--fault", "brake", "--wheels", "RL", "--mu", "2.0"], "(0, 1.5]"),
+        (
+            &["--fault", "brake", "--wheels", "RL", "--speed", "-5"],
+            "speed must be >= 0",
+        ),
+        (&["--fault", "melt", "--wheels", "RL"], "unknown fault kind"),
+        (&["--fault", "brake", "--wheels", "RL", "--rate", "300"], "rate_hz"),
+    ];
+    for (k, (args, why)) in cases.iter().enumerate() {
+        let out = dir.path().join(format!("bad{k}"));
+        evdyn()
+            .arg("sweep")
+            .args(*args)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(*why));
+        assert!(!out.exists(), "{args:?} left output behind");
+    }
+    let bad = dir.path().join("bad.yaml");
+    std::fs::write(&bad, "name: x\nroad:\n  mu: -1\n").unwrap();
+    evdyn()
+        .arg("sweep")
+        .arg(&bad)
+        .args(["--fault", "brake", "--wheels", "RL", "--out"])
+        .arg(dir.path().join("o"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("bad.yaml:3:3: road.mu"));
+    // an out directory holding a different sweep
+    let used = dir.path().join("used");
+    evdyn()
+        .args([
+            "sweep", "--fault", "open", "--wheels", "RL", "--record", "summary", "--out",
+        ])
+        .arg(&used)
+        .assert()
+        .success();
+    evdyn()
+        .args([
+            "sweep", "--fault", "open", "--wheels", "RR", "--record", "summary", "--resume", "--out",
+        ])
+        .arg(&used)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("different sweep"));
+    // a directory with other files, and an unwritable location
+    let foreign = dir.path().join("foreign");
+    std::fs::create_dir(&foreign).unwrap();
+    std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
+    evdyn()
+        .args(["sweep", "--fault", "open", "--wheels", "RL", "--out"])
+        .arg(&foreign)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("not empty"));
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    evdyn()
+        .args(["sweep", "--fault", "open", "--wheels", "RL", "--out"])
+        .arg(file.join("sub"))
+        .assert()
+        .code(2);
+}
+
+#[test]
+fn dry_run_counts_and_estimates_without_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("never");
+    evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "brake,ripple",
+            "--wheels",
+            "RL,RR,FL,FR",
+            "--torque",
+            "50..300:50",
+            "--mu",
+            "0.2..1.0:0.1",
+            "--dry-run",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success()
+        // 9 mu x (4 wheels x 6 torques + 4 wheels ripple) = 252 faulty + 9 twins
+        .stdout(
+            predicate::str::contains("runs: 261 (252 faulty + 9 faultless twins)")
+                .and(predicate::str::contains("estimated time")),
+        );
+    assert!(!out.exists());
+}
+
+#[test]
+fn sweep_file_latin_hypercube_and_csv_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("study.yaml");
+    std::fs::write(&f, "base: paper/cornering\naxes:\n  fault: brake\n  wheels: [RL, RR]\n  mu: 0.4..1.0\n  speed: 10..16\nsamples: 6\nseed: 3\n").unwrap();
+    let out = dir.path().join("lhs");
+    evdyn()
+        .arg("sweep")
+        .arg(&f)
+        .args(["--format", "csv", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 1 + 6 * 2);
+    let csvs = std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().unwrap() == "csv")
+        .count();
+    assert_eq!(csvs, 12);
+}
