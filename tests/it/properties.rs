@@ -117,7 +117,7 @@ proptest! {
         mu in 0.05..1.5f64,
     ) {
         let tire = Hsri::default();
-        let f = tire.forces(Axle::Rear, &TireInput { fz_n: fz, fz0_n: 3800.0, kappa, alpha_rad: alpha, v_xa_m_s: v, mu_road: mu });
+        let f = tire.forces(Axle::Rear, &TireInput { fz_n: fz, inv_fz0: 1.0 / 3800.0, kappa, alpha_rad: alpha, v_xa_m_s: v, mu_road: mu });
         prop_assert!(f.fx_n.is_finite() && f.fy_n.is_finite());
         prop_assert!(f.mu <= mu && f.mu >= 0.0);
         prop_assert!(f.fx_n.hypot(f.fy_n) <= f.mu * fz * (1.0 + 1e-9) + 1e-9);

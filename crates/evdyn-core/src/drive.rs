@@ -17,7 +17,7 @@ pub fn torque_limit_nm(omega_motor_rad_s: f64, peak_torque_nm: f64, peak_power_w
     if w > max_speed_rad_s {
         0.0
     } else {
-        peak_torque_nm.min(peak_power_w / w.max(1e-9))
+        crate::math::fmin(peak_torque_nm, peak_power_w / crate::math::fmax(w, 1e-9))
     }
 }
 

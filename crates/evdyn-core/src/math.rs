@@ -138,11 +138,33 @@ pub fn rad_to_deg(rad: f64) -> f64 {
     rad * (180.0 / core::f64::consts::PI)
 }
 
+/// `max(a, b)` as one machine instruction (`maxsd`): for non-NaN inputs identical to
+/// `f64::max`; with a NaN it returns `b` (the floor), like `f64::max(NaN, b)`. A NaN that
+/// reaches the state is still caught by the finite check after every step.
+#[inline(always)]
+pub fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `min(a, b)` as one machine instruction (`minsd`); see [`fmax`].
+#[inline(always)]
+pub fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 /// `clamp(a, lo, hi) = min(max(a, lo), hi)` exactly as MODEL.md section 2 defines it
 /// (no panic when `lo > hi`, unlike `f64::clamp`).
 #[inline(always)]
 pub fn clamp(a: f64, lo: f64, hi: f64) -> f64 {
-    a.max(lo).min(hi)
+    fmin(fmax(a, lo), hi)
 }
 
 /// How the right-hand side evaluates its transcendental functions.

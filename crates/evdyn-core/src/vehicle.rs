@@ -47,6 +47,7 @@ struct Derived {
     x_m: [f64; 4],
     y_m: [f64; 4],
     fz0_n: [f64; 4],
+    inv_fz0: [f64; 4],
     inv_mass: f64,
     inv_yaw_inertia: f64,
     inv_wheel_inertia: f64,
@@ -78,6 +79,7 @@ impl Derived {
             x_m: [lf, lf, -lr, -lr],
             y_m: [0.5 * sf, -0.5 * sf, 0.5 * sr, -0.5 * sr],
             fz0_n: [fz0f, fz0f, fz0r, fz0r],
+            inv_fz0: [1.0 / fz0f, 1.0 / fz0f, 1.0 / fz0r, 1.0 / fz0r],
             inv_mass: 1.0 / p.mass_kg,
             inv_yaw_inertia: 1.0 / p.yaw_inertia_kg_m2,
             inv_wheel_inertia: 1.0 / p.wheel_inertia_kg_m2,
@@ -233,10 +235,10 @@ impl<T: TireModel> Vehicle<T> {
         let dfr = d.lat_rear * ay_lt;
         let dflon = (p.mass_kg * ax_lt * p.cg_height_m + f_w * p.drag_height_m) / d.two_l;
         let fz = [
-            (d.fz0_n[0] - dff - dflon).max(0.0),
-            (d.fz0_n[1] + dff - dflon).max(0.0),
-            (d.fz0_n[2] - dfr + dflon).max(0.0),
-            (d.fz0_n[3] + dfr + dflon).max(0.0),
+            math::fmax(d.fz0_n[0] - dff - dflon, 0.0),
+            math::fmax(d.fz0_n[1] + dff - dflon, 0.0),
+            math::fmax(d.fz0_n[2] - dfr + dflon, 0.0),
+            math::fmax(d.fz0_n[3] + dfr + dflon, 0.0),
         ];
 
         // speed control (7.2)
@@ -370,13 +372,16 @@ impl<T: TireModel> Vehicle<T> {
         } else {
             -math::atan2(v_yw, v_xa)
         };
-        let kappa = ((p.wheel_radius_m * omega - v_xw) / v_xa.max(self.slip.slip_speed_floor_m_s)).max(-1.0);
+        let kappa = math::fmax(
+            (p.wheel_radius_m * omega - v_xw) / math::fmax(v_xa, self.slip.slip_speed_floor_m_s),
+            -1.0,
+        );
         let fz = c.fz[i];
         let tf = self.tire.forces(
             if FRONT { Axle::Front } else { Axle::Rear },
             &TireInput {
                 fz_n: fz,
-                fz0_n: d.fz0_n[i],
+                inv_fz0: d.inv_fz0[i],
                 kappa,
                 alpha_rad: alpha_relaxed,
                 v_xa_m_s: v_xa,

@@ -160,6 +160,7 @@ fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Resul
     let opts = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .compression_threads(0)
+        .compression_level(1)
         // The mcap crate (0.24) writes the summary's schema and channel records in HashMap
         // order, which differs between processes; without them (and without the chunk
         // indexes that would need them) the file is byte-reproducible. Readers then scan the

@@ -35,7 +35,10 @@ impl Observer for TwinTrack {
     }
 }
 
-fn segment_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> Option<(f64, f64)> {
+/// Squared distance from `p` to segment a-b and the cross product giving its side; `None`
+/// for a zero-length segment (skipped, MODEL.md 10.2).
+#[inline]
+fn segment_distance2(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> Option<(f64, f64)> {
     let (bx, by) = (b[0] - a[0], b[1] - a[1]);
     let len2 = bx * bx + by * by;
     if len2 <= 0.0 {
@@ -43,51 +46,52 @@ fn segment_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> Option<(f64, f64)>
     }
     let (px, py) = (p[0] - a[0], p[1] - a[1]);
     let u = math::clamp((px * bx + py * by) / len2, 0.0, 1.0);
-    let (qx, qy) = (a[0] + u * bx, a[1] + u * by);
-    let d = math::hypot(p[0] - qx, p[1] - qy);
-    let c = bx * py - by * px;
-    Some((d, c))
+    let (dx, dy) = (p[0] - (a[0] + u * bx), p[1] - (a[1] + u * by));
+    Some((dx * dx + dy * dy, bx * py - by * px))
 }
 
 impl TwinTrack {
     /// Signed lateral deviation of `p` by searching every segment (the definition).
     pub fn lateral_deviation_full(&self, p: [f64; 2]) -> f64 {
         self.search(p, 0, self.xy_m.len().saturating_sub(1))
-            .map_or(0.0, |(d, c, _)| math::copysign(d, c))
+            .map_or(0.0, |(d2, c, _)| math::copysign(math::sqrt(d2), c))
     }
 
-    /// Smallest distance over segments `lo..hi` (first on a tie): (d, cross, index).
+    /// Smallest distance over segments `lo..hi` (first on a tie): (d^2, cross, index).
     fn search(&self, p: [f64; 2], lo: usize, hi: usize) -> Option<(f64, f64, usize)> {
         let mut best: Option<(f64, f64, usize)> = None;
         for j in lo..hi.min(self.xy_m.len().saturating_sub(1)) {
-            if let Some((d, c)) = segment_distance(self.xy_m[j], self.xy_m[j + 1], p) {
-                if best.is_none_or(|b| d < b.0) {
-                    best = Some((d, c, j));
+            if let Some((d2, c)) = segment_distance2(self.xy_m[j], self.xy_m[j + 1], p) {
+                if best.is_none_or(|b| d2 < b.0) {
+                    best = Some((d2, c, j));
                 }
             }
         }
         best
     }
 
-    /// Signed lateral deviation of `p`, searching around segment `hint`; returns the
-    /// deviation and the nearest segment (the next call's hint).
+    /// Signed lateral deviation of `p`, searching a window around segment `hint` that widens
+    /// (x4) until the nearest segment lies strictly inside it; returns the deviation and the
+    /// nearest segment (the next call's hint).
     pub fn lateral_deviation(&self, p: [f64; 2], hint: usize) -> (f64, usize) {
         let n_seg = self.xy_m.len().saturating_sub(1);
         if n_seg == 0 {
             return (0.0, 0);
         }
-        let mut w = 32usize;
+        let hint = hint.min(n_seg - 1);
+        let mut w = 3usize;
         loop {
             let lo = hint.saturating_sub(w);
             let hi = (hint + w + 1).min(n_seg);
+            let whole = lo == 0 && hi == n_seg;
             match self.search(p, lo, hi) {
-                Some((d, c, j)) => {
+                Some((d2, c, j)) => {
                     let at_edge = (j == lo && lo > 0) || (j + 1 == hi && hi < n_seg);
-                    if !at_edge || (lo == 0 && hi == n_seg) {
-                        return (math::copysign(d, c), j);
+                    if !at_edge || whole {
+                        return (math::copysign(math::sqrt(d2), c), j);
                     }
                 }
-                None if lo == 0 && hi == n_seg => return (0.0, hint),
+                None if whole => return (0.0, hint),
                 None => {}
             }
             w *= 4;

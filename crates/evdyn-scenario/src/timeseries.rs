@@ -105,11 +105,24 @@ impl AtomicFile {
         self.out.as_mut().expect("not committed")
     }
 
-    /// Flushes, syncs and renames into place.
+    /// Flushes and renames into place. The rename is atomic, so an interrupted or killed
+    /// process never leaves a partial file under the final name; the data are not forced to
+    /// disk (see [`AtomicFile::commit_durable`]).
     ///
     /// # Errors
     /// Any I/O error (the temporary file is removed).
     pub fn commit(mut self) -> std::io::Result<()> {
+        let out = self.out.take().expect("not committed");
+        out.into_inner().map_err(|e| e.into_error())?;
+        std::fs::rename(&self.tmp, &self.dest)
+    }
+
+    /// Like [`AtomicFile::commit`], but syncs the data to disk before the rename (for the
+    /// few files that must survive a power loss too: summaries and manifests).
+    ///
+    /// # Errors
+    /// Any I/O error (the temporary file is removed).
+    pub fn commit_durable(mut self) -> std::io::Result<()> {
         let out = self.out.take().expect("not committed");
         let file = out.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;

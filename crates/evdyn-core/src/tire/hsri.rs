@@ -18,7 +18,8 @@
 //!
 //! Implementation notes (all exact rewrites, no approximation): `q^0.5` is evaluated as
 //! `sqrt(q)`, `q^1` as `q` and `q^0` as `1`, which gives the same value as `pow` (correctly
-//! rounded) at a fraction of its cost; any other exponent uses `pow`.
+//! rounded) at a fraction of its cost; any other exponent uses `pow`. Divisions by F_z0 and
+//! by 2N are multiplications by precomputed reciprocals (a rounding-level rewrite).
 
 use super::{Axle, TireForces, TireInput, TireModel};
 use crate::error::ParamError;
@@ -169,9 +170,9 @@ impl TireModel for Hsri {
         };
         // 6.2 slip speed and friction reduction
         let v_s = inp.v_xa_m_s * math::sqrt(kappa * kappa + ta * ta);
-        let mu = (inp.mu_road * (1.0 - p.friction_slip_speed_s_m * v_s)).max(0.0);
+        let mu = math::fmax(inp.mu_road * (1.0 - p.friction_slip_speed_s_m * v_s), 0.0);
         // 6.3 load-dependent stiffness
-        let q = fz / inp.fz0_n;
+        let q = fz * inp.inv_fz0;
         let c_alpha = c_alpha0 * self.cornering_power.apply(q);
         let c_s = c_s0 * self.slip_power.apply(q);
         // 6.4 composite slip and forces
@@ -224,7 +225,7 @@ mod tests {
     fn input(kappa: f64, alpha: f64, fz: f64) -> TireInput {
         TireInput {
             fz_n: fz,
-            fz0_n: 3000.0,
+            inv_fz0: 1.0 / 3000.0,
             kappa,
             alpha_rad: alpha,
             v_xa_m_s: 10.0,

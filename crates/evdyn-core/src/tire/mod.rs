@@ -28,8 +28,9 @@ pub enum Axle {
 pub struct TireInput {
     /// Wheel load F_z >= 0 [N].
     pub fz_n: f64,
-    /// Reference (static) load of this wheel's axle F_z0 [N], for load-dependent stiffness.
-    pub fz0_n: f64,
+    /// Reciprocal of the reference (static) load of this wheel's axle, 1/F_z0 [1/N], for
+    /// load-dependent stiffness (q = F_z / F_z0).
+    pub inv_fz0: f64,
     /// Longitudinal slip kappa >= -1 [-], positive when driving.
     pub kappa: f64,
     /// Relaxed slip angle alpha' [rad], positive gives a force to the left.

@@ -200,7 +200,7 @@ pub fn write(dir: &Path, def: &SweepDef, rows: usize, complete: bool, command_li
     let mut f = AtomicFile::create(&dir.join("manifest.yaml"))?;
     f.writer()
         .write_all(serde_yaml_ng::to_string(&m).map_err(std::io::Error::other)?.as_bytes())?;
-    f.commit()
+    f.commit_durable()
 }
 
 /// Joins complete shard outputs into `out`: one summary in shard order (which is plan
@@ -263,7 +263,7 @@ pub fn merge(dirs: &[&Path], out: &Path, command_line: &[String]) -> Result<usiz
             }
         }
     }
-    f.commit().map_err(|e| e.to_string())?;
+    f.commit_durable().map_err(|e| e.to_string())?;
     write(out, &unsharded, rows, true, command_line).map_err(|e| e.to_string())?;
     Ok(rows)
 }
