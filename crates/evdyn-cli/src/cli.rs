@@ -413,18 +413,6 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         None => Sampling::Grid,
     };
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
-    let full = Plan::new(&base, &axes, sampling)?;
-    let plan = match shard {
-        Some((i, n)) => full.shard(i, n),
-        None => full,
-    };
-    // every point must resolve before any work starts
-    for i in 0..plan.len() {
-        let t = plan.task(i);
-        sweep::plan::scenario_for(&base, &t)
-            .resolve()
-            .with_context(|| format!("sweep point {}", sweep::plan::run_id(&t)))?;
-    }
     let record = match a.record {
         RecordArg::Summary => RecordMode::Summary,
         RecordArg::All => RecordMode::All,
@@ -442,36 +430,33 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1);
-    if a.dry_run {
-        return dry_run(&plan, &base, record, format, encoding, jobs);
-    }
-    let def = manifest::SweepDef {
-        base: base.clone(),
+    let study = sweep::Study {
+        base,
         axes,
         sampling,
         shard,
-        record: manifest::record_name(record).into(),
-        format: manifest::format_name(format).into(),
-        encoding: manifest::encoding_name(encoding).into(),
+        exec: ExecOptions {
+            out_dir: a.out.clone(),
+            jobs: Some(jobs),
+            record,
+            format,
+            encoding,
+        },
     };
+    let plan = study.plan()?;
+    if a.dry_run {
+        return dry_run(&plan, &study.base, record, format, encoding, jobs);
+    }
     let argv: Vec<String> = std::env::args().collect();
-    manifest::prepare(&a.out, &def, plan.len(), a.resume, &argv)?;
     let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     {
         let c = cancel.clone();
         ctrlc::set_handler(move || c.store(true, std::sync::atomic::Ordering::Relaxed))
             .context("cannot install the Ctrl-C handler")?;
     }
-    let opts = ExecOptions {
-        out_dir: a.out.clone(),
-        jobs: Some(jobs),
-        record,
-        format,
-        encoding,
-    };
     let start = std::time::Instant::now();
     let mut progress = Progress::new(plan.len());
-    let report = sweep::execute(&plan, &base, &opts, &cancel, &mut |done, total| {
+    let report = study.run(a.resume, &argv, &cancel, &mut |done, total| {
         progress.update(done, total)
     })?;
     progress.finish();
@@ -485,7 +470,6 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         );
         return Ok(130);
     }
-    manifest::write(&a.out, &def, plan.len(), true, &argv)?;
     print_sweep_summary(&a.out, &report, wall, jobs)?;
     Ok(u8::from(report.failed > 0))
 }

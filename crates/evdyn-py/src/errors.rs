@@ -27,6 +27,24 @@ pub enum PyEvdynErr {
     Scenario(ScenarioError),
     /// A failed run.
     Run(RunError),
+    /// An output directory or file problem.
+    Io(String),
+}
+
+impl From<evdyn_scenario::sweep::StudyError> for PyEvdynErr {
+    fn from(e: evdyn_scenario::sweep::StudyError) -> Self {
+        use evdyn_scenario::sweep::StudyError as S;
+        match e {
+            S::Scenario(s) => PyEvdynErr::Scenario(s),
+            S::Point { run_id, error } => PyEvdynErr::Scenario(ScenarioError {
+                reason: format!("sweep point {run_id}: {}", error.reason),
+                ..*error
+            }),
+            S::Axis(a) => PyEvdynErr::Scenario(ScenarioError::new(format!("axes.{}", a.axis), a.to_string())),
+            S::OutDir(o) => PyEvdynErr::Io(o.to_string()),
+            S::Io(io) => PyEvdynErr::Io(io.to_string()),
+        }
+    }
 }
 
 impl From<ScenarioError> for PyEvdynErr {
@@ -52,6 +70,7 @@ impl From<PyEvdynErr> for PyErr {
                 Err(_) => PyValueError::new_err(s.to_string()),
             }),
             PyEvdynErr::Run(r) => SimulationError::new_err(r.to_string()),
+            PyEvdynErr::Io(m) => pyo3::exceptions::PyOSError::new_err(m),
         }
     }
 }

@@ -65,6 +65,159 @@ fn simulate<'py>(
     Ok((json, cols, arrays))
 }
 
+fn parse_enum<T>(what: &str, v: &str, options: &[(&str, T)]) -> PyResult<T>
+where
+    T: Copy,
+{
+    options.iter().find(|(n, _)| *n == v).map(|(_, t)| *t).ok_or_else(|| {
+        let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
+        PyEvdynErr::from(evdyn_scenario::ScenarioError::new(
+            what,
+            format!("{v:?} is not one of {}", names.join(", ")),
+        ))
+        .into()
+    })
+}
+
+/// Runs a sweep into `out_dir` (the CLI's engine, files and determinism); returns the report
+/// as JSON. The GIL is released while Rust works; Ctrl-C (KeyboardInterrupt) stops it
+/// within ~50 ms, keeping finished rows (resume with `resume=True`).
+#[pyfunction]
+#[pyo3(signature = (scenario_json, axes, *, out_dir, samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false))]
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    py: Python<'_>,
+    scenario_json: &str,
+    axes: std::collections::BTreeMap<String, String>,
+    out_dir: &str,
+    samples: Option<usize>,
+    seed: u64,
+    shard: Option<(usize, usize)>,
+    jobs: Option<usize>,
+    record: &str,
+    format: &str,
+    encoding: &str,
+    resume: bool,
+) -> PyResult<String> {
+    use evdyn_scenario::sweep::{self, ExecOptions, RecordMode, Sampling, SeriesFormat};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let base = Scenario::from_yaml_str(scenario_json, None).map_err(PyEvdynErr::from)?;
+    let mut ax = sweep::AxisTexts::default();
+    for (k, v) in axes {
+        sweep::file::set_axis(&mut ax, &k, v)
+            .map_err(|r| PyEvdynErr::from(evdyn_scenario::ScenarioError::new(format!("axes.{k}"), r)))?;
+    }
+    if let Some((i, n)) = shard {
+        if n == 0 || i >= n {
+            return Err(PyEvdynErr::from(evdyn_scenario::ScenarioError::new("shard", "need 0 <= i < n")).into());
+        }
+    }
+    let record = parse_enum(
+        "record",
+        record,
+        &[
+            ("summary", RecordMode::Summary),
+            ("all", RecordMode::All),
+            ("failed", RecordMode::Failed),
+        ],
+    )?;
+    let format = parse_enum(
+        "format",
+        format,
+        &[("mcap", SeriesFormat::Mcap), ("csv", SeriesFormat::Csv)],
+    )?;
+    let encoding = parse_enum(
+        "encoding",
+        encoding,
+        &[
+            ("cdr", evdyn_scenario::mcap_out::Encoding::Cdr),
+            ("json", evdyn_scenario::mcap_out::Encoding::Json),
+        ],
+    )?;
+    let study = sweep::Study {
+        base,
+        axes: ax,
+        sampling: samples.map_or(Sampling::Grid, |samples| Sampling::LatinHypercube { samples, seed }),
+        shard,
+        exec: ExecOptions {
+            out_dir: out_dir.into(),
+            jobs,
+            record,
+            format,
+            encoding,
+        },
+    };
+    // bad input is reported before anything runs, on the calling thread
+    study.plan().map_err(PyEvdynErr::from)?;
+    let cancel = Arc::new(AtomicBool::new(false));
+    let worker = {
+        let (study, cancel) = (study.clone(), cancel.clone());
+        let argv = vec!["python".to_string(), "evdyn.sweep".to_string()];
+        std::thread::spawn(move || study.run(resume, &argv, &cancel, &mut |_, _| {}))
+    };
+    loop {
+        py.detach(|| {
+            for _ in 0..10 {
+                if worker.is_finished() {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+        });
+        if worker.is_finished() {
+            break;
+        }
+        if let Err(e) = py.check_signals() {
+            cancel.store(true, Ordering::Relaxed);
+            let _ = py.detach(|| worker.join());
+            return Err(e);
+        }
+    }
+    let report = worker
+        .join()
+        .map_err(|_| SimulationError::new_err("sweep worker panicked"))?
+        .map_err(PyEvdynErr::from)?;
+    Ok(serde_json::json!({
+        "total": report.total,
+        "resumed": report.resumed,
+        "finished": report.finished,
+        "failed": report.failed,
+        "interrupted": report.interrupted,
+    })
+    .to_string())
+}
+
+/// Reads an MCAP run file the CLI wrote: (columns, arrays, scenario YAML, metrics, status, error).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn read_run_mcap<'py>(
+    py: Python<'py>,
+    path: &str,
+) -> PyResult<(
+    Vec<String>,
+    Vec<Bound<'py, PyArray1<f64>>>,
+    String,
+    Vec<(String, f64)>,
+    String,
+    String,
+)> {
+    let bytes = std::fs::read(path).map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{path}: {e}")))?;
+    let t = py
+        .detach(|| evdyn_scenario::mcap_out::read_run_mcap(&bytes))
+        .map_err(|e| EvdynError::new_err(format!("{path}: {e}")))?;
+    let arrays = t.data.into_iter().map(|v| v.into_pyarray(py)).collect();
+    Ok((t.columns, arrays, t.scenario_yaml, t.metrics, t.status.0, t.status.1))
+}
+
+/// A sweep directory's manifest as JSON.
+#[pyfunction]
+fn manifest_json(dir: &str) -> PyResult<String> {
+    let m = evdyn_scenario::sweep::manifest::read_manifest(std::path::Path::new(dir))
+        .map_err(pyo3::exceptions::PyOSError::new_err)?;
+    serde_json::to_string(&m).map_err(|e| EvdynError::new_err(e.to_string()))
+}
+
 /// The metric names of MODEL.md 10.3, in contract order.
 #[pyfunction]
 fn metric_names() -> Vec<&'static str> {
@@ -81,5 +234,8 @@ fn _evdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bundled_names, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(metric_names, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(read_run_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(manifest_json, m)?)?;
     Ok(())
 }

@@ -360,3 +360,118 @@ fn metric_values(m: &Metrics) -> Vec<f64> {
         m.lane_exit_s.unwrap_or(f64::NAN),
     ]
 }
+
+/// A run file read back: one wide table (the CSV time-series columns) plus metadata.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunTable {
+    /// Column names ([`crate::timeseries::columns`] order).
+    pub columns: Vec<String>,
+    /// One vector per column.
+    pub data: Vec<Vec<f64>>,
+    /// The resolved scenario YAML (from the metadata record).
+    pub scenario_yaml: String,
+    /// The `/metrics` message as (name, value) pairs.
+    pub metrics: Vec<(String, f64)>,
+    /// Run status and error.
+    pub status: (String, String),
+}
+
+fn cdr_f64s(data: &[u8], n: usize) -> Option<Vec<f64>> {
+    let body = data.get(4..)?;
+    (0..n)
+        .map(|i| {
+            body.get(8 * i..8 * i + 8)
+                .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
+        })
+        .collect()
+}
+
+fn cdr_tail(data: &[u8], n_f64: usize) -> Option<(bool, String, String)> {
+    let body = data.get(4..)?;
+    let mut pos = 8 * n_f64;
+    let unstable = *body.get(pos)? != 0;
+    pos += 1;
+    let string = |pos: &mut usize| -> Option<String> {
+        *pos = pos.div_ceil(4) * 4;
+        let len = u32::from_le_bytes(body.get(*pos..*pos + 4)?.try_into().ok()?) as usize;
+        let s = String::from_utf8_lossy(body.get(*pos + 4..*pos + 4 + len.saturating_sub(1))?).into_owned();
+        *pos += 4 + len;
+        Some(s)
+    };
+    let status = string(&mut pos)?;
+    let error = string(&mut pos)?;
+    Some((unstable, status, error))
+}
+
+/// Reads a run file written by [`write_run_mcap`] (either encoding).
+///
+/// # Errors
+/// I/O, a malformed MCAP file or messages of another layout.
+pub fn read_run_mcap(bytes: &[u8]) -> Result<RunTable, String> {
+    let cols = columns();
+    let mut table = RunTable {
+        columns: cols.clone(),
+        data: vec![Vec::new(); cols.len()],
+        ..RunTable::default()
+    };
+    let bad = |what: &str| format!("unexpected {what} message layout");
+    for m in mcap::MessageStream::new(bytes).map_err(|e| e.to_string())? {
+        let m = m.map_err(|e| e.to_string())?;
+        let json = m.channel.message_encoding == "json";
+        let decode = |fields: &[&str]| -> Result<Vec<f64>, String> {
+            if json {
+                let v: serde_json::Value = serde_json::from_slice(&m.data).map_err(|e| e.to_string())?;
+                Ok(fields.iter().map(|f| v[*f].as_f64().unwrap_or(f64::NAN)).collect())
+            } else {
+                cdr_f64s(&m.data, fields.len()).ok_or_else(|| bad(&m.channel.topic))
+            }
+        };
+        match m.channel.topic.as_str() {
+            "/vehicle/state" => {
+                for (i, v) in decode(&STATE_FIELDS)?.into_iter().enumerate() {
+                    table.data[i].push(v);
+                }
+            }
+            t if t.starts_with("/wheel/") => {
+                let w = Wheel::parse(&t[7..]).ok_or_else(|| bad(t))?;
+                let v = decode(&WHEEL_FIELDS)?;
+                for (j, x) in v.into_iter().skip(1).enumerate() {
+                    table.data[13 + 7 * w.index() + j].push(x);
+                }
+            }
+            "/metrics" => {
+                let names: Vec<String> = Metrics::NAMES[..20].iter().map(|s| s.to_string()).collect();
+                let lower: Vec<String> = names.iter().map(|s| s.to_ascii_lowercase()).collect();
+                let refs: Vec<&str> = lower.iter().map(String::as_str).collect();
+                let vals = decode(&refs)?;
+                let (unstable, status, error) = if json {
+                    let v: serde_json::Value = serde_json::from_slice(&m.data).map_err(|e| e.to_string())?;
+                    (
+                        v["unstable"].as_bool().unwrap_or(false),
+                        v["status"].as_str().unwrap_or("").to_string(),
+                        v["error"].as_str().unwrap_or("").to_string(),
+                    )
+                } else {
+                    cdr_tail(&m.data, 20).ok_or_else(|| bad("/metrics"))?
+                };
+                table.metrics = names.into_iter().zip(vals).collect();
+                table.metrics.push(("unstable".into(), f64::from(u8::from(unstable))));
+                table.status = (status, error);
+            }
+            _ => {}
+        }
+    }
+    table.scenario_yaml = read_metadata(bytes).unwrap_or_default();
+    Ok(table)
+}
+
+fn read_metadata(bytes: &[u8]) -> Option<String> {
+    for rec in mcap::read::LinearReader::new(bytes).ok()? {
+        if let Ok(mcap::records::Record::Metadata(m)) = rec {
+            if m.name == "evdyn.scenario" {
+                return m.metadata.get("scenario_yaml").cloned();
+            }
+        }
+    }
+    None
+}

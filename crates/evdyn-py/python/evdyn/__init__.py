@@ -9,7 +9,9 @@ from __future__ import annotations
 import copy
 import json
 import os
-from typing import Any, Dict, Union
+from typing import Any, Dict, Optional, Tuple, Union
+
+import numpy as np
 
 
 from evdyn import _evdyn
@@ -23,8 +25,11 @@ __all__ = [
     "SimulationError",
     "bundled_scenarios",
     "metric_names",
+    "read_run",
+    "read_sweep",
     "run",
     "simulate",
+    "sweep",
 ]
 
 
@@ -152,3 +157,117 @@ def metric_names() -> list:
     return list(_evdyn.metric_names())
 
 
+
+
+def _axis_text(v: Any) -> str:
+    if isinstance(v, str):
+        return v
+    if isinstance(v, (list, tuple)):
+        return ",".join(_axis_text(x) for x in v)
+    if isinstance(v, bool):
+        raise ScenarioError(f"axis value {v!r} is not a number, range string or list", "axes")
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        return repr(float(v)) if isinstance(v, (float, np.floating)) else str(int(v))
+    raise ScenarioError(f"axis value {v!r} is not a number, range string or list", "axes")
+
+
+def _exact_floats() -> Dict[str, Any]:
+    """pandas < 3 parses floats approximately unless asked; pandas 3 is exact by default."""
+    import pandas as pd
+
+    return {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+
+
+def _read_summary(path: str):
+    import pandas as pd
+
+    text_cols = {"run_id": str, "status": str, "error": str, "fault": str, "wheels": str}
+    df = pd.read_csv(path, dtype=text_cols, keep_default_na=False, na_values={"torque_nm": [""]}, **_exact_floats())
+    for c in df.columns:
+        if c not in text_cols and c != "unstable" and df[c].dtype == object:
+            df[c] = pd.to_numeric(df[c].replace("", np.nan), errors="coerce")
+    if "unstable" in df.columns:
+        df["unstable"] = df["unstable"].map({"true": True, "false": False, True: True, False: False, "": None})
+    return df
+
+
+def sweep(
+    scenario: ScenarioLike,
+    axes: Optional[Dict[str, Any]] = None,
+    *,
+    jobs: Optional[int] = None,
+    record: str = "summary",
+    samples: Optional[int] = None,
+    seed: int = 0,
+    shard: Optional[Tuple[int, int]] = None,
+    out_dir: Union[str, os.PathLike, None] = None,
+    format: str = "mcap",
+    encoding: str = "cdr",
+    resume: bool = False,
+):
+    """Runs a sweep (the CLI's engine and grammar) and returns its summary as a DataFrame.
+
+    ``axes`` maps the CLI's axis names (``fault``, ``wheels``, ``torque``, ``mu``, ``speed``,
+    ``steer_deg``/``steer-deg``, ``fault_time``) to the CLI's strings (``"0.3..1.0"``,
+    ``"RL,RR"``) or to Python numbers and lists. Rows, metric names and values equal the
+    CLI's for the same points, at any ``jobs``. Without ``out_dir`` the files go to a
+    temporary directory that is removed afterwards (use ``record="summary"``). The GIL is
+    released while Rust works; Ctrl-C raises KeyboardInterrupt promptly.
+    """
+    import tempfile
+
+    sc = _as_scenario(scenario)
+    ax = {k: _axis_text(v) for k, v in (axes or {}).items()}
+    tmp = None
+    if out_dir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="evdyn-sweep-")
+        out = os.path.join(tmp.name, "out")
+    else:
+        out = os.fspath(out_dir)
+    try:
+        report = json.loads(
+            _evdyn.sweep(
+                json.dumps(sc._data), ax, out_dir=out, samples=samples, seed=seed,
+                shard=tuple(shard) if shard else None, jobs=jobs, record=record,
+                format=format, encoding=encoding, resume=resume,
+            )
+        )
+        if report["interrupted"]:
+            raise KeyboardInterrupt("sweep interrupted")
+        df = _read_summary(os.path.join(out, "summary.csv"))
+        df.attrs["report"] = report
+        if tmp is None:
+            df.attrs["out_dir"] = out
+        return df
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+
+
+def read_sweep(path: Union[str, os.PathLike]):
+    """Loads a sweep directory the CLI wrote: its summary as a DataFrame, the manifest
+    (definition, version, command line) in ``df.attrs["manifest"]``."""
+    path = os.fspath(path)
+    df = _read_summary(os.path.join(path, "summary.csv"))
+    df.attrs["manifest"] = json.loads(_evdyn.manifest_json(path))
+    df.attrs["out_dir"] = path
+    return df
+
+
+def read_run(path: Union[str, os.PathLike]):
+    """Loads one run's time series (``.mcap`` or ``.csv`` as the CLI wrote it) into a
+    DataFrame indexed by ``t`` [s] with the CSV column names; for MCAP files the resolved
+    scenario (``attrs["scenario"]``, a dict), the metrics and the status come along."""
+    import pandas as pd
+
+    path = os.fspath(path)
+    if path.endswith(".csv"):
+        df = pd.read_csv(path, **_exact_floats()).set_index("t")
+        return df
+    cols, arrays, scenario_yaml, metrics, status, error = _evdyn.read_run_mcap(path)
+    df = pd.DataFrame(dict(zip(cols, arrays))).set_index("t")
+    df.attrs["scenario"] = json.loads(_evdyn.normalize(scenario_yaml)) if scenario_yaml else None
+    df.attrs["metrics"] = {k: (bool(v) if k == "unstable" else (None if v != v else v)) for k, v in metrics}
+    df.attrs["status"] = status
+    df.attrs["error"] = error
+    return df

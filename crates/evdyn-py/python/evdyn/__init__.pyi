@@ -36,3 +36,25 @@ def simulate(scenario: ScenarioLike, rate_hz: float = 100.0, *, as_numpy: bool =
 
 def bundled_scenarios() -> list[str]: ...
 def metric_names() -> list[str]: ...
+
+def sweep(
+    scenario: ScenarioLike,
+    axes: Dict[str, Any] | None = None,
+    *,
+    jobs: int | None = None,
+    record: str = "summary",
+    samples: int | None = None,
+    seed: int = 0,
+    shard: tuple[int, int] | None = None,
+    out_dir: str | os.PathLike[str] | None = None,
+    format: str = "mcap",
+    encoding: str = "cdr",
+    resume: bool = False,
+) -> Any:
+    """Runs a sweep (CLI grammar, rows and determinism); returns the summary DataFrame."""
+
+def read_sweep(path: str | os.PathLike[str]) -> Any:
+    """A sweep directory's summary DataFrame, manifest in attrs["manifest"]."""
+
+def read_run(path: str | os.PathLike[str]) -> Any:
+    """One run's time series (.mcap or .csv) as a DataFrame indexed by t [s]."""

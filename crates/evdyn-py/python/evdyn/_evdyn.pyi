@@ -20,3 +20,19 @@ def simulate(
     text: str, *, rate_hz: Optional[float] = None
 ) -> Tuple[str, List[str], List[npt.NDArray[np.float64]]]:
     """Runs a scenario: (run output JSON, column names, one array per column)."""
+def sweep(
+    scenario_json: str,
+    axes: dict[str, str],
+    *,
+    out_dir: str,
+    samples: Optional[int] = None,
+    seed: int = 0,
+    shard: Optional[Tuple[int, int]] = None,
+    jobs: Optional[int] = None,
+    record: str = "summary",
+    format: str = "mcap",
+    encoding: str = "cdr",
+    resume: bool = False,
+) -> str: ...
+def read_run_mcap(path: str) -> Tuple[List[str], List[npt.NDArray[np.float64]], str, List[Tuple[str, float]], str, str]: ...
+def manifest_json(dir: str) -> str: ...

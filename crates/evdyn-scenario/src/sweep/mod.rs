@@ -10,3 +10,107 @@ pub mod summary;
 
 pub use exec::{execute, ExecOptions, RecordMode, SeriesFormat, SweepReport};
 pub use plan::{AxisTexts, Plan, Sampling};
+
+use std::sync::atomic::AtomicBool;
+
+use crate::schema::Scenario;
+
+/// A whole study: base scenario, axes, sampling and where its outputs go.
+#[derive(Clone, Debug)]
+pub struct Study {
+    /// The base scenario (overrides already applied).
+    pub base: Scenario,
+    /// The axes.
+    pub axes: AxisTexts,
+    /// Grid or sample.
+    pub sampling: Sampling,
+    /// `(i, n)`: only the i-th of n slices.
+    pub shard: Option<(usize, usize)>,
+    /// Output and execution options.
+    pub exec: ExecOptions,
+}
+
+/// Why a study could not start or finish.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// Bad base scenario or point.
+    #[error(transparent)]
+    Scenario(#[from] crate::ScenarioError),
+    /// Bad axis.
+    #[error(transparent)]
+    Axis(#[from] axes::AxisError),
+    /// Output directory refused.
+    #[error(transparent)]
+    OutDir(#[from] manifest::OutDirError),
+    /// I/O while running.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// A point of the plan does not resolve.
+    #[error("sweep point {run_id}: {error}")]
+    Point {
+        /// The point's id.
+        run_id: String,
+        /// Why.
+        error: Box<crate::ScenarioError>,
+    },
+}
+
+impl Study {
+    /// Expands and validates the plan (every point must resolve) without running anything.
+    ///
+    /// # Errors
+    /// Bad base, axis or point.
+    pub fn plan(&self) -> Result<Plan, StudyError> {
+        self.base.resolve()?;
+        let full = Plan::new(&self.base, &self.axes, self.sampling)?;
+        let plan = match self.shard {
+            Some((i, n)) => full.shard(i, n),
+            None => full,
+        };
+        for i in 0..plan.len() {
+            let t = plan.task(i);
+            plan::scenario_for(&self.base, &t)
+                .resolve()
+                .map_err(|error| StudyError::Point {
+                    run_id: plan::run_id(&t),
+                    error: Box::new(error),
+                })?;
+        }
+        Ok(plan)
+    }
+
+    /// The study's definition (what its manifest records and its id hashes).
+    pub fn definition(&self) -> manifest::SweepDef {
+        manifest::SweepDef {
+            base: self.base.clone(),
+            axes: self.axes.clone(),
+            sampling: self.sampling,
+            shard: self.shard,
+            record: manifest::record_name(self.exec.record).into(),
+            format: manifest::format_name(self.exec.format).into(),
+            encoding: manifest::encoding_name(self.exec.encoding).into(),
+        }
+    }
+
+    /// Validates everything, prepares the output directory (refusing a foreign one; with
+    /// `resume`, continuing this study), runs it and writes the final manifest.
+    ///
+    /// # Errors
+    /// Bad input (before any run starts), a refused directory, I/O.
+    pub fn run(
+        &self,
+        resume: bool,
+        command_line: &[String],
+        cancel: &AtomicBool,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<SweepReport, StudyError> {
+        let plan = self.plan()?;
+        let def = self.definition();
+        manifest::prepare(&self.exec.out_dir, &def, plan.len(), resume, command_line)?;
+        let report = execute(&plan, &self.base, &self.exec, cancel, progress)?;
+        if !report.interrupted {
+            manifest::write(&self.exec.out_dir, &def, plan.len(), true, command_line)?;
+        }
+        Ok(report)
+    }
+}
