@@ -60,7 +60,7 @@ pub use integrate::{OdeSystem, Rk4, Rk45, StepStats, Tolerances};
 pub use maneuver::{BrakeRamp, Maneuver, Phase, Steering};
 pub use params::{VehicleParams, GRAVITY_M_S2};
 pub use record::{Observer, Record, WheelRecord};
-pub use simulate::{simulate, Method, RunConfig, RunStats};
+pub use simulate::{simulate, simulate_rk4_range, Method, RunConfig, RunStats};
 pub use state::{PerWheel, State, Wheel, WheelSet, N_STATES};
 pub use tire::{Axle, Hsri, HsriParams, TireForces, TireInput, TireModel};
 pub use vehicle::{PhasedVehicle, SlipParams, Vehicle};

@@ -172,14 +172,52 @@ pub fn simulate<T: TireModel, O: Observer>(
     let bp = Breakpoints::new(veh.maneuver(), veh.fault());
     let segs = Segments::new(&bp, t0, t1);
     match cfg.method {
-        Method::Rk4 { dt_s } => run_rk4(veh, x0, cfg, dt_s, &segs, obs),
+        Method::Rk4 { dt_s } => run_rk4(veh, x0, (0, None), cfg, dt_s, &segs, obs),
         Method::Rk45 { tol, h_max_s } => run_rk45(veh, x0, cfg, tol, h_max_s, &segs, obs),
     }
+}
+
+/// Integrates an RK4 run over the steps `k_start..k_end` of its grid `t0 + k dt` only,
+/// starting from `x_start` = x(t0 + k_start dt) (`k_end = None`: to the end). Records are
+/// handed out for the grid points in `[k_start, k_end)` (and the final point when the range
+/// reaches t1); the arithmetic is that of the full run, so splitting a run at any step and
+/// continuing from the returned state reproduces it bit for bit. The stuck-fault latch and
+/// every switch are applied as in the full run.
+///
+/// Used to share the pre-fault part of a faulty run with its faultless twin.
+///
+/// # Errors
+/// As [`simulate`]; `Config` for a non-RK4 method.
+pub fn simulate_rk4_range<T: TireModel, O: Observer>(
+    veh: &Vehicle<T>,
+    x_start: &State,
+    k_start: u64,
+    k_end: Option<u64>,
+    cfg: &RunConfig,
+    obs: &mut O,
+) -> Result<RunStats, SimError> {
+    let Method::Rk4 { dt_s } = cfg.method else {
+        return Err(SimError::Config {
+            field: "method",
+            reason: "step ranges exist for RK4 only",
+        });
+    };
+    if !(cfg.t0_s.is_finite() && cfg.t1_s.is_finite() && cfg.t1_s > cfg.t0_s) {
+        return Err(SimError::Config {
+            field: "time",
+            reason: "end must be finite and after start",
+        });
+    }
+    IntegrateError::check_finite(cfg.t0_s, x_start)?;
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+    let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
+    run_rk4(veh, x_start, (k_start, k_end), cfg, dt_s, &segs, obs)
 }
 
 fn run_rk4<T: TireModel, O: Observer>(
     veh: &Vehicle<T>,
     x0: &State,
+    (k_start, k_end): (u64, Option<u64>),
     cfg: &RunConfig,
     dt: f64,
     segs: &Segments,
@@ -221,12 +259,21 @@ fn run_rk4<T: TireModel, O: Observer>(
     let mut records = 0;
     let mut seg = 0;
     let mut phase = phase_at(veh, segs.starts[0], t0, &x, None);
-    let mut k = 0u64;
+    let mut k = k_start;
+    let k_stop = k_end.map_or(n, |e| e.min(n));
     loop {
         let t = t0 + k as f64 * dt;
         while seg + 1 < segs.len && k >= seg_k[seg + 1] {
             seg += 1;
             phase = phase_at(veh, segs.starts[seg], t, &x, Some(&phase));
+        }
+        if k == k_stop && k < n {
+            return Ok(RunStats {
+                steps: rk.stats,
+                t_end_s: t,
+                x_end: x,
+                records,
+            });
         }
         let due = wants && (k % every == 0 || k == n);
         let stop_here = below(&x, cfg.stop_below_speed_m_s);

@@ -324,7 +324,11 @@ impl<T: TireModel> Vehicle<T> {
             rec.v_m_s = v;
             rec.vx_m_s = vx;
             rec.vy_m_s = vy;
-            rec.beta_rad = math::atan2(vy, vx);
+            rec.beta_rad = if fast {
+                math::atan2_pos_x(vy, vx)
+            } else {
+                math::atan2(vy, vx)
+            };
             rec.yaw_rate_rad_s = r;
             rec.ax_m_s2 = a_x;
             rec.ay_m_s2 = a_y;

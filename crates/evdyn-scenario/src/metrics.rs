@@ -23,6 +23,31 @@ pub struct TwinTrack {
     pub psi_rad: Vec<f64>,
     /// Yaw rates [rad/s].
     pub r_rad_s: Vec<f64>,
+    /// The records before the fault onset and the state at the onset step, when the twin was
+    /// run in two parts so that faulty runs can start at the onset (see `run::run_twin`).
+    pub pre_fault: Option<PreFault>,
+}
+
+/// The shared, faultless part of a run: records before step `k_fault` and x(t_fault).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PreFault {
+    /// Step index of the onset on the RK4 grid.
+    pub k_fault: u64,
+    /// State at the onset.
+    pub x_fault: evdyn_core::State,
+    /// The records before the onset, in order.
+    pub records: Vec<Record>,
+}
+
+/// Collects every record (for [`PreFault`]).
+#[derive(Default)]
+pub struct Records(pub Vec<Record>);
+
+impl Observer for Records {
+    fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
+        self.0.push(*rec);
+        ControlFlow::Continue(())
+    }
 }
 
 impl Observer for TwinTrack {

@@ -2,11 +2,11 @@
 
 use std::time::Instant;
 
-use evdyn_core::{simulate, steady, Hsri, Record, RunConfig, State, StepStats, Vehicle};
+use evdyn_core::{simulate, simulate_rk4_range, steady, Hsri, Method, Record, RunConfig, State, StepStats, Vehicle};
 use serde::{Deserialize, Serialize};
 
 use crate::error::RunError;
-use crate::metrics::{Extras, MetricObserver, Metrics, TwinTrack};
+use crate::metrics::{Extras, MetricObserver, Metrics, PreFault, Records, TwinTrack};
 use crate::schema::{RunSpec, METRIC_DT_S};
 
 /// How the initial state was found and what it cost.
@@ -176,8 +176,26 @@ pub fn run_twin(
         spec.beta_limit_rad,
         series.map(|s| (s, every)),
     );
+    let cfg = config(spec);
     let mut both = Tee(metrics, &mut track);
-    let stats = simulate(&veh, x0, &config(spec), &mut both)?;
+    let stats = match split_step(spec) {
+        // two parts, so that the faulty runs can start from the twin's state at the onset
+        Some(k_fault) => {
+            let mut head = Tee(&mut both, Records::default());
+            let a = simulate_rk4_range(&veh, x0, 0, Some(k_fault), &cfg, &mut head)?;
+            let records = head.1 .0;
+            let b = simulate_rk4_range(&veh, &a.x_end, k_fault, None, &cfg, &mut both)?;
+            both.1.pre_fault = Some(PreFault {
+                k_fault,
+                x_fault: a.x_end,
+                records,
+            });
+            let mut steps = a.steps;
+            steps += b.steps;
+            evdyn_core::RunStats { steps, ..b }
+        }
+        None => simulate(&veh, x0, &cfg, &mut both)?,
+    };
     let (metrics, extras) = both.0.finish();
     let out = RunOutput {
         metrics,
@@ -213,7 +231,20 @@ pub fn run_against(
         spec.beta_limit_rad,
         series.map(|s| (s, every)),
     );
-    let stats = simulate(&veh, x0, &config(spec), &mut obs)?;
+    let cfg = config(spec);
+    let shared = twin
+        .and_then(|t| t.pre_fault.as_ref())
+        .filter(|p| Some(p.k_fault) == split_step(spec));
+    let stats = match shared {
+        // the run equals its twin up to the onset: replay the twin's records, start there
+        Some(pre) => {
+            for rec in &pre.records {
+                let _ = evdyn_core::Observer::on_record(&mut obs, rec);
+            }
+            simulate_rk4_range(&veh, &pre.x_fault, pre.k_fault, None, &cfg, &mut obs)?
+        }
+        None => simulate(&veh, x0, &cfg, &mut obs)?,
+    };
     let (metrics, extras) = obs.finish();
     Ok(RunOutput {
         metrics,
@@ -224,10 +255,29 @@ pub fn run_against(
     })
 }
 
+/// The RK4 step index of the fault onset when a faulty run may share its twin's pre-fault
+/// part: RK4, an onset strictly inside the run and on the step grid, no stop condition (a
+/// run that may end before the onset is simulated whole). Splitting reproduces the full run
+/// bit for bit (tested); it only skips recomputing what the twin already computed.
+fn split_step(spec: &RunSpec) -> Option<u64> {
+    let Method::Rk4 { dt_s } = spec.method else { return None };
+    // a faultless spec (a sweep's twin row) splits at its group's fault time
+    let onset = spec.fault.map_or(spec.fault_time_s, |f| f.onset_s);
+    if spec.stop_below_speed_m_s.is_some() || onset <= spec.t0_s || onset >= spec.t1_s {
+        return None;
+    }
+    let kf = (onset - spec.t0_s) / dt_s;
+    let k = kf.round();
+    ((kf - k).abs() <= 1e-6).then_some(k as u64)
+}
+
 /// Hands every record to two observers (the first one's `Break` wins).
 pub struct Tee<A, B>(pub A, pub B);
 
 impl<A: evdyn_core::Observer, B: evdyn_core::Observer> evdyn_core::Observer for Tee<A, B> {
+    fn wants_records(&self) -> bool {
+        self.0.wants_records() || self.1.wants_records()
+    }
     fn on_record(&mut self, rec: &Record) -> core::ops::ControlFlow<()> {
         let a = self.0.on_record(rec);
         let b = self.1.on_record(rec);

@@ -150,7 +150,12 @@ impl Worker<'_> {
         let want_series = self.opts.record != RecordMode::Summary;
         self.records.clear();
         let mut records = std::mem::take(&mut self.records);
-        let result: Result<Metrics, String> = match self.group_state(task).clone() {
+        // borrow the group's twin track out of the cache (no copy); it goes back below
+        let prepared = match self.group_state(task) {
+            Err(e) => Err(e.clone()),
+            Ok((x0, init, track)) => Ok((*x0, init.clone(), track.take())),
+        };
+        let result: Result<Metrics, String> = match prepared {
             Err(e) => Err(e),
             Ok((x0, init, track)) => {
                 let mut push = |r: &Record| records.push(*r);

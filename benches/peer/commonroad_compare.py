@@ -1,0 +1,66 @@
+"""Side-by-side timing of evdyn against the CommonRoad vehicle models (PyPI
+`commonroad-vehicle-models`), multi-body model, on a 4 s constant-steer maneuver at
+13.9 m/s, integrated as that package's own examples and tests do (scipy `odeint` over a
+time grid). Run on demand, not in the test suite:
+
+    .venv/bin/pip install commonroad-vehicle-models scipy
+    .venv/bin/python benches/peer/commonroad_compare.py
+
+Both sides are timed in this one process, best of several repeats, so the machine's drift
+hits them alike. evdyn is timed through its Python API (the scenario's trim, a 4 s RK4 run
+at 1 ms, metrics and a 100 Hz time series as a DataFrame), i.e. what a Python user pays.
+"""
+
+import time
+
+import numpy as np
+
+
+def best_of(n, fn):
+    best = float("inf")
+    out = None
+    for _ in range(n):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def commonroad_mb(t_final=4.0, v0=13.9, delta0=np.deg2rad(3.9), dt_out=0.01):
+    from scipy.integrate import odeint
+    from vehiclemodels.init_mb import init_mb
+    from vehiclemodels.parameters_vehicle2 import parameters_vehicle2
+    from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
+
+    p = parameters_vehicle2()
+    x0 = init_mb([0.0, 0.0, delta0, v0, 0.0, 0.0, 0.0], p)
+    t = np.arange(0.0, t_final + dt_out / 2, dt_out)
+    u = [0.0, 0.0]  # steering velocity, acceleration: constant steer, no throttle
+
+    def f(x, _t, u, p):
+        return vehicle_dynamics_mb(x, u, p)
+
+    def go():
+        return odeint(f, x0, t, args=(u, p))
+
+    return go, len(x0)
+
+
+def main():
+    import evdyn
+
+    cr, n_states = commonroad_mb()
+    t_cr, x = best_of(3, cr)
+    sc = evdyn.Scenario.bundled("paper/cornering")  # 74 deg steering wheel = 3.9 deg road wheel, 13.9 m/s, 4 s
+    t_sim, df = best_of(20, lambda: evdyn.simulate(sc, rate_hz=100))
+    t_run, _ = best_of(20, lambda: evdyn.run(sc))
+    print(f"CommonRoad MB ({n_states} states, odeint, 100 Hz output): {t_cr * 1e3:8.1f} ms per 4 s run "
+          f"(final yaw rate {np.rad2deg(x[-1][5]):.2f} deg/s)")
+    print(f"evdyn simulate (trim + RK4 1 ms + metrics + DataFrame):  {t_sim * 1e3:8.2f} ms "
+          f"(yaw rate {df['yaw_rate_deg_s'].iloc[-1]:.2f} deg/s)")
+    print(f"evdyn run (trim + RK4 1 ms + metrics):                  {t_run * 1e3:8.2f} ms")
+    print(f"speed ratio CommonRoad / evdyn: {t_cr / t_sim:.0f}x (simulate), {t_cr / t_run:.0f}x (run)")
+
+
+if __name__ == "__main__":
+    main()
