@@ -255,20 +255,25 @@ pub fn execute(cli: Cli) -> Result<u8> {
     }
 }
 
-fn run_one(args: RunArgs) -> Result<u8> {
-    let mut sc = load(&args.scenario)?;
-    if let Some(m) = args.integrator {
+/// `--integrator`, `--dt`, `--rtol` override the scenario's integrator.
+fn override_integrator(sc: &mut Scenario, method: Option<IntegratorArg>, dt: Option<f64>, rtol: Option<f64>) {
+    if let Some(m) = method {
         sc.integrator.method = match m {
             IntegratorArg::Rk4 => MethodName::Rk4,
             IntegratorArg::Rk45 => MethodName::Rk45,
         };
     }
-    if let Some(dt) = args.dt {
+    if let Some(dt) = dt {
         sc.integrator.dt = dt;
     }
-    if let Some(r) = args.rtol {
+    if let Some(r) = rtol {
         sc.integrator.rtol = r;
     }
+}
+
+fn run_one(args: RunArgs) -> Result<u8> {
+    let mut sc = load(&args.scenario)?;
+    override_integrator(&mut sc, args.integrator, args.dt, args.rtol);
     if let Some(r) = args.rate {
         sc.record.rate_hz = r;
     }
@@ -381,18 +386,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
             dst.clone_from(src);
         }
     }
-    if let Some(m) = a.integrator {
-        base.integrator.method = match m {
-            IntegratorArg::Rk4 => MethodName::Rk4,
-            IntegratorArg::Rk45 => MethodName::Rk45,
-        };
-    }
-    if let Some(dt) = a.dt {
-        base.integrator.dt = dt;
-    }
-    if let Some(r) = a.rtol {
-        base.integrator.rtol = r;
-    }
+    override_integrator(&mut base, a.integrator, a.dt, a.rtol);
     if let Some(w) = a.lane_half_width {
         base.metrics.lane_half_width_m = w;
     }

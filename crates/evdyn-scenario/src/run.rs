@@ -165,17 +165,7 @@ pub fn run_twin(
     let start = Instant::now();
     let veh = vehicle(spec)?.without_fault();
     let mut track = TwinTrack::default();
-    let every = spec.record_every.max(1);
-    let metrics = MetricObserver::new(
-        None,
-        spec.t0_s,
-        spec.t1_s,
-        METRIC_DT_S,
-        spec.fault_time_s,
-        spec.lane_half_width_m,
-        spec.beta_limit_rad,
-        series.map(|s| (s, every)),
-    );
+    let metrics = metric_observer(spec, None, series);
     let cfg = config(spec);
     let mut both = Tee(metrics, &mut track);
     let stats = match split_step(spec) {
@@ -220,17 +210,7 @@ pub fn run_against(
 ) -> Result<RunOutput, RunError> {
     let start = Instant::now();
     let veh = vehicle(spec)?;
-    let every = spec.record_every.max(1);
-    let mut obs = MetricObserver::new(
-        twin,
-        spec.t0_s,
-        spec.t1_s,
-        METRIC_DT_S,
-        spec.fault_time_s,
-        spec.lane_half_width_m,
-        spec.beta_limit_rad,
-        series.map(|s| (s, every)),
-    );
+    let mut obs = metric_observer(spec, twin, series);
     let cfg = config(spec);
     let shared = twin
         .and_then(|t| t.pre_fault.as_ref())
@@ -253,6 +233,24 @@ pub fn run_against(
         steps: stats.steps.into(),
         wall_s: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The metric collector of a spec's run (against `twin`, forwarding to `series`).
+fn metric_observer<'a, 'b>(
+    spec: &RunSpec,
+    twin: Option<&'a TwinTrack>,
+    series: Option<SeriesSink<'b>>,
+) -> MetricObserver<'a, 'b> {
+    MetricObserver::new(
+        twin,
+        spec.t0_s,
+        spec.t1_s,
+        METRIC_DT_S,
+        spec.fault_time_s,
+        spec.lane_half_width_m,
+        spec.beta_limit_rad,
+        series.map(|s| (s, spec.record_every.max(1))),
+    )
 }
 
 /// The RK4 step index of the fault onset when a faulty run may share its twin's pre-fault
