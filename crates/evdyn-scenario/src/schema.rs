@@ -456,6 +456,39 @@ pub struct RunSpec {
 /// The metric grid spacing of MODEL.md 10.3 [s].
 pub const METRIC_DT_S: f64 = 1e-3;
 
+/// Decision (MODEL.md 11.3 leaves it open): with RK4, every switch time inside the run must
+/// lie on the step grid `t0 + k dt`; one that does not is rejected here, naming its field,
+/// rather than moved.
+fn check_rk4_grid(m: &Maneuver, fault: Option<&Fault>, t0: f64, t1: f64, dt: f64) -> Result<(), ScenarioError> {
+    let mut times: Vec<(&str, f64)> = Vec::new();
+    if let Some(f) = fault {
+        times.push(("fault.onset_s", f.onset_s));
+    }
+    if let Some(t) = m.speed_control_off_s {
+        times.push(("maneuver.speed_control_off_s", t));
+    }
+    if let Some(b) = m.brake {
+        times.push(("maneuver.brake.start_s", b.start_s));
+        times.push(("maneuver.brake.ramp_s", b.start_s + b.ramp_s));
+    }
+    if let Steering::Sine { start_s, period_s, .. } = m.steering {
+        times.push(("maneuver.steer.start_s", start_s));
+        times.push(("maneuver.steer.period_s", start_s + period_s));
+    }
+    for (field, t) in times {
+        if t > t0 && t < t1 {
+            let k = (t - t0) / dt;
+            if (k - k.round()).abs() > 1e-6 {
+                return Err(ScenarioError::new(
+                    field,
+                    format!("switch time {t} s is not on the RK4 grid t0 + k*dt (t0 = {t0} s, dt = {dt} s); move it or use integrator rk45"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Converts a core parameter error into a scenario error on a dotted path.
 pub(crate) fn param_error(e: ParamError) -> ScenarioError {
     let (field, reason) = match e {
@@ -658,6 +691,9 @@ impl Scenario {
                 }
             }
         };
+        if let Method::Rk4 { dt_s } = method {
+            check_rk4_grid(&maneuver, fault.as_ref(), t0, t1, dt_s)?;
+        }
         let initial = match self.initial.method {
             InitialMethodName::Trim => Initial::Trim,
             InitialMethodName::Preroll => {
@@ -828,6 +864,14 @@ mod tests {
         assert!(e.reason.contains("unknown variant"), "{e}");
         let e = Scenario::from_yaml_str("time: {start_s: 1, end_s: 0}\n", None).unwrap_err();
         assert_eq!(e.field, "time.end_s");
+        let e = Scenario::from_yaml_str("fault: {kind: open, wheels: [RL], onset_s: 0.0005}\n", None).unwrap_err();
+        assert_eq!(e.field, "fault.onset_s");
+        assert!(e.reason.contains("RK4 grid"), "{e}");
+        Scenario::from_yaml_str(
+            "fault: {kind: open, wheels: [RL], onset_s: 0.0005}\nintegrator: {method: rk45}\n",
+            None,
+        )
+        .unwrap();
         let e = Scenario::from_yaml_str("name: [\n", None).unwrap_err();
         assert!(e.line.is_some());
     }
