@@ -146,29 +146,34 @@ fn windowed_lateral_deviation_equals_the_full_search() {
     }
 }
 
+/// The records of `run_from` (which starts the faulty run at the onset from the twin's
+/// state) and of one uninterrupted core simulation of the same faulty vehicle.
+fn split_and_full(s: &RunSpec) -> (Vec<Record>, Vec<Record>, evdyn_scenario::RunOutput) {
+    let (x0, init) = evdyn_scenario::run::initial_state(s).unwrap();
+    let mut split = Vec::new();
+    let mut push = |r: &Record| split.push(*r);
+    let out = evdyn_scenario::run::run_from(s, &x0, init, Some(&mut push), None).unwrap();
+    let veh = evdyn_scenario::run::vehicle(s).unwrap();
+    let cfg = evdyn_core::RunConfig {
+        t0_s: s.t0_s,
+        t1_s: s.t1_s,
+        method: s.method,
+        output_dt_s: 1e-3,
+        stop_below_speed_m_s: None,
+    };
+    let mut full = evdyn_tests::Collect::default();
+    evdyn_core::simulate(&veh, &x0, &cfg, &mut full).unwrap();
+    (split, full.0, out)
+}
+
 #[test]
 fn sharing_the_twins_pre_fault_part_is_bit_identical_to_a_full_run() {
-    // run_from splits the twin at the onset and starts the faulty run there; compare every
-    // record with one uninterrupted core simulation of the faulty vehicle
     for name in ["paper/brake_rl", "paper/ripple_rr", "lane_change_brake_rl"] {
         let mut s = spec(name);
         s.record_every = 1;
-        let mut split = Vec::new();
-        let mut push = |r: &Record| split.push(*r);
-        let (x0, init) = evdyn_scenario::run::initial_state(&s).unwrap();
-        let out = evdyn_scenario::run::run_from(&s, &x0, init, Some(&mut push), None).unwrap();
-        let veh = evdyn_scenario::run::vehicle(&s).unwrap();
-        let cfg = evdyn_core::RunConfig {
-            t0_s: s.t0_s,
-            t1_s: s.t1_s,
-            method: s.method,
-            output_dt_s: 1e-3,
-            stop_below_speed_m_s: None,
-        };
-        let mut full = evdyn_tests::Collect::default();
-        evdyn_core::simulate(&veh, &x0, &cfg, &mut full).unwrap();
-        assert_eq!(split.len(), full.0.len(), "{name}");
-        for (a, b) in split.iter().zip(&full.0) {
+        let (split, full, out) = split_and_full(&s);
+        assert_eq!(split.len(), full.len(), "{name}");
+        for (a, b) in split.iter().zip(&full) {
             assert_eq!(format!("{a:?}"), format!("{b:?}"), "{name} at t = {}", a.t_s);
         }
         // and only the post-fault part was integrated for the faulty run
@@ -185,22 +190,9 @@ fn sharing_the_twins_pre_fault_part_is_bit_identical_to_a_full_run() {
         kind: evdyn_core::FaultKind::Stuck,
         ..s.fault.unwrap()
     });
-    let (x0, init) = evdyn_scenario::run::initial_state(&s).unwrap();
-    let mut split = Vec::new();
-    let mut push = |r: &Record| split.push(*r);
-    evdyn_scenario::run::run_from(&s, &x0, init, Some(&mut push), None).unwrap();
-    let veh = evdyn_scenario::run::vehicle(&s).unwrap();
-    let cfg = evdyn_core::RunConfig {
-        t0_s: s.t0_s,
-        t1_s: s.t1_s,
-        method: s.method,
-        output_dt_s: 1e-3,
-        stop_below_speed_m_s: None,
-    };
-    let mut full = evdyn_tests::Collect::default();
-    evdyn_core::simulate(&veh, &x0, &cfg, &mut full).unwrap();
+    let (split, full, _) = split_and_full(&s);
     let every = s.record_every as usize;
-    for (a, b) in split.iter().zip(full.0.iter().step_by(every)) {
+    for (a, b) in split.iter().zip(full.iter().step_by(every)) {
         assert_eq!(format!("{a:?}"), format!("{b:?}"));
     }
 }

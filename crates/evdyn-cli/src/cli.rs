@@ -129,15 +129,9 @@ pub struct SweepArgs {
     /// Seed of the sample.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Override the integrator for the whole sweep.
-    #[arg(long, value_enum)]
-    pub integrator: Option<IntegratorArg>,
-    /// Override the RK4 step [s].
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Override the RK45 relative tolerance.
-    #[arg(long)]
-    pub rtol: Option<f64>,
+    /// Integrator overrides.
+    #[command(flatten)]
+    pub integrator: IntegratorOverride,
     /// Lane half-width for lane_exit_s [m].
     #[arg(long = "lane-half-width")]
     pub lane_half_width: Option<f64>,
@@ -193,20 +187,46 @@ pub enum IntegratorArg {
     Rk45,
 }
 
-/// `evdyn run`.
+/// `--integrator`, `--dt`, `--rtol`: override the scenario's integrator (for a whole sweep).
 #[derive(clap::Args, Debug)]
-pub struct RunArgs {
-    /// Scenario file, or the name of a bundled scenario (see `evdyn scenarios`).
-    pub scenario: String,
+pub struct IntegratorOverride {
     /// Override the scenario's integrator.
-    #[arg(long, value_enum)]
-    pub integrator: Option<IntegratorArg>,
+    #[arg(long = "integrator", value_enum)]
+    pub method: Option<IntegratorArg>,
     /// Override the RK4 step [s].
     #[arg(long)]
     pub dt: Option<f64>,
     /// Override the RK45 relative tolerance.
     #[arg(long)]
     pub rtol: Option<f64>,
+}
+
+impl IntegratorOverride {
+    /// Applies the overrides given.
+    fn apply(&self, sc: &mut Scenario) {
+        if let Some(m) = self.method {
+            sc.integrator.method = match m {
+                IntegratorArg::Rk4 => MethodName::Rk4,
+                IntegratorArg::Rk45 => MethodName::Rk45,
+            };
+        }
+        if let Some(dt) = self.dt {
+            sc.integrator.dt = dt;
+        }
+        if let Some(r) = self.rtol {
+            sc.integrator.rtol = r;
+        }
+    }
+}
+
+/// `evdyn run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Scenario file, or the name of a bundled scenario (see `evdyn scenarios`).
+    pub scenario: String,
+    /// Integrator overrides.
+    #[command(flatten)]
+    pub integrator: IntegratorOverride,
     /// Time-series rate [Hz] (must divide 1000).
     #[arg(long)]
     pub rate: Option<f64>,
@@ -255,25 +275,9 @@ pub fn execute(cli: Cli) -> Result<u8> {
     }
 }
 
-/// `--integrator`, `--dt`, `--rtol` override the scenario's integrator.
-fn override_integrator(sc: &mut Scenario, method: Option<IntegratorArg>, dt: Option<f64>, rtol: Option<f64>) {
-    if let Some(m) = method {
-        sc.integrator.method = match m {
-            IntegratorArg::Rk4 => MethodName::Rk4,
-            IntegratorArg::Rk45 => MethodName::Rk45,
-        };
-    }
-    if let Some(dt) = dt {
-        sc.integrator.dt = dt;
-    }
-    if let Some(r) = rtol {
-        sc.integrator.rtol = r;
-    }
-}
-
 fn run_one(args: RunArgs) -> Result<u8> {
     let mut sc = load(&args.scenario)?;
-    override_integrator(&mut sc, args.integrator, args.dt, args.rtol);
+    args.integrator.apply(&mut sc);
     if let Some(r) = args.rate {
         sc.record.rate_hz = r;
     }
@@ -386,7 +390,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
             dst.clone_from(src);
         }
     }
-    override_integrator(&mut base, a.integrator, a.dt, a.rtol);
+    a.integrator.apply(&mut base);
     if let Some(w) = a.lane_half_width {
         base.metrics.lane_half_width_m = w;
     }
