@@ -26,6 +26,8 @@ pub struct TwinTrack {
     /// The records before the fault onset and the state at the onset step, when the twin was
     /// run in two parts so that faulty runs can start at the onset (see `run::run_twin`).
     pub pre_fault: Option<PreFault>,
+    /// 1 / |B - A|^2 of each segment (0 for a zero-length one, which is skipped).
+    inv_len2: Vec<f64>,
 }
 
 /// The shared, faultless part of a run: records before step `k_fault` and x(t_fault).
@@ -52,6 +54,11 @@ impl Observer for Records {
 
 impl Observer for TwinTrack {
     fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
+        if let Some(a) = self.xy_m.last() {
+            let (bx, by) = (rec.x_m - a[0], rec.y_m - a[1]);
+            let len2 = bx * bx + by * by;
+            self.inv_len2.push(if len2 > 0.0 { 1.0 / len2 } else { 0.0 });
+        }
         self.t_s.push(rec.t_s);
         self.xy_m.push([rec.x_m, rec.y_m]);
         self.psi_rad.push(rec.psi_rad);
@@ -63,14 +70,13 @@ impl Observer for TwinTrack {
 /// Squared distance from `p` to segment a-b and the cross product giving its side; `None`
 /// for a zero-length segment (skipped, MODEL.md 10.2).
 #[inline]
-fn segment_distance2(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> Option<(f64, f64)> {
-    let (bx, by) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = bx * bx + by * by;
-    if len2 <= 0.0 {
+fn segment_distance2(a: [f64; 2], b: [f64; 2], inv_len2: f64, p: [f64; 2]) -> Option<(f64, f64)> {
+    if inv_len2 == 0.0 {
         return None;
     }
+    let (bx, by) = (b[0] - a[0], b[1] - a[1]);
     let (px, py) = (p[0] - a[0], p[1] - a[1]);
-    let u = math::clamp((px * bx + py * by) / len2, 0.0, 1.0);
+    let u = math::clamp((px * bx + py * by) * inv_len2, 0.0, 1.0);
     let (dx, dy) = (p[0] - (a[0] + u * bx), p[1] - (a[1] + u * by));
     Some((dx * dx + dy * dy, bx * py - by * px))
 }
@@ -86,7 +92,7 @@ impl TwinTrack {
     fn search(&self, p: [f64; 2], lo: usize, hi: usize) -> Option<(f64, f64, usize)> {
         let mut best: Option<(f64, f64, usize)> = None;
         for j in lo..hi.min(self.xy_m.len().saturating_sub(1)) {
-            if let Some((d2, c)) = segment_distance2(self.xy_m[j], self.xy_m[j + 1], p) {
+            if let Some((d2, c)) = segment_distance2(self.xy_m[j], self.xy_m[j + 1], self.inv_len2[j], p) {
                 if best.is_none_or(|b| d2 < b.0) {
                     best = Some((d2, c, j));
                 }
@@ -305,8 +311,10 @@ pub struct MetricObserver<'a, 'b> {
     last_dlat: f64,
     /// Also forwards every n-th record (and the last) to a sink.
     sink: Option<(DecimatedSink<'b>, u64)>,
-    last: Option<Record>,
-    last_forwarded: bool,
+    /// The last record, kept only while a sink has not received it yet.
+    unforwarded: Option<Record>,
+    /// (t, X, Y, psi, v) of the last record.
+    end: [f64; 5],
 }
 
 impl<'a, 'b> MetricObserver<'a, 'b> {
@@ -342,30 +350,29 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
             v_max: f64::NEG_INFINITY,
             last_dlat: 0.0,
             sink,
-            last: None,
-            last_forwarded: false,
+            unforwarded: None,
+            end: [f64::NAN; 5],
         }
     }
 
     /// The metrics and extras (after the run).
     pub fn finish(mut self) -> (Metrics, Extras) {
-        if let (Some(last), Some((sink, _))) = (self.last, self.sink.as_mut()) {
-            if !self.last_forwarded {
-                sink(&last);
-            }
+        if let (Some(last), Some((sink, _))) = (self.unforwarded.take(), self.sink.as_mut()) {
+            sink(&last);
         }
         let m = &mut self.m;
         m.unstable = m.beta_peak_deg > math::rad_to_deg(self.beta_limit_rad);
         self.x.yaw_rate_drift_deg_s = math::rad_to_deg(self.r_max - self.r_min);
         self.x.v_drift_m_s = self.v_max - self.v_min;
         self.x.lat_dev_end_m = self.last_dlat;
-        if let Some(r) = &self.last {
-            self.x.t_end_s = r.t_s;
-            self.x.x_end_m = r.x_m;
-            self.x.y_end_m = r.y_m;
-            self.x.psi_end_deg = math::rad_to_deg(r.psi_rad);
-            self.x.v_end_m_s = r.v_m_s;
-            self.x.v_end_kmh = r.v_m_s * 3.6;
+        if self.k > 0 {
+            let [t, x, y, psi, v] = self.end;
+            self.x.t_end_s = t;
+            self.x.x_end_m = x;
+            self.x.y_end_m = y;
+            self.x.psi_end_deg = math::rad_to_deg(psi);
+            self.x.v_end_m_s = v;
+            self.x.v_end_kmh = v * 3.6;
         }
         (self.m, self.x)
     }
@@ -448,14 +455,15 @@ impl Observer for MetricObserver<'_, '_> {
         if x.t_100kmh_s.is_none() && rec.v_m_s >= 100.0 / 3.6 {
             x.t_100kmh_s = Some(rec.t_s);
         }
-        self.last_forwarded = false;
         if let Some((sink, every)) = self.sink.as_mut() {
             if (k as u64) % *every == 0 {
                 sink(rec);
-                self.last_forwarded = true;
+                self.unforwarded = None;
+            } else {
+                self.unforwarded = Some(*rec);
             }
         }
-        self.last = Some(*rec);
+        self.end = [rec.t_s, rec.x_m, rec.y_m, rec.psi_rad, rec.v_m_s];
         ControlFlow::Continue(())
     }
 }
