@@ -119,13 +119,7 @@ fn windowed_lateral_deviation_equals_the_full_search() {
         let s = spec(name);
         let veh = evdyn_scenario::run::vehicle(&s).unwrap();
         let (x0, _) = evdyn_scenario::run::initial_state(&s).unwrap();
-        let cfg = evdyn_core::RunConfig {
-            t0_s: s.t0_s,
-            t1_s: s.t1_s,
-            method: s.method,
-            output_dt_s: 1e-3,
-            stop_below_speed_m_s: None,
-        };
+        let cfg = evdyn_scenario::run::config(&s);
         let mut twin = TwinTrack::default();
         evdyn_core::simulate(&veh.without_fault(), &x0, &cfg, &mut twin).unwrap();
         let mut faulty = TwinTrack::default();
@@ -154,13 +148,7 @@ fn split_and_full(s: &RunSpec) -> (Vec<Record>, Vec<Record>, evdyn_scenario::Run
     let mut push = |r: &Record| split.push(*r);
     let out = evdyn_scenario::run::run_from(s, &x0, init, Some(&mut push), None).unwrap();
     let veh = evdyn_scenario::run::vehicle(s).unwrap();
-    let cfg = evdyn_core::RunConfig {
-        t0_s: s.t0_s,
-        t1_s: s.t1_s,
-        method: s.method,
-        output_dt_s: 1e-3,
-        stop_below_speed_m_s: None,
-    };
+    let cfg = evdyn_scenario::run::config(s);
     let mut full = evdyn_tests::Collect::default();
     evdyn_core::simulate(&veh, &x0, &cfg, &mut full).unwrap();
     (split, full.0, out)

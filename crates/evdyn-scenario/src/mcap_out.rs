@@ -68,6 +68,11 @@ impl Cdr {
     fn new() -> Self {
         Cdr(vec![0x00, 0x01, 0x00, 0x00])
     }
+    /// Empties the buffer for the next message, keeping its allocation.
+    fn reset(&mut self) -> &mut Self {
+        self.0.truncate(4);
+        self
+    }
     fn align(&mut self, n: usize) {
         while (self.0.len() - 4) % n != 0 {
             self.0.push(0);
@@ -232,6 +237,8 @@ fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Resul
         m.write_to_known_channel(&header, data)
     };
     let n_cols = columns().len();
+    // one CDR buffer for every message of the file
+    let mut buf = Cdr::new();
     let mut fault_written = file.fault.is_none();
     for rec in file.records {
         let v = values(rec);
@@ -245,27 +252,25 @@ fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Resul
             }
         }
         let state = &v[..13];
-        let data = match enc {
+        match enc {
             Encoding::Cdr => {
-                let mut c = Cdr::new();
+                let c = buf.reset();
                 state.iter().for_each(|x| c.f64(*x));
-                c.0
+                put(&mut m, c_state, rec.t_s, &c.0)?;
             }
-            Encoding::Json => json_obj(&STATE_FIELDS, state).into_bytes(),
-        };
-        put(&mut m, c_state, rec.t_s, &data)?;
+            Encoding::Json => put(&mut m, c_state, rec.t_s, json_obj(&STATE_FIELDS, state).as_bytes())?,
+        }
         for (i, ch) in c_wheels.iter().enumerate() {
-            let mut wv = vec![rec.t_s];
-            wv.extend_from_slice(&v[13 + 7 * i..20 + 7 * i]);
-            let data = match enc {
+            let mut wv = [rec.t_s; 8];
+            wv[1..].copy_from_slice(&v[13 + 7 * i..20 + 7 * i]);
+            match enc {
                 Encoding::Cdr => {
-                    let mut c = Cdr::new();
+                    let c = buf.reset();
                     wv.iter().for_each(|x| c.f64(*x));
-                    c.0
+                    put(&mut m, *ch, rec.t_s, &c.0)?;
                 }
-                Encoding::Json => json_obj(&WHEEL_FIELDS, &wv).into_bytes(),
-            };
-            put(&mut m, *ch, rec.t_s, &data)?;
+                Encoding::Json => put(&mut m, *ch, rec.t_s, json_obj(&WHEEL_FIELDS, &wv).as_bytes())?,
+            }
         }
     }
     if let (false, Some(f)) = (fault_written, &file.fault) {

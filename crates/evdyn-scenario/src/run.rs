@@ -83,7 +83,9 @@ impl From<evdyn_core::ParamError> for RunError {
     }
 }
 
-fn config(spec: &RunSpec) -> RunConfig {
+/// The core run configuration of a spec: its time span, integrator and stop condition on
+/// the 1 ms metric grid.
+pub fn config(spec: &RunSpec) -> RunConfig {
     RunConfig {
         t0_s: spec.t0_s,
         t1_s: spec.t1_s,
