@@ -9,6 +9,7 @@ pub mod bundled;
 pub mod error;
 pub mod locate;
 pub mod mcap_out;
+pub mod mcap_write;
 pub mod metrics;
 pub mod run;
 pub mod schema;

@@ -5,17 +5,17 @@
 //!
 //! Default encoding: `ros2msg` schemas with `cdr` messages (little-endian CDR), which
 //! Foxglove plots and Python decodes with `mcap-ros2-support`. `json` (JSON Schema + JSON)
-//! is for debugging. zstd chunks; the writer's own compression threads are off (0), since
-//! the sweep already runs one writer per rayon worker. The writer is finished explicitly so
-//! errors are returned, never swallowed on drop. Files are byte-reproducible (see the writer
-//! options below).
+//! is for debugging. One zstd chunk per file, compressed on the calling thread (no compression
+//! threads: the sweep already runs one writer per rayon worker), by [`crate::mcap_write`],
+//! which assembles the file in memory with a complete, id-ordered summary; errors are
+//! returned, never swallowed. Files are byte-reproducible.
 
-use std::collections::BTreeMap;
-use std::io::{BufWriter, Cursor, Seek, Write};
+use std::io::Write;
 use std::path::Path;
 
 use evdyn_core::{Record, Wheel};
 
+use crate::mcap_write::{Compression, McapWriter, Scratch, WriteError};
 use crate::metrics::Metrics;
 use crate::timeseries::{columns, values, AtomicFile};
 
@@ -64,14 +64,12 @@ fn json_schema(fields: &[&str], extra: &str) -> String {
 /// byte after the header.
 struct Cdr(Vec<u8>);
 
+/// The CDR encapsulation header: little-endian plain CDR.
+const CDR_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
+
 impl Cdr {
     fn new() -> Self {
-        Cdr(vec![0x00, 0x01, 0x00, 0x00])
-    }
-    /// Empties the buffer for the next message, keeping its allocation.
-    fn reset(&mut self) -> &mut Self {
-        self.0.truncate(4);
-        self
+        Cdr(CDR_HEADER.to_vec())
     }
     fn align(&mut self, n: usize) {
         while (self.0.len() - 4) % n != 0 {
@@ -141,13 +139,27 @@ fn ns(t: f64, t0: f64) -> u64 {
     ((t - t0) * 1e9).round().max(0.0) as u64
 }
 
+/// zstd level of the chunks: zstd's fast mode -3. On a 4 s run at 100 Hz (216 kB of
+/// messages) it compresses 1.8x faster than level 1 for a file 5.5 % larger (104 vs 99 kB;
+/// level 3 gains nothing more on float data); a recording sweep spends more time here than
+/// anywhere but the integrator. Any zstd decoder reads every level.
+pub const ZSTD_LEVEL: i32 = -3;
+
+thread_local! {
+    /// Per-thread buffers and zstd context, reused by every file a thread writes.
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
 /// Writes `file` to `dest` atomically.
 ///
 /// # Errors
 /// I/O or MCAP errors.
 pub fn write_run_mcap(dest: &Path, file: &RunFile<'_>, enc: Encoding) -> std::io::Result<()> {
     let mut out = AtomicFile::create(dest)?;
-    write_mcap(out.writer(), file, enc).map_err(std::io::Error::other)?;
+    SCRATCH.with_borrow_mut(|s| -> std::io::Result<()> {
+        let bytes = write_mcap(s, file, enc).map_err(std::io::Error::other)?;
+        out.writer().write_all(bytes)
+    })?;
     out.commit()
 }
 
@@ -155,26 +167,17 @@ pub fn write_run_mcap(dest: &Path, file: &RunFile<'_>, enc: Encoding) -> std::io
 ///
 /// # Errors
 /// MCAP errors.
-pub fn mcap_bytes(file: &RunFile<'_>, enc: Encoding) -> Result<Vec<u8>, mcap::McapError> {
-    let mut buf = Cursor::new(Vec::new());
-    write_mcap(&mut buf, file, enc)?;
-    Ok(buf.into_inner())
+pub fn mcap_bytes(file: &RunFile<'_>, enc: Encoding) -> Result<Vec<u8>, WriteError> {
+    SCRATCH.with_borrow_mut(|s| write_mcap(s, file, enc).map(<[u8]>::to_vec))
 }
 
-fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Result<(), mcap::McapError> {
-    let opts = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .compression_threads(0)
-        .compression_level(1)
-        // The mcap crate (0.24) writes the summary's schema and channel records in HashMap
-        // order, which differs between processes; without them (and without the chunk
-        // indexes that would need them) the file is byte-reproducible. Readers then scan the
-        // data section, which holds every schema and channel record (tiny files, one run).
-        .emit_summary_records(false)
-        .emit_chunk_indexes(false)
-        .profile(if enc == Encoding::Cdr { "ros2" } else { "" })
-        .library(concat!("evdyn ", env!("CARGO_PKG_VERSION")));
-    let mut m = opts.create(BufWriter::new(w))?;
+fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Result<&'s [u8], WriteError> {
+    let mut m = McapWriter::new(
+        s,
+        if enc == Encoding::Cdr { "ros2" } else { "" },
+        concat!("evdyn ", env!("CARGO_PKG_VERSION")),
+        Compression::Zstd(ZSTD_LEVEL),
+    );
     let (schema_enc, msg_enc) = match enc {
         Encoding::Cdr => ("ros2msg", "cdr"),
         Encoding::Json => ("jsonschema", "json"),
@@ -183,17 +186,16 @@ fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Resul
         Encoding::Cdr => format!("{}{extra_ros}", ros2_schema(fields)),
         Encoding::Json => json_schema(fields, extra_json),
     };
-    let no_meta = BTreeMap::new();
     let s_state = m.add_schema(
         "evdyn_msgs/msg/VehicleState",
         schema_enc,
         schema(&STATE_FIELDS, "", "").as_bytes(),
-    )?;
+    );
     let s_wheel = m.add_schema(
         "evdyn_msgs/msg/WheelState",
         schema_enc,
         schema(&WHEEL_FIELDS, "", "").as_bytes(),
-    )?;
+    );
     let s_fault = m.add_schema(
         "evdyn_msgs/msg/FaultEvent",
         schema_enc,
@@ -203,7 +205,7 @@ fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Resul
             ",\"kind\":{\"type\":\"string\"},\"wheels\":{\"type\":\"string\"},\"description\":{\"type\":\"string\"}",
         )
         .as_bytes(),
-    )?;
+    );
     let metric_fields: Vec<&str> = Metrics::NAMES[..20].to_vec();
     let metric_fields_lc: Vec<String> = metric_fields.iter().map(|s| s.to_ascii_lowercase()).collect();
     let metric_refs: Vec<&str> = metric_fields_lc.iter().map(String::as_str).collect();
@@ -216,65 +218,52 @@ fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Resul
             ",\"unstable\":{\"type\":\"boolean\"},\"status\":{\"type\":\"string\"},\"error\":{\"type\":\"string\"}",
         )
         .as_bytes(),
-    )?;
-    let c_state = m.add_channel(s_state, "/vehicle/state", msg_enc, &no_meta)?;
-    let c_wheels: Vec<u16> = Wheel::ALL
-        .iter()
-        .map(|w| m.add_channel(s_wheel, &format!("/wheel/{}", w.name()), msg_enc, &no_meta))
-        .collect::<Result<_, _>>()?;
-    let c_fault = m.add_channel(s_fault, "/fault/events", msg_enc, &no_meta)?;
-    let c_metrics = m.add_channel(s_metrics, "/metrics", msg_enc, &no_meta)?;
+    );
+    let c_state = m.add_channel(s_state, "/vehicle/state", msg_enc);
+    let c_wheels = Wheel::ALL.map(|w| m.add_channel(s_wheel, &format!("/wheel/{}", w.name()), msg_enc));
+    let c_fault = m.add_channel(s_fault, "/fault/events", msg_enc);
+    let c_metrics = m.add_channel(s_metrics, "/metrics", msg_enc);
     let t0 = file.t0_s;
     let mut seq = 0u32;
-    let mut put = |m: &mut mcap::Writer<_>, ch: u16, t: f64, data: &[u8]| -> Result<(), mcap::McapError> {
+    let mut put = |m: &mut McapWriter<'_>, ch: u16, t: f64, data: &mut dyn FnMut(&mut Vec<u8>)| {
         seq += 1;
-        let header = mcap::records::MessageHeader {
-            channel_id: ch,
-            sequence: seq,
-            log_time: ns(t, t0),
-            publish_time: ns(t, t0),
-        };
-        m.write_to_known_channel(&header, data)
+        m.message(ch, seq, ns(t, t0), ns(t, t0), data);
     };
-    let n_cols = columns().len();
-    // one CDR buffer for every message of the file
-    let mut buf = Cdr::new();
     let mut fault_written = file.fault.is_none();
     for rec in file.records {
         let v = values(rec);
-        debug_assert_eq!(v.len(), n_cols);
         if !fault_written {
             if let Some(f) = &file.fault {
                 if rec.t_s >= f.t_s - 1e-12 {
-                    put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
+                    let msg = fault_msg(f, enc);
+                    put(&mut m, c_fault, f.t_s, &mut |b| b.extend_from_slice(&msg));
                     fault_written = true;
                 }
             }
         }
         let state = &v[..13];
         match enc {
-            Encoding::Cdr => {
-                let c = buf.reset();
-                state.iter().for_each(|x| c.f64(*x));
-                put(&mut m, c_state, rec.t_s, &c.0)?;
+            Encoding::Cdr => put(&mut m, c_state, rec.t_s, &mut cdr_f64s_msg(state)),
+            Encoding::Json => {
+                let j = json_obj(&STATE_FIELDS, state);
+                put(&mut m, c_state, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()));
             }
-            Encoding::Json => put(&mut m, c_state, rec.t_s, json_obj(&STATE_FIELDS, state).as_bytes())?,
         }
         for (i, ch) in c_wheels.iter().enumerate() {
             let mut wv = [rec.t_s; 8];
             wv[1..].copy_from_slice(&v[13 + 7 * i..20 + 7 * i]);
             match enc {
-                Encoding::Cdr => {
-                    let c = buf.reset();
-                    wv.iter().for_each(|x| c.f64(*x));
-                    put(&mut m, *ch, rec.t_s, &c.0)?;
+                Encoding::Cdr => put(&mut m, *ch, rec.t_s, &mut cdr_f64s_msg(&wv)),
+                Encoding::Json => {
+                    let j = json_obj(&WHEEL_FIELDS, &wv);
+                    put(&mut m, *ch, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()));
                 }
-                Encoding::Json => put(&mut m, *ch, rec.t_s, json_obj(&WHEEL_FIELDS, &wv).as_bytes())?,
             }
         }
     }
     if let (false, Some(f)) = (fault_written, &file.fault) {
-        put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
+        let msg = fault_msg(f, enc);
+        put(&mut m, c_fault, f.t_s, &mut |b| b.extend_from_slice(&msg));
     }
     let t_end = file.records.last().map_or(t0, |r| r.t_s);
     let vals: Vec<f64> = match file.metrics {
@@ -302,24 +291,27 @@ fn write_mcap<W: Write + Seek>(w: W, file: &RunFile<'_>, enc: Encoding) -> Resul
             .into_bytes()
         }
     };
-    put(&mut m, c_metrics, t_end, &data)?;
-    let mut meta = BTreeMap::new();
-    meta.insert("scenario_yaml".to_string(), file.scenario_yaml.to_string());
-    meta.insert("t0_s".to_string(), format!("{:?}", file.t0_s));
-    meta.insert("status".to_string(), file.status.0.to_string());
-    m.write_metadata(&mcap::records::Metadata {
-        name: "evdyn.scenario".into(),
-        metadata: meta,
-    })?;
-    m.attach(&mcap::Attachment {
-        log_time: 0,
-        create_time: 0,
-        name: "scenario.yaml".into(),
-        media_type: "application/yaml".into(),
-        data: std::borrow::Cow::Borrowed(file.scenario_yaml.as_bytes()),
-    })?;
-    m.finish()?;
-    Ok(())
+    put(&mut m, c_metrics, t_end, &mut |b| b.extend_from_slice(&data));
+    let t0_text = format!("{:?}", file.t0_s);
+    m.metadata(
+        "evdyn.scenario",
+        &[
+            ("scenario_yaml", file.scenario_yaml),
+            ("status", file.status.0),
+            ("t0_s", &t0_text),
+        ],
+    )?;
+    m.attachment(0, 0, "scenario.yaml", "application/yaml", file.scenario_yaml.as_bytes())?;
+    m.finish()
+}
+
+/// A CDR message of float64 fields only: the encapsulation header, then the values (each
+/// already 8-aligned).
+fn cdr_f64s_msg(vals: &[f64]) -> impl FnMut(&mut Vec<u8>) + '_ {
+    move |b: &mut Vec<u8>| {
+        b.extend_from_slice(&CDR_HEADER);
+        vals.iter().for_each(|x| b.extend_from_slice(&x.to_le_bytes()));
+    }
 }
 
 fn fault_msg(f: &FaultEvent, enc: Encoding) -> Vec<u8> {

@@ -44,9 +44,13 @@ pub fn columns() -> Vec<String> {
     c
 }
 
+/// Number of time-series columns: 13 vehicle columns and 7 per wheel.
+pub const N_COLUMNS: usize = 13 + 4 * 7;
+
 /// A record's values in [`columns`] order.
-pub fn values(r: &Record) -> Vec<f64> {
-    let mut v = vec![
+pub fn values(r: &Record) -> [f64; N_COLUMNS] {
+    let mut v = [0.0; N_COLUMNS];
+    v[..13].copy_from_slice(&[
         r.t_s,
         rad_to_deg(r.yaw_rate_rad_s),
         r.ay_m_s2,
@@ -60,9 +64,9 @@ pub fn values(r: &Record) -> Vec<f64> {
         rad_to_deg(r.delta_h_rad),
         rad_to_deg(r.roll_rad),
         rad_to_deg(r.pitch_rad),
-    ];
-    for w in r.wheels.0 {
-        v.extend([
+    ]);
+    for (i, w) in r.wheels.0.iter().enumerate() {
+        v[13 + 7 * i..20 + 7 * i].copy_from_slice(&[
             rad_to_deg(w.alpha_relaxed_rad),
             w.kappa,
             w.fz_n,
@@ -141,7 +145,7 @@ impl Drop for AtomicFile {
 /// Collects records into CSV text rows (shortest round-trip float formatting).
 #[derive(Default)]
 pub struct CsvSeries {
-    rows: Vec<Vec<f64>>,
+    rows: Vec<[f64; N_COLUMNS]>,
 }
 
 impl CsvSeries {
@@ -182,5 +186,21 @@ impl CsvSeries {
             }
         }
         f.commit()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_value_per_column() {
+        assert_eq!(columns().len(), N_COLUMNS);
+        let mut r = Record::default();
+        r.wheels.0[3].motor_torque_nm = 7.0;
+        r.t_s = 1.5;
+        let v = values(&r);
+        assert_eq!((v[0], v[N_COLUMNS - 1]), (1.5, 7.0));
+        assert_eq!(columns()[N_COLUMNS - 1], "Tm_RR");
     }
 }
