@@ -148,15 +148,7 @@ impl Fault {
     pub fn motor_torque_nm(&self, t_s: f64, demand_nm: f64, limit_nm: f64, stuck_nm: f64) -> f64 {
         match self.kind {
             FaultKind::Brake { motor_torque_nm } => motor_torque_nm,
-            FaultKind::Ripple { period_s, min } => {
-                let t_min = match min {
-                    RippleMin::Absolute { torque_nm } => torque_nm,
-                    RippleMin::FractionOfLimit { fraction } => fraction * limit_nm,
-                    RippleMin::FractionOfDemand { fraction } => fraction * demand_nm,
-                };
-                let phase = math::TAU * (t_s - self.onset_s) / period_s;
-                t_min + (demand_nm - t_min) * (0.5 * (1.0 + math::cos(phase)))
-            }
+            FaultKind::Ripple { period_s, min } => ripple_nm(t_s - self.onset_s, period_s, min, demand_nm, limit_nm),
             FaultKind::Open => 0.0,
             FaultKind::Stuck => stuck_nm,
         }
@@ -170,6 +162,20 @@ impl Fault {
             ..*self
         }
     }
+}
+
+/// The raised-cosine ripple torque `since_s` after the onset. Not inlined on purpose: inlined,
+/// LLVM hoisted the `cos` (a speculatable intrinsic) above the match on the fault kind and
+/// evaluated it, on another variant's payload, for every faulty wheel of every fault kind.
+#[inline(never)]
+fn ripple_nm(since_s: f64, period_s: f64, min: RippleMin, demand_nm: f64, limit_nm: f64) -> f64 {
+    let t_min = match min {
+        RippleMin::Absolute { torque_nm } => torque_nm,
+        RippleMin::FractionOfLimit { fraction } => fraction * limit_nm,
+        RippleMin::FractionOfDemand { fraction } => fraction * demand_nm,
+    };
+    let phase = math::TAU * since_s / period_s;
+    t_min + (demand_nm - t_min) * (0.5 * (1.0 + math::cos(phase)))
 }
 
 #[cfg(test)]
