@@ -8,18 +8,22 @@
 //! Constant torque up to the corner speed P_max / T_peak, constant power above, zero above
 //! n_max. Not modelled: electrical dynamics, losses, field weakening details.
 
-/// Motor torque limit [N m] at motor speed `omega_motor_rad_s`.
+/// Motor torque limit [N m] at motor speed `omega_motor_rad_s` (per lane, see [`Lanes`]).
 ///
 /// `peak_torque_nm` T_peak, `peak_power_w` P_max, `max_speed_rad_s` n_max in rad/s.
 #[inline(always)]
-pub fn torque_limit_nm(omega_motor_rad_s: f64, peak_torque_nm: f64, peak_power_w: f64, max_speed_rad_s: f64) -> f64 {
-    let w = crate::math::abs(omega_motor_rad_s);
-    if w > max_speed_rad_s {
-        0.0
-    } else {
-        crate::math::fmin(peak_torque_nm, peak_power_w / crate::math::fmax(w, 1e-9))
-    }
+pub fn torque_limit_nm<L: Lanes>(
+    omega_motor_rad_s: L,
+    peak_torque_nm: f64,
+    peak_power_w: f64,
+    max_speed_rad_s: f64,
+) -> L {
+    let w = omega_motor_rad_s.abs();
+    let below = L::splat(peak_torque_nm).fmin(L::splat(peak_power_w) / w.fmax(L::splat(1e-9)));
+    L::select(w.gt(L::splat(max_speed_rad_s)), L::splat(0.0), below)
 }
+
+use crate::lanes::Lanes;
 
 #[cfg(test)]
 mod tests {

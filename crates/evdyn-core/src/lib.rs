@@ -42,6 +42,7 @@ pub mod drive;
 pub mod error;
 pub mod fault;
 pub mod integrate;
+pub mod lanes;
 pub mod maneuver;
 pub mod math;
 pub mod params;

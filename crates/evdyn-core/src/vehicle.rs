@@ -14,6 +14,7 @@ use crate::drive::torque_limit_nm;
 use crate::error::SimError;
 use crate::fault::Fault;
 use crate::integrate::OdeSystem;
+use crate::lanes::{self, F64x2, Lanes};
 use crate::maneuver::{Maneuver, Phase};
 use crate::math;
 use crate::params::VehicleParams;
@@ -184,13 +185,13 @@ impl<T: TireModel> Vehicle<T> {
     /// Time derivative dx/dt at stage time `t_s` in `phase` (MODEL.md 4–7).
     #[inline]
     pub fn derivatives(&self, t_s: f64, x: &State, phase: &Phase) -> State {
-        self.eval::<false>(t_s, x, phase, &mut Record::default())
+        self.eval::<F64x2, false>(t_s, x, phase, &mut Record::default())
     }
 
     /// The derivative and the output record of MODEL.md 10.1 at `(t_s, x)` in `phase`.
     pub fn derivatives_and_record(&self, t_s: f64, x: &State, phase: &Phase) -> (State, Record) {
         let mut rec = Record::default();
-        let dx = self.eval::<true>(t_s, x, phase, &mut rec);
+        let dx = self.eval::<F64x2, true>(t_s, x, phase, &mut rec);
         (dx, rec)
     }
 
@@ -202,10 +203,10 @@ impl<T: TireModel> Vehicle<T> {
             .map(|w| w.demand_torque_nm)
     }
 
-    /// The right-hand side. With `REC`, fills `rec`; without, the compiler removes every
-    /// store to it.
+    /// The right-hand side, the wheels evaluated `L::N` at a time. With `REC`, fills `rec`;
+    /// without, the compiler removes every store to it.
     #[inline(always)]
-    fn eval<const REC: bool>(&self, t: f64, x: &State, phase: &Phase, rec: &mut Record) -> State {
+    fn eval<L: Lanes, const REC: bool>(&self, t: f64, x: &State, phase: &Phase, rec: &mut Record) -> State {
         let p = &self.params;
         let d = &self.d;
         let m = &self.maneuver;
@@ -287,19 +288,22 @@ impl<T: TireModel> Vehicle<T> {
             faulty: &faulty,
             phase,
         };
-        // summation order 0, 1, 2, 3 (MODEL.md 4.2)
-        for (w, front) in [
-            (Wheel::Fl, true),
-            (Wheel::Fr, true),
-            (Wheel::Rl, false),
-            (Wheel::Rr, false),
-        ] {
-            let i = w.index();
-            let (f_bx, f_by) = if front {
-                self.wheel::<true, REC>(w, &ctx, x, &mut dx, rec)
+        // the axles (both wheels of each as two lanes), then the sums in the order
+        // 0, 1, 2, 3 (MODEL.md 4.2)
+        let mut forces = [(0.0, 0.0); 4];
+        let mut first = 0;
+        while first < 4 {
+            let (f_bx, f_by): (L, L) = if first < 2 {
+                self.axle::<L, true, REC>(first, &ctx, x, &mut dx, rec)
             } else {
-                self.wheel::<false, REC>(w, &ctx, x, &mut dx, rec)
+                self.axle::<L, false, REC>(first, &ctx, x, &mut dx, rec)
             };
+            for k in 0..L::N {
+                forces[first + k] = (f_bx.lane(k), f_by.lane(k));
+            }
+            first += L::N;
+        }
+        for (i, (f_bx, f_by)) in forces.into_iter().enumerate() {
             sum_x += f_bx;
             sum_y += f_by;
             m_z += d.x_m[i] * f_by - d.y_m[i] * f_bx;
@@ -345,90 +349,109 @@ impl<T: TireModel> Vehicle<T> {
 }
 
 impl<T: TireModel> Vehicle<T> {
-    /// One wheel: kinematics (6.1), tire (6), body-frame forces (4.2), drive (7.1, 7.2, 7.4),
-    /// spin (7.3) and relaxation (6.5). Writes the wheel's derivatives into `dx` and returns
-    /// its body-frame force (F_X, F_Y). `FRONT` wheels steer; rear wheels have delta = 0, for
-    /// which the rotations are the identity and are skipped.
+    /// `L::N` wheels of one axle, from wheel index `first`: kinematics (6.1), tire (6),
+    /// body-frame forces (4.2), drive (7.1, 7.2, 7.4), spin (7.3) and relaxation (6.5).
+    /// Writes the wheels' derivatives into `dx` and returns their body-frame forces
+    /// (F_X, F_Y) per lane. `FRONT` wheels steer; rear wheels have delta = 0, for which the
+    /// rotations are the identity and are skipped. With `L` = [`F64x2`] both wheels of the
+    /// axle are evaluated as two lanes, bit-identical to two one-lane (`f64`) evaluations.
     #[inline(always)]
-    fn wheel<const FRONT: bool, const REC: bool>(
+    fn axle<L: Lanes, const FRONT: bool, const REC: bool>(
         &self,
-        w: Wheel,
+        first: usize,
         c: &WheelCtx<'_>,
         x: &State,
         dx: &mut State,
         rec: &mut Record,
-    ) -> (f64, f64) {
+    ) -> (L, L) {
         let p = &self.params;
         let d = &self.d;
-        let i = w.index();
-        let v_xb = c.vx - c.r * d.y_m[i];
-        let v_yb = c.vy + c.r * d.x_m[i];
+        let k_ = L::splat;
+        let wheel = |k: usize| Wheel::ALL[first + k];
+        let per_wheel = |a: &[f64; 4]| L::from_fn(|k| a[first + k]);
+        let v_xb = k_(c.vx) - k_(c.r) * per_wheel(&d.y_m);
+        let v_yb = k_(c.vy) + k_(c.r) * per_wheel(&d.x_m);
         let (v_xw, v_yw) = if FRONT {
-            (v_xb * c.cd + v_yb * c.sd, -v_xb * c.sd + v_yb * c.cd)
+            let (cd, sd) = (k_(c.cd), k_(c.sd));
+            (v_xb * cd + v_yb * sd, -v_xb * sd + v_yb * cd)
         } else {
             (v_xb, v_yb)
         };
-        let v_xa = math::abs(v_xw);
-        let omega = x[w.omega_index()];
-        let alpha_relaxed = x[w.alpha_index()];
+        let v_xa = v_xw.abs();
+        let omega = L::from_fn(|k| x[wheel(k).omega_index()]);
+        let alpha_relaxed = L::from_fn(|k| x[wheel(k).alpha_index()]);
         let alpha = if c.fast {
-            -math::atan2_pos_x(v_yw, v_xa)
+            -lanes::atan2_pos_x(v_yw, v_xa)
         } else {
-            -math::atan2(v_yw, v_xa)
+            -L::from_fn(|k| math::atan2(v_yw.lane(k), v_xa.lane(k)))
         };
-        let kappa = math::fmax(
-            (p.wheel_radius_m * omega - v_xw) / math::fmax(v_xa, self.slip.slip_speed_floor_m_s),
-            -1.0,
-        );
-        let fz = c.fz[i];
-        let tf = self.tire.forces(
+        let kappa =
+            ((k_(p.wheel_radius_m) * omega - v_xw) / v_xa.fmax(k_(self.slip.slip_speed_floor_m_s))).fmax(k_(-1.0));
+        let fz = per_wheel(c.fz);
+        let tf = self.tire.forces_lanes(
             if FRONT { Axle::Front } else { Axle::Rear },
             &TireInput {
                 fz_n: fz,
-                inv_fz0: d.inv_fz0[i],
+                inv_fz0: per_wheel(&d.inv_fz0),
                 kappa,
                 alpha_rad: alpha_relaxed,
                 v_xa_m_s: v_xa,
-                mu_road: self.maneuver.road_friction.0[i],
+                mu_road: per_wheel(&self.maneuver.road_friction.0),
             },
         );
         let body = if FRONT {
-            (tf.fx_n * c.cd - tf.fy_n * c.sd, tf.fx_n * c.sd + tf.fy_n * c.cd)
+            let (cd, sd) = (k_(c.cd), k_(c.sd));
+            (tf.fx_n * cd - tf.fy_n * sd, tf.fx_n * sd + tf.fy_n * cd)
         } else {
             (tf.fx_n, tf.fy_n)
         };
         let limit = torque_limit_nm(
-            p.gear_ratio * omega,
+            k_(p.gear_ratio) * omega,
             p.motor_peak_torque_nm,
             p.motor_peak_power_w,
             d.max_speed_rad_s,
         );
-        let demand = math::clamp(c.t_cmd[i], -limit, limit);
+        // clamp(T_cmd, -T_max, T_max) (MODEL.md 2)
+        let demand = per_wheel(c.t_cmd).fmax(-limit).fmin(limit);
         let torque = match &self.fault {
-            Some(f) if c.faulty[i] => f.motor_torque_nm(c.t, demand, limit, c.phase.stuck_torque_nm.0[i]),
+            Some(f) if (0..L::N).any(|k| c.faulty[first + k]) => L::from_fn(|k| {
+                let i = first + k;
+                if c.faulty[i] {
+                    f.motor_torque_nm(c.t, demand.lane(k), limit.lane(k), c.phase.stuck_torque_nm.0[i])
+                } else {
+                    demand.lane(k)
+                }
+            }),
             _ => demand,
         };
-        let sgn = tanh_sat(omega * d.inv_omega_s);
-        let t_b = c.brake_nm[i];
-        dx[w.omega_index()] =
-            (d.wheel_torque_gain * torque - p.wheel_radius_m * tf.fx_n - d.rolling_torque_per_n * fz * sgn - t_b * sgn)
-                * d.inv_wheel_inertia;
-        dx[w.alpha_index()] = relaxed_slip_rate(v_xa, d.inv_sigma, alpha, alpha_relaxed);
-        if REC {
-            rec.wheels.0[i] = WheelRecord {
-                alpha_relaxed_rad: alpha_relaxed,
-                alpha_kinematic_rad: alpha,
-                kappa,
-                omega_rad_s: omega,
-                fz_n: fz,
-                fx_n: tf.fx_n,
-                fy_n: tf.fy_n,
-                mu: tf.mu,
-                composite_slip: tf.composite_slip,
-                motor_torque_nm: torque,
-                demand_torque_nm: demand,
-                brake_torque_nm: t_b,
-            };
+        let sgn = tanh_sat(omega * k_(d.inv_omega_s));
+        let t_b = per_wheel(c.brake_nm);
+        let d_omega = (k_(d.wheel_torque_gain) * torque
+            - k_(p.wheel_radius_m) * tf.fx_n
+            - k_(d.rolling_torque_per_n) * fz * sgn
+            - t_b * sgn)
+            * k_(d.inv_wheel_inertia);
+        let d_alpha = relaxed_slip_rate(v_xa, d.inv_sigma, alpha, alpha_relaxed);
+        for k in 0..L::N {
+            let w = wheel(k);
+            dx[w.omega_index()] = d_omega.lane(k);
+            dx[w.alpha_index()] = d_alpha.lane(k);
+            if REC {
+                rec.wheels.0[w.index()] = WheelRecord {
+                    alpha_relaxed_rad: alpha_relaxed.lane(k),
+                    alpha_kinematic_rad: alpha.lane(k),
+                    kappa: kappa.lane(k),
+                    omega_rad_s: omega.lane(k),
+                    fz_n: fz.lane(k),
+                    fx_n: tf.fx_n.lane(k),
+                    fy_n: tf.fy_n.lane(k),
+                    mu: tf.mu.lane(k),
+                    composite_slip: tf.composite_slip.lane(k),
+                    motor_torque_nm: torque.lane(k),
+                    demand_torque_nm: demand.lane(k),
+                    brake_torque_nm: t_b.lane(k),
+                };
+            }
         }
         body
     }
@@ -467,16 +490,24 @@ impl<T: TireModel + Clone> Vehicle<T> {
     }
 }
 
-/// `tanh(x)`, returning exactly ±1 for |x| > 19.1 where tanh already rounds to ±1 in f64
-/// (tanh(19.1) = 1 - 5e-17), so the result is identical and the call is skipped.
+/// `tanh(x)` per lane, returning exactly ±1 for |x| > 19.1 where tanh already rounds to ±1
+/// in f64 (tanh(19.1) = 1 - 5e-17), so the result is identical and the call is skipped.
 #[inline(always)]
-fn tanh_sat(x: f64) -> f64 {
-    if x > 19.1 {
-        1.0
-    } else if x < -19.1 {
-        -1.0
+fn tanh_sat<L: Lanes>(x: L) -> L {
+    let hi = x.gt(L::splat(19.1));
+    let lo = x.lt(L::splat(-19.1));
+    if L::all(L::or(hi, lo)) {
+        L::select(hi, L::splat(1.0), L::splat(-1.0))
     } else {
-        math::tanh(x)
+        x.map(|x| {
+            if x > 19.1 {
+                1.0
+            } else if x < -19.1 {
+                -1.0
+            } else {
+                math::tanh(x)
+            }
+        })
     }
 }
 
@@ -535,6 +566,106 @@ mod tests {
         let dx = v.derivatives(0.0, &x, &Phase::starting_at(&m, None, 0.0));
         // load-lag states relax to the static state, which is exactly zero here
         assert_eq!(dx, State::zeros());
+    }
+
+    /// The two-lane (axle) evaluation equals the one-lane (wheel) evaluation bit for bit,
+    /// derivative and record, on states that take every branch: large slip angles (libm
+    /// fallbacks), unloaded wheels, locked and racing wheels, omega near 0 (tanh), motor
+    /// speeds above n_max, each fault kind on one and on two wheels, both math modes.
+    #[test]
+    fn axle_lanes_equal_single_wheels_bit_for_bit() {
+        use crate::fault::{FaultKind, RippleMin};
+        use crate::state::WheelSet;
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let kinds = [
+            None,
+            Some(FaultKind::brake_at_wheel(255.0, 7.0, 1.0)),
+            Some(FaultKind::paper_ripple()),
+            Some(FaultKind::Ripple {
+                period_s: 0.05,
+                min: RippleMin::FractionOfLimit { fraction: -0.1 },
+            }),
+            Some(FaultKind::Open),
+            Some(FaultKind::Stuck),
+        ];
+        let sets = [
+            WheelSet::single(Wheel::Rl),
+            WheelSet::single(Wheel::Fr),
+            WheelSet::single(Wheel::Fl).with(Wheel::Fr),
+        ];
+        let mut checked = 0;
+        for (n, kind) in kinds.iter().enumerate() {
+            for set in sets {
+                for mode in [math::MathMode::Fast, math::MathMode::Literal] {
+                    let m = Maneuver {
+                        steering: crate::maneuver::Steering::Constant {
+                            angle_rad: rnd(-1.5, 1.5),
+                        },
+                        ..Maneuver::default()
+                    };
+                    let fault = kind.map(|kind| Fault {
+                        kind,
+                        wheels: set,
+                        onset_s: 0.0,
+                    });
+                    let v = Vehicle::new(
+                        VehicleParams::default(),
+                        SlipParams::default(),
+                        Hsri::default().with_math(mode),
+                        m,
+                        fault,
+                    )
+                    .unwrap()
+                    .with_math(mode);
+                    let mut phase = Phase::starting_at(&m, fault.as_ref(), 0.0);
+                    phase.stuck_torque_nm = PerWheel([3.0, -2.0, 7.5, 1.0]);
+                    for case in 0..200 {
+                        let mut x = State::zeros();
+                        let vx = if case % 17 == 0 { rnd(-0.5, 0.5) } else { rnd(1.0, 40.0) };
+                        x[state::VX] = vx;
+                        x[state::VY] = rnd(-0.15, 0.15) * vx + if case % 5 == 0 { rnd(-3.0, 3.0) } else { 0.0 };
+                        x[state::R] = rnd(-1.0, 1.0);
+                        x[state::PSI] = rnd(-10.0, 10.0);
+                        x[state::AX_LT] = rnd(-12.0, 12.0);
+                        x[state::AY_LT] = rnd(-15.0, 15.0) * if case % 7 == 0 { 3.0 } else { 1.0 };
+                        x[state::Z] = rnd(-50.0, 50.0);
+                        for w in Wheel::ALL {
+                            let slip = match case % 6 {
+                                0 => rnd(-1.2, 3.0),
+                                1 => -1.0,
+                                _ => rnd(-0.05, 0.05),
+                            };
+                            x[w.omega_index()] = match case % 11 {
+                                3 => rnd(-0.05, 0.05),
+                                4 => rnd(300.0, 500.0),
+                                _ => vx * (1.0 + slip) / 0.3,
+                            };
+                            x[w.alpha_index()] = if case % 3 == 0 {
+                                rnd(-0.4, 0.4)
+                            } else {
+                                rnd(-0.09, 0.09)
+                            };
+                        }
+                        let t = rnd(0.0, 1.0);
+                        let (mut r2, mut r1) = (Record::default(), Record::default());
+                        let d2 = v.eval::<F64x2, true>(t, &x, &phase, &mut r2);
+                        let d1 = v.eval::<f64, true>(t, &x, &phase, &mut r1);
+                        let bits = |d: &State| d.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(bits(&d2), bits(&d1), "kind {n} case {case}: {d2:?} vs {d1:?}");
+                        assert_eq!(format!("{r2:?}"), format!("{r1:?}"), "kind {n} case {case}");
+                        assert_eq!(v.derivatives(t, &x, &phase), d2);
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 6 * 3 * 2 * 200);
     }
 
     #[test]

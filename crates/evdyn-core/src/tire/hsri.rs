@@ -23,6 +23,7 @@
 
 use super::{Axle, TireForces, TireInput, TireModel};
 use crate::error::ParamError;
+use crate::lanes::{self, Lanes};
 use crate::math;
 use crate::params::{non_negative, positive};
 
@@ -100,16 +101,24 @@ impl LoadPower {
         }
     }
 
-    /// `q^n` with `0^n = 0` for n > 0 and `q^0 = 1`.
+    /// `q^n` with `0^n = 0` for n > 0 and `q^0 = 1`, per lane.
     #[inline(always)]
-    fn apply(self, q: f64) -> f64 {
+    fn apply<L: Lanes>(self, q: L) -> L {
         match self {
-            LoadPower::Zero => 1.0,
-            LoadPower::Half => math::sqrt(q),
+            LoadPower::Zero => L::splat(1.0),
+            LoadPower::Half => q.sqrt(),
             LoadPower::One => q,
-            LoadPower::Other(n) => math::pow(q, n),
+            LoadPower::Other(n) => q.map(|q| pow_out_of_line(q, n)),
         }
     }
+}
+
+/// `pow` behind a call LLVM cannot speculate: inlined, the `pow` intrinsic was hoisted above
+/// the match on [`LoadPower`] and evaluated (on another variant's payload) for every tire,
+/// a tenth of the right-hand side.
+#[inline(never)]
+fn pow_out_of_line(q: f64, n: f64) -> f64 {
+    math::pow(q, n)
 }
 
 /// The HSRI tire model, validated and ready to evaluate.
@@ -157,7 +166,15 @@ impl Default for Hsri {
 impl TireModel for Hsri {
     #[inline(always)]
     fn forces(&self, axle: Axle, inp: &TireInput) -> TireForces {
+        self.forces_lanes::<f64>(axle, inp)
+    }
+
+    /// Both tires of an axle as lanes: every branch of 6.4 becomes a lane selection, so the
+    /// result is bit-identical to the scalar evaluation.
+    #[inline(always)]
+    fn forces_lanes<L: Lanes>(&self, axle: Axle, inp: &TireInput<L>) -> TireForces<L> {
         let p = &self.params;
+        let c = L::splat;
         let (c_alpha0, c_s0) = match axle {
             Axle::Front => (p.cornering_stiffness_front_n_rad, p.slip_stiffness_front_n),
             Axle::Rear => (p.cornering_stiffness_rear_n_rad, p.slip_stiffness_rear_n),
@@ -165,55 +182,49 @@ impl TireModel for Hsri {
         let fz = inp.fz_n;
         let kappa = inp.kappa;
         let ta = match self.math {
-            math::MathMode::Fast => math::tan_fast(inp.alpha_rad),
-            math::MathMode::Literal => math::tan(inp.alpha_rad),
+            math::MathMode::Fast => lanes::tan_fast(inp.alpha_rad),
+            math::MathMode::Literal => inp.alpha_rad.map(math::tan),
         };
         // 6.2 slip speed and friction reduction
-        let v_s = inp.v_xa_m_s * math::sqrt(kappa * kappa + ta * ta);
-        let mu = math::fmax(inp.mu_road * (1.0 - p.friction_slip_speed_s_m * v_s), 0.0);
+        let v_s = inp.v_xa_m_s * (kappa * kappa + ta * ta).sqrt();
+        let mu = (inp.mu_road * (c(1.0) - c(p.friction_slip_speed_s_m) * v_s)).fmax(c(0.0));
         // 6.3 load-dependent stiffness
         let q = fz * inp.inv_fz0;
-        let c_alpha = c_alpha0 * self.cornering_power.apply(q);
-        let c_s = c_s0 * self.slip_power.apply(q);
+        let c_alpha = c(c_alpha0) * self.cornering_power.apply(q);
+        let c_s = c(c_s0) * self.slip_power.apply(q);
         // 6.4 composite slip and forces
         let sx = c_s * kappa;
         let sy = c_alpha * ta;
-        let n = math::sqrt(sx * sx + sy * sy);
-        if n == 0.0 {
-            return TireForces {
-                fx_n: 0.0,
-                fy_n: 0.0,
-                mu,
-                composite_slip: 0.0,
-            };
-        }
-        if fz <= 0.0 || mu <= 0.0 {
-            return TireForces {
-                fx_n: 0.0,
-                fy_n: 0.0,
-                mu,
-                composite_slip: f64::INFINITY,
-            };
-        }
+        let n = (sx * sx + sy * sy).sqrt();
         let mu_fz = mu * fz;
-        let lambda = mu_fz * (1.0 + kappa) / (2.0 * n);
-        let composite_slip = 0.5 / lambda;
-        if lambda >= 1.0 {
-            let inv = 1.0 / (1.0 + kappa);
-            TireForces {
-                fx_n: sx * inv,
-                fy_n: sy * inv,
-                mu,
-                composite_slip,
-            }
+        let two_n = c(2.0) * n;
+        let lambda = mu_fz * (c(1.0) + kappa) / two_n;
+        let mut composite_slip = c(0.5) / lambda;
+        // lambda >= 1: F = C s / (1 + kappa); else F = C s mu F_z (2 - lambda) / (2 N)
+        let adhesion = lambda.ge(c(1.0));
+        let gain = if L::all(adhesion) {
+            c(1.0) / (c(1.0) + kappa)
+        } else if !L::any(adhesion) {
+            mu_fz * (c(2.0) - lambda) / two_n
         } else {
-            let g = mu_fz * (2.0 - lambda) / (2.0 * n);
-            TireForces {
-                fx_n: sx * g,
-                fy_n: sy * g,
-                mu,
-                composite_slip,
-            }
+            L::select(adhesion, c(1.0) / (c(1.0) + kappa), mu_fz * (c(2.0) - lambda) / two_n)
+        };
+        let mut fx_n = sx * gain;
+        let mut fy_n = sy * gain;
+        // no slip (N = 0): no force, S = 0; no load or no friction: no force, S = inf
+        let no_slip = n.eq(c(0.0));
+        let no_grip = L::or(fz.le(c(0.0)), mu.le(c(0.0)));
+        let degenerate = L::or(no_slip, no_grip);
+        if L::any(degenerate) {
+            fx_n = L::select(degenerate, c(0.0), fx_n);
+            fy_n = L::select(degenerate, c(0.0), fy_n);
+            composite_slip = L::select(no_slip, c(0.0), L::select(no_grip, c(f64::INFINITY), composite_slip));
+        }
+        TireForces {
+            fx_n,
+            fy_n,
+            mu,
+            composite_slip,
         }
     }
 }

@@ -11,11 +11,13 @@
 /// Time derivative of the relaxed slip angle [rad/s].
 ///
 /// `v_xa_m_s` is |v_xw| [m/s], `inv_sigma_y` is 1/sigma_y [1/m], `alpha_rad` the kinematic slip
-/// angle and `alpha_relaxed_rad` the state.
+/// angle and `alpha_relaxed_rad` the state (per lane, see [`Lanes`]).
 #[inline(always)]
-pub fn relaxed_slip_rate(v_xa_m_s: f64, inv_sigma_y: f64, alpha_rad: f64, alpha_relaxed_rad: f64) -> f64 {
-    v_xa_m_s * inv_sigma_y * (alpha_rad - alpha_relaxed_rad)
+pub fn relaxed_slip_rate<L: Lanes>(v_xa_m_s: L, inv_sigma_y: f64, alpha_rad: L, alpha_relaxed_rad: L) -> L {
+    v_xa_m_s * L::splat(inv_sigma_y) * (alpha_rad - alpha_relaxed_rad)
 }
+
+use crate::lanes::Lanes;
 
 #[cfg(test)]
 mod tests {
