@@ -184,3 +184,21 @@ fn sharing_the_twins_pre_fault_part_is_bit_identical_to_a_full_run() {
         assert_eq!(format!("{a:?}"), format!("{b:?}"));
     }
 }
+
+#[test]
+fn decimated_series_end_with_the_last_grid_record() {
+    // 4000 steps of 1 ms, every 33rd recorded: the record at t1 (k = 4000, not a multiple
+    // of 33) is still delivered, once, for the faulty run and for its twin
+    let mut s = spec("paper/brake_rl");
+    s.record_every = 33;
+    let (mut recs, mut twin) = (Vec::new(), Vec::new());
+    let mut push = |r: &Record| recs.push(*r);
+    let mut push_twin = |r: &Record| twin.push(*r);
+    run(&s, Some(&mut push), Some(&mut push_twin)).unwrap();
+    for r in [&recs, &twin] {
+        assert_eq!(r.len(), 4000 / 33 + 2);
+        assert!((r[1].t_s - r[0].t_s - 0.033).abs() < 1e-12);
+        assert!((r.last().unwrap().t_s - s.t1_s).abs() < 1e-12);
+        assert!(r[r.len() - 2].t_s < r.last().unwrap().t_s);
+    }
+}

@@ -139,11 +139,12 @@ fn ns(t: f64, t0: f64) -> u64 {
     ((t - t0) * 1e9).round().max(0.0) as u64
 }
 
-/// zstd level of the chunks: zstd's fast mode -3. On a 4 s run at 100 Hz (216 kB of
-/// messages) it compresses 1.8x faster than level 1 for a file 5.5 % larger (104 vs 99 kB;
-/// level 3 gains nothing more on float data); a recording sweep spends more time here than
-/// anywhere but the integrator. Any zstd decoder reads every level.
-pub const ZSTD_LEVEL: i32 = -3;
+/// zstd level of the chunks: zstd's fast mode -5. On a 4 s run at 100 Hz (216 kB of
+/// messages) it compresses 2.1x faster than level 1 for a file 10 % larger (109 vs 99 kB;
+/// level 3 gains nothing more on float data, -3 is 1.2x slower for 4 % less); a recording
+/// sweep spends more time here than anywhere but the integrator. Any zstd decoder reads
+/// every level.
+pub const ZSTD_LEVEL: i32 = -5;
 
 thread_local! {
     /// Per-thread buffers and zstd context, reused by every file a thread writes.
@@ -224,10 +225,8 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
     let c_fault = m.add_channel(s_fault, "/fault/events", msg_enc);
     let c_metrics = m.add_channel(s_metrics, "/metrics", msg_enc);
     let t0 = file.t0_s;
-    let mut seq = 0u32;
-    let mut put = |m: &mut McapWriter<'_>, ch: u16, t: f64, data: &mut dyn FnMut(&mut Vec<u8>)| {
-        seq += 1;
-        m.message(ch, seq, ns(t, t0), ns(t, t0), data);
+    let put = |m: &mut McapWriter<'_>, ch: u16, t: f64, data: &mut dyn FnMut(&mut Vec<u8>)| {
+        m.message(ch, ns(t, t0), ns(t, t0), data);
     };
     let mut fault_written = file.fault.is_none();
     for rec in file.records {
@@ -243,7 +242,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         }
         let state = &v[..13];
         match enc {
-            Encoding::Cdr => put(&mut m, c_state, rec.t_s, &mut cdr_f64s_msg(state)),
+            Encoding::Cdr => m.message_f64s(c_state, ns(rec.t_s, t0), ns(rec.t_s, t0), &CDR_HEADER, state),
             Encoding::Json => {
                 let j = json_obj(&STATE_FIELDS, state);
                 put(&mut m, c_state, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()));
@@ -253,7 +252,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
             let mut wv = [rec.t_s; 8];
             wv[1..].copy_from_slice(&v[13 + 7 * i..20 + 7 * i]);
             match enc {
-                Encoding::Cdr => put(&mut m, *ch, rec.t_s, &mut cdr_f64s_msg(&wv)),
+                Encoding::Cdr => m.message_f64s(*ch, ns(rec.t_s, t0), ns(rec.t_s, t0), &CDR_HEADER, &wv),
                 Encoding::Json => {
                     let j = json_obj(&WHEEL_FIELDS, &wv);
                     put(&mut m, *ch, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()));
@@ -303,15 +302,6 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
     )?;
     m.attachment(0, 0, "scenario.yaml", "application/yaml", file.scenario_yaml.as_bytes())?;
     m.finish()
-}
-
-/// A CDR message of float64 fields only: the encapsulation header, then the values (each
-/// already 8-aligned).
-fn cdr_f64s_msg(vals: &[f64]) -> impl FnMut(&mut Vec<u8>) + '_ {
-    move |b: &mut Vec<u8>| {
-        b.extend_from_slice(&CDR_HEADER);
-        vals.iter().for_each(|x| b.extend_from_slice(&x.to_le_bytes()));
-    }
 }
 
 fn fault_msg(f: &FaultEvent, enc: Encoding) -> Vec<u8> {

@@ -60,6 +60,9 @@ mod op {
 
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
+/// Most values [`McapWriter::message_f64s`] takes.
+pub const MAX_F64S: usize = 32;
+
 /// Buffers and the zstd context, reused from file to file (one per thread).
 #[derive(Default)]
 pub struct Scratch {
@@ -166,6 +169,8 @@ pub struct McapWriter<'s> {
     channels: Vec<ChannelRec>,
     /// Messages per channel (index: id - 1).
     counts: Vec<u64>,
+    /// Sequence number of the last message.
+    sequence: u32,
     /// Message time bounds of the whole file and of the open chunk.
     bounds: Option<(u64, u64)>,
     chunk_bounds: Option<(u64, u64)>,
@@ -190,6 +195,7 @@ impl<'s> McapWriter<'s> {
             schemas: Vec::new(),
             channels: Vec::new(),
             counts: Vec::new(),
+            sequence: 0,
             bounds: None,
             chunk_bounds: None,
             chunks: Vec::new(),
@@ -228,14 +234,9 @@ impl<'s> McapWriter<'s> {
     }
 
     /// Writes one message into the chunk; `data` appends the payload to the buffer it is given.
-    pub fn message(
-        &mut self,
-        channel: u16,
-        sequence: u32,
-        log_time: u64,
-        publish_time: u64,
-        data: impl FnOnce(&mut Vec<u8>),
-    ) {
+    /// Messages are numbered 1, 2, ... in the order written (their `sequence`).
+    pub fn message(&mut self, channel: u16, log_time: u64, publish_time: u64, data: impl FnOnce(&mut Vec<u8>)) {
+        let sequence = self.next_sequence();
         let b = &mut self.s.chunk;
         let at = b.open(op::MESSAGE);
         b.u16(channel);
@@ -244,6 +245,39 @@ impl<'s> McapWriter<'s> {
         b.u64(publish_time);
         data(b);
         b.close(at);
+        self.count(channel, log_time);
+    }
+
+    /// Writes one message whose payload is `prefix` followed by `values` as little-endian
+    /// f64 (e.g. a CDR encapsulation header and float64 fields), in one copy.
+    ///
+    /// # Panics
+    /// With more than [`MAX_F64S`] values or a prefix longer than 8 bytes.
+    pub fn message_f64s(&mut self, channel: u16, log_time: u64, publish_time: u64, prefix: &[u8], values: &[f64]) {
+        let sequence = self.next_sequence();
+        let mut buf = [0u8; 31 + 8 + 8 * MAX_F64S];
+        let len = 22 + prefix.len() + 8 * values.len();
+        buf[0] = op::MESSAGE;
+        buf[1..9].copy_from_slice(&(len as u64).to_le_bytes());
+        buf[9..11].copy_from_slice(&channel.to_le_bytes());
+        buf[11..15].copy_from_slice(&sequence.to_le_bytes());
+        buf[15..23].copy_from_slice(&log_time.to_le_bytes());
+        buf[23..31].copy_from_slice(&publish_time.to_le_bytes());
+        let body = &mut buf[31..9 + len];
+        body[..prefix.len()].copy_from_slice(prefix);
+        for (dst, v) in body[prefix.len()..].chunks_exact_mut(8).zip(values) {
+            dst.copy_from_slice(&v.to_le_bytes());
+        }
+        self.s.chunk.extend_from_slice(&buf[..9 + len]);
+        self.count(channel, log_time);
+    }
+
+    fn next_sequence(&mut self) -> u32 {
+        self.sequence += 1;
+        self.sequence
+    }
+
+    fn count(&mut self, channel: u16, log_time: u64) {
         self.counts[usize::from(channel) - 1] += 1;
         for bounds in [&mut self.bounds, &mut self.chunk_bounds] {
             *bounds = Some(bounds.map_or((log_time, log_time), |(a, z)| (a.min(log_time), z.max(log_time))));
@@ -497,10 +531,8 @@ mod tests {
         let c2 = w.add_channel(b, "/b", "cdr");
         for k in 0..50u32 {
             let t = u64::from(k) * 10_000_000;
-            w.message(c1, 2 * k + 1, t, t, |d| {
-                d.extend_from_slice(&f64::from(k).to_le_bytes())
-            });
-            w.message(c2, 2 * k + 2, t, t + 1, |d| d.extend_from_slice(&[k as u8; 16]));
+            w.message(c1, t, t, |d| d.extend_from_slice(&f64::from(k).to_le_bytes()));
+            w.message(c2, t, t + 1, |d| d.extend_from_slice(&[k as u8; 16]));
         }
         w.metadata("meta", &[("k1", "v1"), ("k2", "v2")]).unwrap();
         w.attachment(5, 6, "file.yaml", "application/yaml", b"a: 1\n").unwrap();
@@ -651,6 +683,29 @@ mod tests {
     }
 
     #[test]
+    fn f64_messages_equal_general_messages() {
+        let vals = [1.5, -2.25, f64::NAN, 1e300];
+        let file = |fast: bool| {
+            let mut s = Scratch::default();
+            let mut w = McapWriter::new(&mut s, "", "x", Compression::None);
+            let a = w.add_schema("A", "ros2msg", b"float64 a\n");
+            let c = w.add_channel(a, "/a", "cdr");
+            for k in 0..3u32 {
+                if fast {
+                    w.message_f64s(c, 10 * u64::from(k), 5, &[0, 1, 0, 0], &vals);
+                } else {
+                    w.message(c, 10 * u64::from(k), 5, |b| {
+                        b.extend_from_slice(&[0, 1, 0, 0]);
+                        vals.iter().for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+                    });
+                }
+            }
+            w.finish().unwrap().to_vec()
+        };
+        assert_eq!(file(true), file(false));
+    }
+
+    #[test]
     fn scratch_reuse_gives_identical_files() {
         let mut s = Scratch::default();
         let one = |s: &mut Scratch, n: u32| {
@@ -658,7 +713,7 @@ mod tests {
             let a = w.add_schema("A", "jsonschema", b"{}");
             let c = w.add_channel(a, "/a", "json");
             for k in 0..n {
-                w.message(c, k, u64::from(k), u64::from(k), |d| d.extend_from_slice(b"{\"v\":1}"));
+                w.message(c, u64::from(k), u64::from(k), |d| d.extend_from_slice(b"{\"v\":1}"));
             }
             w.finish().unwrap().to_vec()
         };

@@ -311,8 +311,13 @@ pub struct MetricObserver<'a, 'b> {
     last_dlat: f64,
     /// Also forwards every n-th record (and the last) to a sink.
     sink: Option<(DecimatedSink<'b>, u64)>,
-    /// The last record, kept only while a sink has not received it yet.
+    /// The last record, kept only while a sink has not received it yet (only when the run
+    /// may end before its last grid point).
     unforwarded: Option<Record>,
+    /// Index of the last grid record (always forwarded).
+    k_last: usize,
+    /// The run may stop before `k_last` (a stop condition), so the last record seen is kept.
+    may_end_early: bool,
     /// (t, X, Y, psi, v) of the last record.
     end: [f64; 5],
 }
@@ -351,8 +356,19 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
             last_dlat: 0.0,
             sink,
             unforwarded: None,
+            k_last: len - 1,
+            may_end_early: true,
             end: [f64::NAN; 5],
         }
+    }
+
+    /// Declares whether the run can end before `t1` (a stop condition). Without one, the
+    /// sink gets the record at `t1` directly and no record is copied per step to make sure
+    /// the last one reaches it.
+    #[must_use]
+    pub fn may_end_early(mut self, yes: bool) -> Self {
+        self.may_end_early = yes;
+        self
     }
 
     /// The metrics and extras (after the run).
@@ -456,10 +472,10 @@ impl Observer for MetricObserver<'_, '_> {
             x.t_100kmh_s = Some(rec.t_s);
         }
         if let Some((sink, every)) = self.sink.as_mut() {
-            if (k as u64) % *every == 0 {
+            if (k as u64) % *every == 0 || k >= self.k_last {
                 sink(rec);
                 self.unforwarded = None;
-            } else {
+            } else if self.may_end_early {
                 self.unforwarded = Some(*rec);
             }
         }

@@ -253,6 +253,7 @@ fn metric_observer<'a, 'b>(
         spec.beta_limit_rad,
         series.map(|s| (s, spec.record_every.max(1))),
     )
+    .may_end_early(spec.stop_below_speed_m_s.is_some())
 }
 
 /// The RK4 step index of the fault onset when a faulty run may share its twin's pre-fault
