@@ -24,7 +24,7 @@ use crate::fault::FaultKind;
 use crate::integrate::{Rk4, Rk45, StepStats, Tolerances};
 use crate::maneuver::{Breakpoints, Phase, MAX_BREAKPOINTS};
 use crate::math;
-use crate::record::Observer;
+use crate::record::{Observer, Record};
 use crate::state::{self, State, N_STATES};
 use crate::tire::TireModel;
 use crate::vehicle::{PhasedVehicle, Vehicle};
@@ -254,6 +254,7 @@ fn run_rk4<T: TireModel, O: Observer>(
         seg_k[j] = k as u64;
     }
     let wants = obs.wants_records();
+    let mut rec = Record::default();
     let mut rk = Rk4::default();
     let mut x = *x0;
     let mut records = 0;
@@ -294,7 +295,7 @@ fn run_rk4<T: TireModel, O: Observer>(
             frozen_time_s: None,
         };
         x = if due {
-            let (k1, rec) = veh.derivatives_and_record(t, &x, &phase);
+            let k1 = veh.derivatives_into(t, &x, &phase, &mut rec);
             records += 1;
             rk.stats.rhs_calls += 1;
             if obs.on_record(&rec) == ControlFlow::Break(()) {

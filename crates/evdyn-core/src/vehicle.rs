@@ -191,8 +191,15 @@ impl<T: TireModel> Vehicle<T> {
     /// The derivative and the output record of MODEL.md 10.1 at `(t_s, x)` in `phase`.
     pub fn derivatives_and_record(&self, t_s: f64, x: &State, phase: &Phase) -> (State, Record) {
         let mut rec = Record::default();
-        let dx = self.eval::<F64x2, true>(t_s, x, phase, &mut rec);
+        let dx = self.derivatives_into(t_s, x, phase, &mut rec);
         (dx, rec)
+    }
+
+    /// Like [`Vehicle::derivatives_and_record`], overwriting every field of `rec` in place
+    /// (the run loop keeps one record and never copies it).
+    #[inline]
+    pub fn derivatives_into(&self, t_s: f64, x: &State, phase: &Phase, rec: &mut Record) -> State {
+        self.eval::<F64x2, true>(t_s, x, phase, rec)
     }
 
     /// The demanded (clamped) motor torques T_dem,i [N m] at `(t_s, x)` in `phase`.
