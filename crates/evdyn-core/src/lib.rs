@@ -17,6 +17,11 @@
 //!   it produces a lateral force to the left. In a steady left turn all slip angles are positive.
 //! - Longitudinal slip kappa > 0 when driving; torques positive forward.
 //!
+//! ## Evaluation
+//! The right-hand side evaluates the four wheels as two axles of two SIMD lanes
+//! ([`lanes`], `wide::f64x2`); each lane performs the IEEE operations of the scalar
+//! equations in the written order, so results are bit-identical to one wheel at a time.
+//!
 //! ## State vector
 //! See [`state`] for the 17-state layout (X, Y, psi, v_x, v_y, r, omega_i, alpha'_i,
 //! a_x,lt, a_y,lt, z).
