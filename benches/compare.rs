@@ -12,7 +12,7 @@ use std::time::Instant;
 use evdyn_benches::{four_seconds, paper_brake_rl, trimmed, RK45_1E6, RK4_1MS};
 use evdyn_core::{simulate, steady, Method, Phase};
 
-/// One round: (rhs, rk4, rk45, trim, C proxy (wall, ns/rhs)) [s].
+/// One round: (rhs, rk4, rk45, trim, C proxy (wall, ns/rhs)) \[s\].
 type Round = (f64, f64, f64, f64, Option<(f64, f64)>);
 
 fn min_time(reps: usize, mut f: impl FnMut()) -> f64 {

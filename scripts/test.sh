@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole test suite, from a fresh clone: formatting, lints, the no_std core build, every
+# The whole test suite, from a fresh clone: formatting, lints, docs, the no_std core build, every
 # Rust test, then the Python wheel (venv + maturin) and its pytest suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,6 +11,8 @@ step "cargo fmt --check"
 cargo fmt --all -- --check
 step "cargo clippy -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
+step "rustdoc -D warnings"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
 step "no_std core build"
 cargo build -p evdyn-core --no-default-features
 step "release CLI (used by the Python tests)"

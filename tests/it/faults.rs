@@ -14,7 +14,7 @@ fn run_fault(fault: Option<Fault>) -> Collect {
         .0
 }
 
-/// Lateral offset of `p` from `q` to the left of q's heading [m].
+/// Lateral offset of `p` from `q` to the left of q's heading \[m\].
 fn off_lat(p: &Record, q: &Record) -> f64 {
     let (dx, dy) = (p.x_m - q.x_m, p.y_m - q.y_m);
     -dx * q.psi_rad.sin() + dy * q.psi_rad.cos()

@@ -117,10 +117,10 @@ pub struct SweepArgs {
     /// Speed command v_ref [m/s].
     #[arg(long, allow_hyphen_values = true)]
     pub speed: Option<String>,
-    /// Steering-wheel angle [deg] (road wheel = steer / i_s).
+    /// Steering-wheel angle \[deg\] (road wheel = steer / i_s).
     #[arg(long = "steer-deg", allow_hyphen_values = true)]
     pub steer_deg: Option<String>,
-    /// Fault onset [s].
+    /// Fault onset \[s\].
     #[arg(long = "fault-time", allow_hyphen_values = true)]
     pub fault_time: Option<String>,
     /// Latin-hypercube sample size (instead of the grid).
@@ -132,10 +132,10 @@ pub struct SweepArgs {
     /// Integrator overrides.
     #[command(flatten)]
     pub integrator: IntegratorOverride,
-    /// Lane half-width for lane_exit_s [m].
+    /// Lane half-width for lane_exit_s \[m\].
     #[arg(long = "lane-half-width")]
     pub lane_half_width: Option<f64>,
-    /// Side-slip limit for `unstable` [deg].
+    /// Side-slip limit for `unstable` \[deg\].
     #[arg(long = "beta-limit")]
     pub beta_limit: Option<f64>,
     /// Worker threads (default: all cores).
@@ -147,7 +147,7 @@ pub struct SweepArgs {
     /// Which runs get time-series files.
     #[arg(long, value_enum, default_value = "all")]
     pub record: RecordArg,
-    /// Time-series rate [Hz] (must divide 1000).
+    /// Time-series rate \[Hz\] (must divide 1000).
     #[arg(long, default_value_t = 100.0)]
     pub rate: f64,
     /// Time-series format.
@@ -193,7 +193,7 @@ pub struct IntegratorOverride {
     /// Override the scenario's integrator.
     #[arg(long = "integrator", value_enum)]
     pub method: Option<IntegratorArg>,
-    /// Override the RK4 step [s].
+    /// Override the RK4 step \[s\].
     #[arg(long)]
     pub dt: Option<f64>,
     /// Override the RK45 relative tolerance.
@@ -227,7 +227,7 @@ pub struct RunArgs {
     /// Integrator overrides.
     #[command(flatten)]
     pub integrator: IntegratorOverride,
-    /// Time-series rate [Hz] (must divide 1000).
+    /// Time-series rate \[Hz\] (must divide 1000).
     #[arg(long)]
     pub rate: Option<f64>,
     /// Write the time series (CSV, faulty run and twin) and metrics.json here.

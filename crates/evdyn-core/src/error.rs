@@ -33,7 +33,7 @@ pub enum IntegrateError {
     /// A state became NaN or infinite after a step.
     #[error("non-finite state at t = {t_s} s: {} = {value}", STATE_NAMES[*index])]
     NonFinite {
-        /// Time at the end of the failed step [s].
+        /// Time at the end of the failed step \[s\].
         t_s: f64,
         /// Index of the first non-finite state (see [`crate::state`]).
         index: usize,
@@ -45,9 +45,9 @@ pub enum IntegrateError {
     /// The adaptive step fell below its minimum.
     #[error("step size {h_s} s too small at t = {t_s} s")]
     StepSizeTooSmall {
-        /// Time where the step failed [s].
+        /// Time where the step failed \[s\].
         t_s: f64,
-        /// The rejected step size [s].
+        /// The rejected step size \[s\].
         h_s: f64,
         /// The state at `t_s`.
         state: State,
@@ -89,9 +89,9 @@ pub enum SimError {
     /// A breakpoint (fault onset, switch time, ramp corner) is not on the RK4 step grid.
     #[error("breakpoint t = {t_s} s is not on the RK4 grid t0 + k*dt (dt = {dt_s} s)")]
     OffGrid {
-        /// The breakpoint [s].
+        /// The breakpoint \[s\].
         t_s: f64,
-        /// The RK4 step [s].
+        /// The RK4 step \[s\].
         dt_s: f64,
     },
     /// Integration failed.
@@ -100,7 +100,7 @@ pub enum SimError {
     /// No initial steady state could be found (MODEL.md 8.0).
     #[error("no steady state (residual {residual:e} after {method})")]
     NoSteadyState {
-        /// Largest remaining derivative of v_x, v_y, r, omega_i, alpha'_i [SI].
+        /// Largest remaining derivative of v_x, v_y, r, omega_i, alpha'_i \[SI\].
         residual: f64,
         /// What was tried last.
         method: &'static str,

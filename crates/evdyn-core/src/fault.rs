@@ -51,7 +51,7 @@ pub enum FaultKind {
     },
     /// A raised-cosine torque ripple between T_dem (maximum) and a minimum.
     Ripple {
-        /// Ripple period P [s] (default 0.05).
+        /// Ripple period P \[s\] (default 0.05).
         period_s: f64,
         /// Its minimum.
         min: RippleMin,
@@ -100,7 +100,7 @@ pub struct Fault {
     pub kind: FaultKind,
     /// The faulty wheels (one or more).
     pub wheels: WheelSet,
-    /// Onset t_fault [s].
+    /// Onset t_fault \[s\].
     pub onset_s: f64,
 }
 

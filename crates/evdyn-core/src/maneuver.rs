@@ -16,18 +16,18 @@ use crate::state::PerWheel;
 /// Steering-wheel input delta_H(t). Road-wheel angle is delta_H / i_s on both front wheels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Steering {
-    /// Constant steering-wheel angle [rad], positive left.
+    /// Constant steering-wheel angle \[rad\], positive left.
     Constant {
-        /// delta_H [rad].
+        /// delta_H \[rad\].
         angle_rad: f64,
     },
     /// One full sine: `delta_H = A sin(2 pi (t - t_s) / T)` for `0 <= t - t_s <= T`, else 0.
     Sine {
-        /// Amplitude A [rad].
+        /// Amplitude A \[rad\].
         amplitude_rad: f64,
-        /// Start t_s [s].
+        /// Start t_s \[s\].
         start_s: f64,
-        /// Period T [s].
+        /// Period T \[s\].
         period_s: f64,
     },
 }
@@ -37,9 +37,9 @@ pub enum Steering {
 pub struct BrakeRamp {
     /// Final brake torque per wheel [N m] (>= 0, a magnitude opposing rotation).
     pub torque_nm: PerWheel<f64>,
-    /// Ramp start t_on [s].
+    /// Ramp start t_on \[s\].
     pub start_s: f64,
-    /// Ramp duration t_ramp [s] (> 0).
+    /// Ramp duration t_ramp \[s\] (> 0).
     pub ramp_s: f64,
 }
 
@@ -50,7 +50,7 @@ pub struct Maneuver {
     pub speed_ref_m_s: f64,
     /// Steering-wheel input.
     pub steering: Steering,
-    /// PI switch-off time t_off [s]: the PI is active iff t < t_off (`None`: always active).
+    /// PI switch-off time t_off \[s\]: the PI is active iff t < t_off (`None`: always active).
     pub speed_control_off_s: Option<f64>,
     /// Open-loop motor torque commands while the PI is off [N m] (default 0).
     pub open_loop_torque_nm: PerWheel<f64>,
@@ -261,7 +261,7 @@ impl Phase {
 }
 
 impl Maneuver {
-    /// Steering-wheel angle delta_H [rad] at stage time `t_s` in `phase`.
+    /// Steering-wheel angle delta_H \[rad\] at stage time `t_s` in `phase`.
     #[inline(always)]
     pub fn steering_wheel_angle_rad(&self, t_s: f64, phase: &Phase) -> f64 {
         match self.steering {

@@ -11,17 +11,17 @@ use crate::math::TAU;
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct VehicleParams {
-    /// Vehicle mass m [kg] (default: 1450). Must be > 0.
+    /// Vehicle mass m \[kg\] (default: 1450). Must be > 0.
     pub mass_kg: f64,
-    /// Wheelbase l [m] (default: 2.55). Must be > 0.
+    /// Wheelbase l \[m\] (default: 2.55). Must be > 0.
     pub wheelbase_m: f64,
-    /// CG to front axle l_F [m] (default: 1.370). Must satisfy 0 < l_F < l.
+    /// CG to front axle l_F \[m\] (default: 1.370). Must satisfy 0 < l_F < l.
     pub cg_to_front_m: f64,
-    /// Front track s_F [m] (default: 1.29). Must be > 0.
+    /// Front track s_F \[m\] (default: 1.29). Must be > 0.
     pub track_front_m: f64,
-    /// Rear track s_R [m] (default: 1.29). Must be > 0.
+    /// Rear track s_R \[m\] (default: 1.29). Must be > 0.
     pub track_rear_m: f64,
-    /// CG height h [m] (default: 0.55). Must be >= 0.
+    /// CG height h \[m\] (default: 0.55). Must be >= 0.
     pub cg_height_m: f64,
     /// Yaw inertia J_z [kg m^2] (default: 2100). Must be > 0.
     pub yaw_inertia_kg_m2: f64,
@@ -31,7 +31,7 @@ pub struct VehicleParams {
     pub roll_stiffness_n_m: f64,
     /// Total pitch spring constant c_phi [N/m] (default: 87500; pitch output only). Must be > 0.
     pub pitch_stiffness_n_m: f64,
-    /// Lag of the load-transfer accelerations tau_lt [s] (default: 0.05). Must be > 0.
+    /// Lag of the load-transfer accelerations tau_lt \[s\] (default: 0.05). Must be > 0.
     pub load_transfer_lag_s: f64,
     /// Air density rho [kg/m^3] (default: 1.2). Must be >= 0.
     pub air_density_kg_m3: f64,
@@ -39,9 +39,9 @@ pub struct VehicleParams {
     pub drag_coefficient: f64,
     /// Frontal area A_f [m^2] (default: 2.0). Must be >= 0.
     pub frontal_area_m2: f64,
-    /// Height of the drag force h_W [m] (default: 0.6). Must be >= 0.
+    /// Height of the drag force h_W \[m\] (default: 0.6). Must be >= 0.
     pub drag_height_m: f64,
-    /// Tire rolling radius r_w [m] (default: 0.3). Must be > 0.
+    /// Tire rolling radius r_w \[m\] (default: 0.3). Must be > 0.
     pub wheel_radius_m: f64,
     /// Spin inertia per wheel, incl. reflected rotor, J_w [kg m^2] (default: 1.0). Must be > 0.
     pub wheel_inertia_kg_m2: f64,
@@ -55,9 +55,9 @@ pub struct VehicleParams {
     pub gear_efficiency: f64,
     /// Motor peak torque T_peak [N m] (default: 45). Must be > 0.
     pub motor_peak_torque_nm: f64,
-    /// Motor peak power P_max [W] (default: 12000). Must be > 0.
+    /// Motor peak power P_max \[W\] (default: 12000). Must be > 0.
     pub motor_peak_power_w: f64,
-    /// Maximum motor speed n_max [rpm] (default: 8000). Must be > 0.
+    /// Maximum motor speed n_max \[rpm\] (default: 8000). Must be > 0.
     pub motor_max_speed_rpm: f64,
     /// Steering ratio i_s = delta_H / delta [-] (default: 74/3.9). Must be > 0.
     pub steering_ratio: f64,
@@ -176,17 +176,17 @@ impl VehicleParams {
         Ok(())
     }
 
-    /// Distance CG to rear axle l_R = l - l_F [m].
+    /// Distance CG to rear axle l_R = l - l_F \[m\].
     pub fn cg_to_rear_m(&self) -> f64 {
         self.wheelbase_m - self.cg_to_front_m
     }
 
-    /// Static load of one front wheel F_z0,F = m g l_R / (2 l) [N] (MODEL.md 5.1).
+    /// Static load of one front wheel F_z0,F = m g l_R / (2 l) \[N\] (MODEL.md 5.1).
     pub fn static_load_front_n(&self) -> f64 {
         self.mass_kg * GRAVITY_M_S2 * self.cg_to_rear_m() / (2.0 * self.wheelbase_m)
     }
 
-    /// Static load of one rear wheel F_z0,R = m g l_F / (2 l) [N] (MODEL.md 5.1).
+    /// Static load of one rear wheel F_z0,R = m g l_F / (2 l) \[N\] (MODEL.md 5.1).
     pub fn static_load_rear_n(&self) -> f64 {
         self.mass_kg * GRAVITY_M_S2 * self.cg_to_front_m / (2.0 * self.wheelbase_m)
     }

@@ -7,19 +7,19 @@ use crate::state::PerWheel;
 /// Per-wheel outputs at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct WheelRecord {
-    /// Relaxed slip angle alpha' (state) [rad], sign of MODEL.md 2 (positive: force to the left).
+    /// Relaxed slip angle alpha' (state) \[rad\], sign of MODEL.md 2 (positive: force to the left).
     pub alpha_relaxed_rad: f64,
-    /// Kinematic slip angle alpha (6.1) [rad].
+    /// Kinematic slip angle alpha (6.1) \[rad\].
     pub alpha_kinematic_rad: f64,
     /// Longitudinal slip kappa [-] (positive driving).
     pub kappa: f64,
     /// Wheel spin rate [rad/s].
     pub omega_rad_s: f64,
-    /// Wheel load F_z [N].
+    /// Wheel load F_z \[N\].
     pub fz_n: f64,
-    /// Longitudinal tire force, wheel frame [N], positive forward.
+    /// Longitudinal tire force, wheel frame \[N\], positive forward.
     pub fx_n: f64,
-    /// Lateral tire force, wheel frame [N], positive left.
+    /// Lateral tire force, wheel frame \[N\], positive left.
     pub fy_n: f64,
     /// Effective friction coefficient [-].
     pub mu: f64,
@@ -37,11 +37,11 @@ pub struct WheelRecord {
 /// SI units, angles in rad (files convert at the edge).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Record {
-    /// Time [s].
+    /// Time \[s\].
     pub t_s: f64,
-    /// Road-wheel steering angle delta [rad].
+    /// Road-wheel steering angle delta \[rad\].
     pub delta_rad: f64,
-    /// Steering-wheel angle delta_H [rad].
+    /// Steering-wheel angle delta_H \[rad\].
     pub delta_h_rad: f64,
     /// Speed hypot(v_x, v_y) [m/s].
     pub v_m_s: f64,
@@ -49,7 +49,7 @@ pub struct Record {
     pub vx_m_s: f64,
     /// Body-y velocity [m/s].
     pub vy_m_s: f64,
-    /// Side-slip angle beta = atan2(v_y, v_x) [rad].
+    /// Side-slip angle beta = atan2(v_y, v_x) \[rad\].
     pub beta_rad: f64,
     /// Yaw rate r [rad/s], CCW positive.
     pub yaw_rate_rad_s: f64,
@@ -57,19 +57,19 @@ pub struct Record {
     pub ax_m_s2: f64,
     /// CG acceleration along body y [m/s^2] (4.1).
     pub ay_m_s2: f64,
-    /// Inertial X [m].
+    /// Inertial X \[m\].
     pub x_m: f64,
-    /// Inertial Y [m].
+    /// Inertial Y \[m\].
     pub y_m: f64,
-    /// Yaw angle psi [rad].
+    /// Yaw angle psi \[rad\].
     pub psi_rad: f64,
-    /// Aerodynamic drag F_W [N].
+    /// Aerodynamic drag F_W \[N\].
     pub drag_n: f64,
     /// PI integral state z [N m].
     pub z_nm: f64,
-    /// Quasi-static roll angle [rad], positive right side down (5.4).
+    /// Quasi-static roll angle \[rad\], positive right side down (5.4).
     pub roll_rad: f64,
-    /// Quasi-static pitch angle [rad], positive nose down (5.4).
+    /// Quasi-static pitch angle \[rad\], positive nose down (5.4).
     pub pitch_rad: f64,
     /// Per-wheel quantities, FL, FR, RL, RR.
     pub wheels: PerWheel<WheelRecord>,

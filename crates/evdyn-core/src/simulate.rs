@@ -34,14 +34,14 @@ use crate::vehicle::{PhasedVehicle, Vehicle};
 pub enum Method {
     /// Fixed-step classic RK4.
     Rk4 {
-        /// Step [s] (MODEL.md reference: 1e-3; braking and acceleration 2e-4).
+        /// Step \[s\] (MODEL.md reference: 1e-3; braking and acceleration 2e-4).
         dt_s: f64,
     },
     /// Adaptive Dormand–Prince 5(4).
     Rk45 {
         /// Error tolerances.
         tol: Tolerances,
-        /// Largest step [s].
+        /// Largest step \[s\].
         h_max_s: f64,
     },
 }
@@ -49,13 +49,13 @@ pub enum Method {
 /// Time span, method and output grid of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunConfig {
-    /// Start t0 [s]; the initial state is the steady state at t0.
+    /// Start t0 \[s\]; the initial state is the steady state at t0.
     pub t0_s: f64,
-    /// End t1 [s].
+    /// End t1 \[s\].
     pub t1_s: f64,
     /// Integrator.
     pub method: Method,
-    /// Spacing of the output grid [s] (the metric grid of MODEL.md 10.3: 1e-3).
+    /// Spacing of the output grid \[s\] (the metric grid of MODEL.md 10.3: 1e-3).
     pub output_dt_s: f64,
     /// End the run at the first grid point where hypot(v_x, v_y) falls below this [m/s].
     pub stop_below_speed_m_s: Option<f64>,
@@ -66,7 +66,7 @@ pub struct RunConfig {
 pub struct RunStats {
     /// Integrator work.
     pub steps: StepStats,
-    /// Time where the run ended [s] (t1, or earlier on the stop condition or observer request).
+    /// Time where the run ended \[s\] (t1, or earlier on the stop condition or observer request).
     pub t_end_s: f64,
     /// State at `t_end_s`.
     pub x_end: State,

@@ -24,11 +24,11 @@ pub const N_STATES: usize = 17;
 /// The state vector (stack-allocated, `Copy`).
 pub type State = Vector<N_STATES>;
 
-/// Index of inertial X [m].
+/// Index of inertial X \[m\].
 pub const X: usize = 0;
-/// Index of inertial Y [m].
+/// Index of inertial Y \[m\].
 pub const Y: usize = 1;
-/// Index of yaw angle psi [rad].
+/// Index of yaw angle psi \[rad\].
 pub const PSI: usize = 2;
 /// Index of body-x velocity v_x [m/s].
 pub const VX: usize = 3;
@@ -38,7 +38,7 @@ pub const VY: usize = 4;
 pub const R: usize = 5;
 /// Index of the first wheel spin rate omega_FL [rad/s].
 pub const OMEGA0: usize = 6;
-/// Index of the first relaxed slip angle alpha'_FL [rad].
+/// Index of the first relaxed slip angle alpha'_FL \[rad\].
 pub const ALPHA0: usize = 10;
 /// Index of the lagged longitudinal acceleration [m/s^2].
 pub const AX_LT: usize = 14;

@@ -23,10 +23,10 @@ use crate::state::{self, State, Wheel};
 use crate::tire::TireModel;
 use crate::vehicle::{PhasedVehicle, Vehicle};
 
-/// Largest derivative of v_x, v_y, r, omega_i, alpha'_i [SI] of a steady state (MODEL.md 8.0).
+/// Largest derivative of v_x, v_y, r, omega_i, alpha'_i \[SI\] of a steady state (MODEL.md 8.0).
 pub const STEADY_TOLERANCE: f64 = 1e-9;
 
-/// Longest pre-roll before giving up [s] (MODEL.md 8.0).
+/// Longest pre-roll before giving up \[s\] (MODEL.md 8.0).
 pub const MAX_PREROLL_S: f64 = 120.0;
 
 /// How to find the initial steady state.
@@ -36,9 +36,9 @@ pub enum Initial {
     Trim,
     /// RK4 pre-roll of `duration_s` at `dt_s` (extended in `duration_s` chunks up to 120 s).
     PreRoll {
-        /// Pre-roll length T_pre [s] (MODEL.md default 20).
+        /// Pre-roll length T_pre \[s\] (MODEL.md default 20).
         duration_s: f64,
-        /// Pre-roll step dt_pre [s] (MODEL.md default 1e-3).
+        /// Pre-roll step dt_pre \[s\] (MODEL.md default 1e-3).
         dt_s: f64,
     },
 }

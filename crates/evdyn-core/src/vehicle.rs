@@ -27,7 +27,7 @@ use crate::tire::{relaxation::relaxed_slip_rate, Axle, Hsri, TireInput, TireMode
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SlipParams {
-    /// Lateral relaxation length sigma_y [m] (default: 0.25). > 0.
+    /// Lateral relaxation length sigma_y \[m\] (default: 0.25). > 0.
     pub relaxation_length_m: f64,
     /// Floor of the longitudinal slip denominator v_eps [m/s] (default: 1.0). > 0.
     pub slip_speed_floor_m_s: f64,

@@ -109,7 +109,7 @@ fn json_obj(fields: &[&str], vals: &[f64]) -> String {
 /// A fault event for `/fault/events`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FaultEvent {
-    /// Onset [s].
+    /// Onset \[s\].
     pub t_s: f64,
     /// `brake`, `ripple`, ...
     pub kind: String,
@@ -123,7 +123,7 @@ pub struct FaultEvent {
 pub struct RunFile<'a> {
     /// Records in time order.
     pub records: &'a [Record],
-    /// Run start t0 [s] (log time origin).
+    /// Run start t0 \[s\] (log time origin).
     pub t0_s: f64,
     /// The fault, if any.
     pub fault: Option<FaultEvent>,

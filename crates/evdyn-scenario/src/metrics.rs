@@ -15,11 +15,11 @@ use serde::{Deserialize, Serialize};
 /// The faultless twin's path on the metric grid.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TwinTrack {
-    /// Record times [s].
+    /// Record times \[s\].
     pub t_s: Vec<f64>,
-    /// CG positions (X, Y) [m].
+    /// CG positions (X, Y) \[m\].
     pub xy_m: Vec<[f64; 2]>,
-    /// Yaw angles [rad].
+    /// Yaw angles \[rad\].
     pub psi_rad: Vec<f64>,
     /// Yaw rates [rad/s].
     pub r_rad_s: Vec<f64>,
@@ -250,9 +250,9 @@ pub struct Snapshot {
     pub yaw_rate_deg_s: f64,
     pub ay_m_s2: f64,
     pub beta_deg: f64,
-    /// Relaxed slip angles FL, FR, RL, RR [deg].
+    /// Relaxed slip angles FL, FR, RL, RR \[deg\].
     pub alpha_deg: [f64; 4],
-    /// Wheel loads FL, FR, RL, RR [N].
+    /// Wheel loads FL, FR, RL, RR \[N\].
     pub fz_n: [f64; 4],
     /// Motor torques FL, FR, RL, RR [N m].
     pub tm_nm: [f64; 4],

@@ -18,7 +18,7 @@ pub struct InitInfo {
     pub iterations: u64,
     /// Right-hand-side evaluations spent.
     pub rhs_calls: u64,
-    /// Steadiness residual [SI].
+    /// Steadiness residual \[SI\].
     pub residual: f64,
 }
 
@@ -33,7 +33,7 @@ pub struct RunOutput {
     pub init: InitInfo,
     /// Integrator work of the faulty run (the faultless run when there is no fault).
     pub steps: Steps,
-    /// Wall time of the whole run including the twin [s] (not deterministic; not in files
+    /// Wall time of the whole run including the twin \[s\] (not deterministic; not in files
     /// that must be reproducible).
     #[serde(skip)]
     pub wall_s: f64,

@@ -99,18 +99,18 @@ impl Default for Road {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SteerSpec {
-    /// Constant steering-wheel angle [deg], positive left.
+    /// Constant steering-wheel angle \[deg\], positive left.
     Constant {
-        /// delta_H [deg].
+        /// delta_H \[deg\].
         angle_deg: f64,
     },
     /// One full sine of the steering wheel.
     Sine {
-        /// Amplitude [deg].
+        /// Amplitude \[deg\].
         amplitude_deg: f64,
-        /// Start t_s [s].
+        /// Start t_s \[s\].
         start_s: f64,
-        /// Period T [s].
+        /// Period T \[s\].
         period_s: f64,
     },
 }
@@ -140,9 +140,9 @@ impl Wheels4 {
 pub struct BrakeSpec {
     /// Final brake torque per wheel [N m] (>= 0).
     pub torque_nm: Wheels4,
-    /// Ramp start t_on [s].
+    /// Ramp start t_on \[s\].
     pub start_s: f64,
-    /// Ramp duration [s].
+    /// Ramp duration \[s\].
     pub ramp_s: f64,
 }
 
@@ -154,7 +154,7 @@ pub struct ManeuverSpec {
     pub speed_m_s: f64,
     /// Steering input (default constant 74 deg).
     pub steer: SteerSpec,
-    /// PI switch-off time [s] (PI active iff t < this); absent: always on.
+    /// PI switch-off time \[s\] (PI active iff t < this); absent: always on.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub speed_control_off_s: Option<f64>,
     /// Open-loop motor torques while the PI is off [N m].
@@ -239,13 +239,13 @@ pub struct FaultSpec {
     pub kind: FaultKindName,
     /// Faulty wheels: a list (`[RL, RR]`) or a `+`-joined string (`RL+RR`), all at once.
     pub wheels: WheelList,
-    /// Onset t_fault [s] (default 0).
+    /// Onset t_fault \[s\] (default 0).
     #[serde(default)]
     pub onset_s: f64,
     /// Brake: braking torque magnitude at the wheel [N m] (default 255).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torque_nm: Option<f64>,
-    /// Ripple period [s] (default 0.05).
+    /// Ripple period \[s\] (default 0.05).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub period_s: Option<f64>,
     /// Ripple minimum, absolute motor torque [N m] (default -2.0).
@@ -295,9 +295,9 @@ impl WheelList {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TimeSpec {
-    /// t0 [s] (default -1).
+    /// t0 \[s\] (default -1).
     pub start_s: f64,
-    /// t1 [s] (default 3).
+    /// t1 \[s\] (default 3).
     pub end_s: f64,
 }
 
@@ -327,7 +327,7 @@ pub enum MethodName {
 pub struct IntegratorSpec {
     /// `rk4` or `rk45`.
     pub method: MethodName,
-    /// RK4 step [s] (default 0.001).
+    /// RK4 step \[s\] (default 0.001).
     #[serde(alias = "dt_s")]
     pub dt: f64,
     /// RK45 relative tolerance (default 1e-6).
@@ -364,9 +364,9 @@ pub enum InitialMethodName {
 pub struct InitialSpec {
     /// `trim` or `preroll`.
     pub method: InitialMethodName,
-    /// Pre-roll duration [s] (default 20).
+    /// Pre-roll duration \[s\] (default 20).
     pub duration_s: f64,
-    /// Pre-roll step [s] (default 0.001).
+    /// Pre-roll step \[s\] (default 0.001).
     #[serde(alias = "dt_s")]
     pub dt: f64,
 }
@@ -385,7 +385,7 @@ impl Default for InitialSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RecordSpec {
-    /// Time-series rate [Hz] (default 100). Records are taken from the 1 ms metric grid, so
+    /// Time-series rate \[Hz\] (default 100). Records are taken from the 1 ms metric grid, so
     /// the rate must divide 1000.
     pub rate_hz: f64,
 }
@@ -400,11 +400,11 @@ impl Default for RecordSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MetricSpec {
-    /// Lane half-width w for `lane_exit_s` [m] (default 0.5).
+    /// Lane half-width w for `lane_exit_s` \[m\] (default 0.5).
     pub lane_half_width_m: f64,
-    /// Side-slip limit for `unstable` [deg] (default 10).
+    /// Side-slip limit for `unstable` \[deg\] (default 10).
     pub beta_limit_deg: f64,
-    /// Reference time t_fault of a faultless scenario [s] (default 0); a fault's onset wins.
+    /// Reference time t_fault of a faultless scenario \[s\] (default 0); a fault's onset wins.
     pub fault_time_s: f64,
 }
 
@@ -433,9 +433,9 @@ pub struct RunSpec {
     pub maneuver: Maneuver,
     /// The fault.
     pub fault: Option<Fault>,
-    /// t0 [s].
+    /// t0 \[s\].
     pub t0_s: f64,
-    /// t1 [s].
+    /// t1 \[s\].
     pub t1_s: f64,
     /// Integrator.
     pub method: Method,
@@ -445,15 +445,15 @@ pub struct RunSpec {
     pub stop_below_speed_m_s: Option<f64>,
     /// Write every n-th metric grid point to the time series.
     pub record_every: u64,
-    /// Lane half-width [m].
+    /// Lane half-width \[m\].
     pub lane_half_width_m: f64,
-    /// Side-slip limit [rad].
+    /// Side-slip limit \[rad\].
     pub beta_limit_rad: f64,
-    /// t_fault for the metrics [s].
+    /// t_fault for the metrics \[s\].
     pub fault_time_s: f64,
 }
 
-/// The metric grid spacing of MODEL.md 10.3 [s].
+/// The metric grid spacing of MODEL.md 10.3 \[s\].
 pub const METRIC_DT_S: f64 = 1e-3;
 
 /// Decision (MODEL.md 11.3 leaves it open): with RK4, every switch time inside the run must

@@ -14,7 +14,7 @@ use crate::math::Vector;
 
 /// A first-order system `dx/dt = f(t, x)` with `N` states.
 pub trait OdeSystem<const N: usize> {
-    /// Time derivative of `x` at time `t_s` [s]. Pure: same inputs, bit-identical output.
+    /// Time derivative of `x` at time `t_s` \[s\]. Pure: same inputs, bit-identical output.
     fn rhs(&self, t_s: f64, x: &Vector<N>) -> Vector<N>;
 }
 

@@ -23,9 +23,9 @@ pub struct Tolerances {
 /// The adaptive step fell below its minimum.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepTooSmall {
-    /// Time where the step failed [s].
+    /// Time where the step failed \[s\].
     pub t_s: f64,
-    /// The step size that was too small [s].
+    /// The step size that was too small \[s\].
     pub h_s: f64,
 }
 
@@ -39,9 +39,9 @@ const BETA: f64 = 0.04;
 #[derive(Clone, Copy, Debug)]
 pub struct Rk45<const N: usize> {
     tol: Tolerances,
-    /// Largest step [s].
+    /// Largest step \[s\].
     pub h_max_s: f64,
-    /// Smallest step before giving up [s] (default 1e-12).
+    /// Smallest step before giving up \[s\] (default 1e-12).
     pub h_min_s: f64,
     h: f64,
     k1: Vector<N>,
@@ -85,7 +85,7 @@ impl<const N: usize> Rk45<N> {
         self.k1_valid = false;
     }
 
-    /// The proposed size of the next step [s] (0 before the first step).
+    /// The proposed size of the next step \[s\] (0 before the first step).
     pub fn step_size(&self) -> f64 {
         self.h
     }

@@ -38,9 +38,9 @@ pub struct HsriParams {
     pub cornering_stiffness_rear_n_rad: f64,
     /// Load exponent of the cornering stiffness n_alpha [-] (default: 0.5). >= 0.
     pub cornering_load_exponent: f64,
-    /// Longitudinal slip stiffness per front tire at F_z0,F, C_s_F [N] (default: 55000). >= 0.
+    /// Longitudinal slip stiffness per front tire at F_z0,F, C_s_F \[N\] (default: 55000). >= 0.
     pub slip_stiffness_front_n: f64,
-    /// Longitudinal slip stiffness per rear tire at F_z0,R, C_s_R [N] (default: 60000). >= 0.
+    /// Longitudinal slip stiffness per rear tire at F_z0,R, C_s_R \[N\] (default: 60000). >= 0.
     pub slip_stiffness_rear_n: f64,
     /// Load exponent of the slip stiffness n_s [-] (default: 1.0). >= 0.
     pub slip_load_exponent: f64,

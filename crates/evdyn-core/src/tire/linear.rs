@@ -12,9 +12,9 @@ pub struct Linear {
     pub cornering_front_n_rad: f64,
     /// Cornering stiffness per rear tire [N/rad].
     pub cornering_rear_n_rad: f64,
-    /// Longitudinal slip stiffness per front tire [N].
+    /// Longitudinal slip stiffness per front tire \[N\].
     pub slip_front_n: f64,
-    /// Longitudinal slip stiffness per rear tire [N].
+    /// Longitudinal slip stiffness per rear tire \[N\].
     pub slip_rear_n: f64,
 }
 

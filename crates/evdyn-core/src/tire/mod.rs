@@ -28,14 +28,14 @@ pub enum Axle {
 /// [`crate::lanes::F64x2`], for the two wheels of an axle).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TireInput<L = f64> {
-    /// Wheel load F_z >= 0 [N].
+    /// Wheel load F_z >= 0 \[N\].
     pub fz_n: L,
     /// Reciprocal of the reference (static) load of this wheel's axle, 1/F_z0 [1/N], for
     /// load-dependent stiffness (q = F_z / F_z0).
     pub inv_fz0: L,
     /// Longitudinal slip kappa >= -1 [-], positive when driving.
     pub kappa: L,
-    /// Relaxed slip angle alpha' [rad], positive gives a force to the left.
+    /// Relaxed slip angle alpha' \[rad\], positive gives a force to the left.
     pub alpha_rad: L,
     /// Absolute wheel-frame longitudinal speed v_xa = |v_xw| [m/s].
     pub v_xa_m_s: L,
@@ -46,9 +46,9 @@ pub struct TireInput<L = f64> {
 /// Tire forces and state, wheel frame (per lane).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct TireForces<L = f64> {
-    /// Longitudinal force along the wheel heading [N], positive forward.
+    /// Longitudinal force along the wheel heading \[N\], positive forward.
     pub fx_n: L,
-    /// Lateral force perpendicular to the heading [N], positive to the left.
+    /// Lateral force perpendicular to the heading \[N\], positive to the left.
     pub fy_n: L,
     /// Effective friction coefficient after slip-speed reduction [-].
     pub mu: L,

@@ -31,10 +31,10 @@ pub struct AxisTexts {
     /// Speed command v_ref [m/s].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub speed: Option<String>,
-    /// Steering-wheel angle [deg] (the amplitude of a sine steer).
+    /// Steering-wheel angle \[deg\] (the amplitude of a sine steer).
     #[serde(skip_serializing_if = "Option::is_none", alias = "steer_deg", rename = "steer-deg")]
     pub steer_deg: Option<String>,
-    /// Fault onset [s].
+    /// Fault onset \[s\].
     #[serde(skip_serializing_if = "Option::is_none", alias = "fault_time", rename = "fault-time")]
     pub fault_time: Option<String>,
 }
@@ -72,9 +72,9 @@ pub struct GroupPoint {
     pub mu: Option<f64>,
     /// Speed command [m/s].
     pub speed_m_s: f64,
-    /// Steering-wheel angle [deg].
+    /// Steering-wheel angle \[deg\].
     pub steer_deg: f64,
-    /// Fault onset and metric reference time [s].
+    /// Fault onset and metric reference time \[s\].
     pub fault_time_s: f64,
 }
 
