@@ -5,7 +5,7 @@
 //!
 //! Default encoding: `ros2msg` schemas with `cdr` messages (little-endian CDR), which
 //! Foxglove plots and Python decodes with `mcap-ros2-support`. `json` (JSON Schema + JSON)
-//! is for debugging. One zstd chunk per file, compressed on the calling thread (no compression
+//! is for debugging. zstd chunks (one for a sweep's run), compressed on the calling thread (no compression
 //! threads: the sweep already runs one writer per rayon worker), by [`crate::mcap_write`],
 //! which assembles the file in memory with a complete, id-ordered summary; errors are
 //! returned, never swallowed. Files are byte-reproducible.
@@ -159,7 +159,9 @@ pub fn write_run_mcap(dest: &Path, file: &RunFile<'_>, enc: Encoding) -> std::io
     let mut out = AtomicFile::create(dest)?;
     SCRATCH.with_borrow_mut(|s| -> std::io::Result<()> {
         let bytes = write_mcap(s, file, enc).map_err(std::io::Error::other)?;
-        out.writer().write_all(bytes)
+        out.writer().write_all(bytes)?;
+        s.trim();
+        Ok(())
     })?;
     out.commit()
 }
@@ -169,7 +171,11 @@ pub fn write_run_mcap(dest: &Path, file: &RunFile<'_>, enc: Encoding) -> std::io
 /// # Errors
 /// MCAP errors.
 pub fn mcap_bytes(file: &RunFile<'_>, enc: Encoding) -> Result<Vec<u8>, WriteError> {
-    SCRATCH.with_borrow_mut(|s| write_mcap(s, file, enc).map(<[u8]>::to_vec))
+    SCRATCH.with_borrow_mut(|s| {
+        let bytes = write_mcap(s, file, enc).map(<[u8]>::to_vec);
+        s.trim();
+        bytes
+    })
 }
 
 fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Result<&'s [u8], WriteError> {
@@ -226,7 +232,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
     let c_metrics = m.add_channel(s_metrics, "/metrics", msg_enc);
     let t0 = file.t0_s;
     let put = |m: &mut McapWriter<'_>, ch: u16, t: f64, data: &mut dyn FnMut(&mut Vec<u8>)| {
-        m.message(ch, ns(t, t0), ns(t, t0), data);
+        m.message(ch, ns(t, t0), ns(t, t0), data)
     };
     let mut fault_written = file.fault.is_none();
     for rec in file.records {
@@ -235,34 +241,34 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
             if let Some(f) = &file.fault {
                 if rec.t_s >= f.t_s - 1e-12 {
                     let msg = fault_msg(f, enc);
-                    put(&mut m, c_fault, f.t_s, &mut |b| b.extend_from_slice(&msg));
+                    put(&mut m, c_fault, f.t_s, &mut |b| b.extend_from_slice(&msg))?;
                     fault_written = true;
                 }
             }
         }
         let state = &v[..13];
         match enc {
-            Encoding::Cdr => m.message_f64s(c_state, ns(rec.t_s, t0), ns(rec.t_s, t0), &CDR_HEADER, state),
+            Encoding::Cdr => m.message_f64s(c_state, ns(rec.t_s, t0), ns(rec.t_s, t0), &CDR_HEADER, state)?,
             Encoding::Json => {
                 let j = json_obj(&STATE_FIELDS, state);
-                put(&mut m, c_state, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()));
+                put(&mut m, c_state, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()))?;
             }
         }
         for (i, ch) in c_wheels.iter().enumerate() {
             let mut wv = [rec.t_s; 8];
             wv[1..].copy_from_slice(&v[13 + 7 * i..20 + 7 * i]);
             match enc {
-                Encoding::Cdr => m.message_f64s(*ch, ns(rec.t_s, t0), ns(rec.t_s, t0), &CDR_HEADER, &wv),
+                Encoding::Cdr => m.message_f64s(*ch, ns(rec.t_s, t0), ns(rec.t_s, t0), &CDR_HEADER, &wv)?,
                 Encoding::Json => {
                     let j = json_obj(&WHEEL_FIELDS, &wv);
-                    put(&mut m, *ch, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()));
+                    put(&mut m, *ch, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()))?;
                 }
             }
         }
     }
     if let (false, Some(f)) = (fault_written, &file.fault) {
         let msg = fault_msg(f, enc);
-        put(&mut m, c_fault, f.t_s, &mut |b| b.extend_from_slice(&msg));
+        put(&mut m, c_fault, f.t_s, &mut |b| b.extend_from_slice(&msg))?;
     }
     let t_end = file.records.last().map_or(t0, |r| r.t_s);
     let vals: Vec<f64> = match file.metrics {
@@ -290,7 +296,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
             .into_bytes()
         }
     };
-    put(&mut m, c_metrics, t_end, &mut |b| b.extend_from_slice(&data));
+    put(&mut m, c_metrics, t_end, &mut |b| b.extend_from_slice(&data))?;
     let t0_text = format!("{:?}", file.t0_s);
     m.metadata(
         "evdyn.scenario",

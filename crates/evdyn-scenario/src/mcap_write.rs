@@ -1,7 +1,8 @@
 //! A small MCAP writer for run files (MCAP specification v0, <https://mcap.dev/spec>).
 //!
-//! A run file is small (one run, ~100 kB) and is written whole: magic, header, one chunk
-//! (its schemas, channels and messages, zstd-compressed in one call), metadata and
+//! A run file is small (one run, ~100 kB) and is written whole: magic, header, the chunks
+//! (schemas, channels and messages, each chunk zstd-compressed in one call; a sweep's 4 s run
+//! is one chunk, a long run one per [`CHUNK_BYTES`] of messages), metadata and
 //! attachment records, data end, and a summary section (schemas, channels, statistics, the
 //! chunk, attachment and metadata indexes, summary offsets), footer and magic. The file is
 //! assembled in a reusable buffer and handed to the caller as one slice.
@@ -15,8 +16,8 @@
 //! files had to go without a summary. Here the summary is complete and in id order, and the
 //! record layout is checked against `mcap::Writer` byte for byte (tests below, uncompressed).
 //!
-//! Not written: message indexes (readers decompress the one chunk whole; the index would be
-//! 16 bytes per message, uncompressed).
+//! Not written: message indexes (readers decompress a chunk whole; the index would be 16
+//! bytes per message, uncompressed).
 
 use std::fmt;
 
@@ -59,6 +60,14 @@ mod op {
 }
 
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// Uncompressed size at which a chunk is closed (a 4 s run at 100 Hz, 216 kB, is one chunk;
+/// long runs become several, so readers can stream them; `mcap::Writer` uses 768 KiB).
+pub const CHUNK_BYTES: usize = 1 << 20;
+
+/// Kept capacity of a [`Scratch`] buffer between files; a larger one (after a long run) is
+/// released.
+const KEEP_BYTES: usize = 4 << 20;
 
 /// Most values [`McapWriter::message_f64s`] takes.
 pub const MAX_F64S: usize = 32;
@@ -234,8 +243,18 @@ impl<'s> McapWriter<'s> {
     }
 
     /// Writes one message into the chunk; `data` appends the payload to the buffer it is given.
-    /// Messages are numbered 1, 2, ... in the order written (their `sequence`).
-    pub fn message(&mut self, channel: u16, log_time: u64, publish_time: u64, data: impl FnOnce(&mut Vec<u8>)) {
+    /// Messages are numbered 1, 2, ... in the order written (their `sequence`). A chunk that
+    /// has grown past [`CHUNK_BYTES`] is closed after the message.
+    ///
+    /// # Errors
+    /// Compression of a full chunk.
+    pub fn message(
+        &mut self,
+        channel: u16,
+        log_time: u64,
+        publish_time: u64,
+        data: impl FnOnce(&mut Vec<u8>),
+    ) -> Result<(), WriteError> {
         let sequence = self.next_sequence();
         let b = &mut self.s.chunk;
         let at = b.open(op::MESSAGE);
@@ -245,15 +264,25 @@ impl<'s> McapWriter<'s> {
         b.u64(publish_time);
         data(b);
         b.close(at);
-        self.count(channel, log_time);
+        self.count(channel, log_time)
     }
 
     /// Writes one message whose payload is `prefix` followed by `values` as little-endian
     /// f64 (e.g. a CDR encapsulation header and float64 fields), in one copy.
     ///
+    /// # Errors
+    /// Compression of a full chunk.
+    ///
     /// # Panics
     /// With more than [`MAX_F64S`] values or a prefix longer than 8 bytes.
-    pub fn message_f64s(&mut self, channel: u16, log_time: u64, publish_time: u64, prefix: &[u8], values: &[f64]) {
+    pub fn message_f64s(
+        &mut self,
+        channel: u16,
+        log_time: u64,
+        publish_time: u64,
+        prefix: &[u8],
+        values: &[f64],
+    ) -> Result<(), WriteError> {
         let sequence = self.next_sequence();
         let mut buf = [0u8; 31 + 8 + 8 * MAX_F64S];
         let len = 22 + prefix.len() + 8 * values.len();
@@ -269,7 +298,7 @@ impl<'s> McapWriter<'s> {
             dst.copy_from_slice(&v.to_le_bytes());
         }
         self.s.chunk.extend_from_slice(&buf[..9 + len]);
-        self.count(channel, log_time);
+        self.count(channel, log_time)
     }
 
     fn next_sequence(&mut self) -> u32 {
@@ -277,11 +306,16 @@ impl<'s> McapWriter<'s> {
         self.sequence
     }
 
-    fn count(&mut self, channel: u16, log_time: u64) {
+    /// Books a written message; closes the chunk when it is full.
+    fn count(&mut self, channel: u16, log_time: u64) -> Result<(), WriteError> {
         self.counts[usize::from(channel) - 1] += 1;
         for bounds in [&mut self.bounds, &mut self.chunk_bounds] {
             *bounds = Some(bounds.map_or((log_time, log_time), |(a, z)| (a.min(log_time), z.max(log_time))));
         }
+        if self.s.chunk.len() >= CHUNK_BYTES {
+            self.finish_chunk()?;
+        }
+        Ok(())
     }
 
     /// Closes the open chunk (if it holds anything): compresses it and appends the record.
@@ -495,6 +529,17 @@ impl<'s> McapWriter<'s> {
     }
 }
 
+impl Scratch {
+    /// Releases buffers grown beyond a few MiB by a long run (called after the file is out).
+    pub fn trim(&mut self) {
+        for b in [&mut self.out, &mut self.chunk, &mut self.packed] {
+            if b.capacity() > KEEP_BYTES {
+                *b = Vec::new();
+            }
+        }
+    }
+}
+
 fn put_schema(b: &mut Vec<u8>, s: &SchemaRec) {
     let at = b.open(op::SCHEMA);
     b.u16(s.id);
@@ -531,8 +576,10 @@ mod tests {
         let c2 = w.add_channel(b, "/b", "cdr");
         for k in 0..50u32 {
             let t = u64::from(k) * 10_000_000;
-            w.message(c1, t, t, |d| d.extend_from_slice(&f64::from(k).to_le_bytes()));
-            w.message(c2, t, t + 1, |d| d.extend_from_slice(&[k as u8; 16]));
+            w.message(c1, t, t, |d| d.extend_from_slice(&f64::from(k).to_le_bytes()))
+                .unwrap();
+            w.message(c2, t, t + 1, |d| d.extend_from_slice(&[k as u8; 16]))
+                .unwrap();
         }
         w.metadata("meta", &[("k1", "v1"), ("k2", "v2")]).unwrap();
         w.attachment(5, 6, "file.yaml", "application/yaml", b"a: 1\n").unwrap();
@@ -692,17 +739,47 @@ mod tests {
             let c = w.add_channel(a, "/a", "cdr");
             for k in 0..3u32 {
                 if fast {
-                    w.message_f64s(c, 10 * u64::from(k), 5, &[0, 1, 0, 0], &vals);
+                    w.message_f64s(c, 10 * u64::from(k), 5, &[0, 1, 0, 0], &vals).unwrap();
                 } else {
                     w.message(c, 10 * u64::from(k), 5, |b| {
                         b.extend_from_slice(&[0, 1, 0, 0]);
                         vals.iter().for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
-                    });
+                    })
+                    .unwrap();
                 }
             }
             w.finish().unwrap().to_vec()
         };
         assert_eq!(file(true), file(false));
+    }
+
+    #[test]
+    fn long_files_are_cut_into_chunks_and_read_back() {
+        let mut s = Scratch::default();
+        let mut w = McapWriter::new(&mut s, "", "x", Compression::Zstd(-5));
+        let a = w.add_schema("A", "ros2msg", b"float64 a\n");
+        let c = w.add_channel(a, "/a", "cdr");
+        let n = 40_000u32; // ~2.5 MB of messages
+        for k in 0..n {
+            let v = [f64::from(k); 4];
+            w.message_f64s(c, u64::from(k), u64::from(k), &[0, 1, 0, 0], &v)
+                .unwrap();
+        }
+        let bytes = w.finish().unwrap().to_vec();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        assert_eq!(summary.chunk_indexes.len(), 3);
+        assert!(summary
+            .chunk_indexes
+            .iter()
+            .all(|i| i.uncompressed_size <= (CHUNK_BYTES + 64) as u64));
+        let times: Vec<u64> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap().log_time)
+            .collect();
+        assert_eq!(times, (0..u64::from(n)).collect::<Vec<_>>());
+        assert!(validated_records(&bytes) > 3);
+        s.trim();
+        assert!(s.out.capacity() <= KEEP_BYTES);
     }
 
     #[test]
@@ -713,7 +790,8 @@ mod tests {
             let a = w.add_schema("A", "jsonschema", b"{}");
             let c = w.add_channel(a, "/a", "json");
             for k in 0..n {
-                w.message(c, u64::from(k), u64::from(k), |d| d.extend_from_slice(b"{\"v\":1}"));
+                w.message(c, u64::from(k), u64::from(k), |d| d.extend_from_slice(b"{\"v\":1}"))
+                    .unwrap();
             }
             w.finish().unwrap().to_vec()
         };
