@@ -68,6 +68,7 @@ pub trait TireModel {
     /// may evaluate the lanes together (the HSRI model does).
     #[inline(always)]
     fn forces_lanes<L: Lanes>(&self, axle: Axle, input: &TireInput<L>) -> TireForces<L> {
+        const { assert!(L::N <= 2, "an axle has two wheels") };
         let mut out = [TireForces::default(); 2];
         for (k, o) in out.iter_mut().enumerate().take(L::N) {
             *o = self.forces(axle, &input.lane(k));
