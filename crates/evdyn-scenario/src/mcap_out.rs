@@ -213,9 +213,8 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         )
         .as_bytes(),
     );
-    let metric_fields: Vec<&str> = Metrics::NAMES[..20].to_vec();
-    let metric_fields_lc: Vec<String> = metric_fields.iter().map(|s| s.to_ascii_lowercase()).collect();
-    let metric_refs: Vec<&str> = metric_fields_lc.iter().map(String::as_str).collect();
+    let metric_fields = metric_fields();
+    let metric_refs: Vec<&str> = metric_fields.iter().map(String::as_str).collect();
     let s_metrics = m.add_schema(
         "evdyn_msgs/msg/RunMetrics",
         schema_enc,
@@ -231,44 +230,35 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
     let c_fault = m.add_channel(s_fault, "/fault/events", msg_enc);
     let c_metrics = m.add_channel(s_metrics, "/metrics", msg_enc);
     let t0 = file.t0_s;
-    let put = |m: &mut McapWriter<'_>, ch: u16, t: f64, data: &mut dyn FnMut(&mut Vec<u8>)| {
-        m.message(ch, ns(t, t0), ns(t, t0), data)
-    };
+    let put = |m: &mut McapWriter<'_>, ch: u16, t: f64, data: &[u8]| m.message(ch, ns(t, t0), ns(t, t0), data);
     let mut fault_written = file.fault.is_none();
     for rec in file.records {
         let v = values(rec);
         if !fault_written {
             if let Some(f) = &file.fault {
                 if rec.t_s >= f.t_s - 1e-12 {
-                    let msg = fault_msg(f, enc);
-                    put(&mut m, c_fault, f.t_s, &mut |b| b.extend_from_slice(&msg))?;
+                    put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
                     fault_written = true;
                 }
             }
         }
         let state = &v[..13];
+        let t_ns = ns(rec.t_s, t0);
         match enc {
-            Encoding::Cdr => m.message_f64s(c_state, ns(rec.t_s, t0), ns(rec.t_s, t0), &CDR_HEADER, state)?,
-            Encoding::Json => {
-                let j = json_obj(&STATE_FIELDS, state);
-                put(&mut m, c_state, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()))?;
-            }
+            Encoding::Cdr => m.message_f64s(c_state, t_ns, t_ns, &CDR_HEADER, state)?,
+            Encoding::Json => m.message(c_state, t_ns, t_ns, json_obj(&STATE_FIELDS, state).as_bytes())?,
         }
         for (i, ch) in c_wheels.iter().enumerate() {
             let mut wv = [rec.t_s; 8];
             wv[1..].copy_from_slice(&v[13 + 7 * i..20 + 7 * i]);
             match enc {
-                Encoding::Cdr => m.message_f64s(*ch, ns(rec.t_s, t0), ns(rec.t_s, t0), &CDR_HEADER, &wv)?,
-                Encoding::Json => {
-                    let j = json_obj(&WHEEL_FIELDS, &wv);
-                    put(&mut m, *ch, rec.t_s, &mut |b| b.extend_from_slice(j.as_bytes()))?;
-                }
+                Encoding::Cdr => m.message_f64s(*ch, t_ns, t_ns, &CDR_HEADER, &wv)?,
+                Encoding::Json => m.message(*ch, t_ns, t_ns, json_obj(&WHEEL_FIELDS, &wv).as_bytes())?,
             }
         }
     }
     if let (false, Some(f)) = (fault_written, &file.fault) {
-        let msg = fault_msg(f, enc);
-        put(&mut m, c_fault, f.t_s, &mut |b| b.extend_from_slice(&msg))?;
+        put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
     }
     let t_end = file.records.last().map_or(t0, |r| r.t_s);
     let vals: Vec<f64> = match file.metrics {
@@ -296,7 +286,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
             .into_bytes()
         }
     };
-    put(&mut m, c_metrics, t_end, &mut |b| b.extend_from_slice(&data))?;
+    put(&mut m, c_metrics, t_end, &data)?;
     let t0_text = format!("{:?}", file.t0_s);
     m.metadata(
         "evdyn.scenario",
@@ -326,6 +316,12 @@ fn fault_msg(f: &FaultEvent, enc: Encoding) -> Vec<u8> {
                 .into_bytes()
         }
     }
+}
+
+/// The `/metrics` field names: the 20 numeric [`Metrics::NAMES`], lower case (ROS 2 field
+/// names).
+fn metric_fields() -> Vec<String> {
+    Metrics::NAMES[..20].iter().map(|s| s.to_ascii_lowercase()).collect()
 }
 
 /// The 20 numeric metrics in [`Metrics::NAMES`] order (NaN for an empty cell).
@@ -434,7 +430,7 @@ pub fn read_run_mcap(bytes: &[u8]) -> Result<RunTable, String> {
             }
             "/metrics" => {
                 let names: Vec<String> = Metrics::NAMES[..20].iter().map(|s| s.to_string()).collect();
-                let lower: Vec<String> = names.iter().map(|s| s.to_ascii_lowercase()).collect();
+                let lower = metric_fields();
                 let refs: Vec<&str> = lower.iter().map(String::as_str).collect();
                 let vals = decode(&refs)?;
                 let (unstable, status, error) = if json {

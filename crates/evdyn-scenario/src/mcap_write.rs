@@ -162,12 +162,24 @@ struct ChunkIndex {
     uncompressed: u64,
 }
 
-struct Indexed {
+/// Where a record lies in the file (offset and length include opcode and length).
+struct Span {
     offset: u64,
     length: u64,
+}
+
+struct MetadataIndex {
+    at: Span,
     name: String,
-    /// (log time, create time, data size, media type) for attachments.
-    attachment: Option<(u64, u64, u64, String)>,
+}
+
+struct AttachmentIndex {
+    at: Span,
+    log_time: u64,
+    create_time: u64,
+    data_size: u64,
+    name: String,
+    media_type: String,
 }
 
 /// One MCAP file being assembled in a [`Scratch`].
@@ -184,8 +196,8 @@ pub struct McapWriter<'s> {
     bounds: Option<(u64, u64)>,
     chunk_bounds: Option<(u64, u64)>,
     chunks: Vec<ChunkIndex>,
-    attachments: Vec<Indexed>,
-    metadata: Vec<Indexed>,
+    attachments: Vec<AttachmentIndex>,
+    metadata: Vec<MetadataIndex>,
 }
 
 impl<'s> McapWriter<'s> {
@@ -242,19 +254,12 @@ impl<'s> McapWriter<'s> {
         id
     }
 
-    /// Writes one message into the chunk; `data` appends the payload to the buffer it is given.
-    /// Messages are numbered 1, 2, ... in the order written (their `sequence`). A chunk that
+    /// Writes one message with payload `data` into the chunk. Messages are numbered 1, 2, ... in the order written (their `sequence`). A chunk that
     /// has grown past [`CHUNK_BYTES`] is closed after the message.
     ///
     /// # Errors
     /// Compression of a full chunk.
-    pub fn message(
-        &mut self,
-        channel: u16,
-        log_time: u64,
-        publish_time: u64,
-        data: impl FnOnce(&mut Vec<u8>),
-    ) -> Result<(), WriteError> {
+    pub fn message(&mut self, channel: u16, log_time: u64, publish_time: u64, data: &[u8]) -> Result<(), WriteError> {
         let sequence = self.next_sequence();
         let b = &mut self.s.chunk;
         let at = b.open(op::MESSAGE);
@@ -262,7 +267,7 @@ impl<'s> McapWriter<'s> {
         b.u32(sequence);
         b.u64(log_time);
         b.u64(publish_time);
-        data(b);
+        b.extend_from_slice(data);
         b.close(at);
         self.count(channel, log_time)
     }
@@ -375,11 +380,12 @@ impl<'s> McapWriter<'s> {
         out.string(name);
         put_str_map(out, entries);
         out.close(at);
-        self.metadata.push(Indexed {
-            offset: offset as u64,
-            length: (out.len() - offset) as u64,
+        self.metadata.push(MetadataIndex {
+            at: Span {
+                offset: offset as u64,
+                length: (out.len() - offset) as u64,
+            },
             name: name.into(),
-            attachment: None,
         });
         Ok(())
     }
@@ -409,11 +415,16 @@ impl<'s> McapWriter<'s> {
         let crc = crc32fast::hash(&out[at + 8..]);
         out.u32(crc);
         out.close(at);
-        self.attachments.push(Indexed {
-            offset: offset as u64,
-            length: (out.len() - offset) as u64,
+        self.attachments.push(AttachmentIndex {
+            at: Span {
+                offset: offset as u64,
+                length: (out.len() - offset) as u64,
+            },
+            log_time,
+            create_time,
+            data_size: data.len() as u64,
             name: name.into(),
-            attachment: Some((log_time, create_time, data.len() as u64, media_type.into())),
+            media_type: media_type.into(),
         });
         Ok(())
     }
@@ -488,23 +499,22 @@ impl<'s> McapWriter<'s> {
         });
         group(out, op::ATTACHMENT_INDEX, &mut |o| {
             for a in &self.attachments {
-                let (log_time, create_time, size, media) = a.attachment.as_ref().expect("an attachment");
                 let at = o.open(op::ATTACHMENT_INDEX);
-                o.u64(a.offset);
-                o.u64(a.length);
-                o.u64(*log_time);
-                o.u64(*create_time);
-                o.u64(*size);
+                o.u64(a.at.offset);
+                o.u64(a.at.length);
+                o.u64(a.log_time);
+                o.u64(a.create_time);
+                o.u64(a.data_size);
                 o.string(&a.name);
-                o.string(media);
+                o.string(&a.media_type);
                 o.close(at);
             }
         });
         group(out, op::METADATA_INDEX, &mut |o| {
             for m in &self.metadata {
                 let at = o.open(op::METADATA_INDEX);
-                o.u64(m.offset);
-                o.u64(m.length);
+                o.u64(m.at.offset);
+                o.u64(m.at.length);
                 o.string(&m.name);
                 o.close(at);
             }
@@ -576,10 +586,8 @@ mod tests {
         let c2 = w.add_channel(b, "/b", "cdr");
         for k in 0..50u32 {
             let t = u64::from(k) * 10_000_000;
-            w.message(c1, t, t, |d| d.extend_from_slice(&f64::from(k).to_le_bytes()))
-                .unwrap();
-            w.message(c2, t, t + 1, |d| d.extend_from_slice(&[k as u8; 16]))
-                .unwrap();
+            w.message(c1, t, t, &f64::from(k).to_le_bytes()).unwrap();
+            w.message(c2, t, t + 1, &[k as u8; 16]).unwrap();
         }
         w.metadata("meta", &[("k1", "v1"), ("k2", "v2")]).unwrap();
         w.attachment(5, 6, "file.yaml", "application/yaml", b"a: 1\n").unwrap();
@@ -741,11 +749,9 @@ mod tests {
                 if fast {
                     w.message_f64s(c, 10 * u64::from(k), 5, &[0, 1, 0, 0], &vals).unwrap();
                 } else {
-                    w.message(c, 10 * u64::from(k), 5, |b| {
-                        b.extend_from_slice(&[0, 1, 0, 0]);
-                        vals.iter().for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
-                    })
-                    .unwrap();
+                    let mut b = vec![0, 1, 0, 0];
+                    vals.iter().for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+                    w.message(c, 10 * u64::from(k), 5, &b).unwrap();
                 }
             }
             w.finish().unwrap().to_vec()
@@ -790,8 +796,7 @@ mod tests {
             let a = w.add_schema("A", "jsonschema", b"{}");
             let c = w.add_channel(a, "/a", "json");
             for k in 0..n {
-                w.message(c, u64::from(k), u64::from(k), |d| d.extend_from_slice(b"{\"v\":1}"))
-                    .unwrap();
+                w.message(c, u64::from(k), u64::from(k), b"{\"v\":1}").unwrap();
             }
             w.finish().unwrap().to_vec()
         };
