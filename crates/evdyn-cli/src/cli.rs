@@ -8,9 +8,11 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use evdyn_scenario::mcap_out::Encoding;
 use evdyn_scenario::schema::MethodName;
-use evdyn_scenario::sweep::{self, manifest, ExecOptions, Plan, RecordMode, Sampling, SeriesFormat};
+use evdyn_scenario::sweep::{self, manifest, AxisTexts, ExecOptions, Plan, RecordMode, Sampling, SeriesFormat, AXES};
 use evdyn_scenario::timeseries::CsvSeries;
 use evdyn_scenario::{bundled, run, Metrics, Scenario};
+
+use crate::table;
 
 /// Batch fault studies of a four-wheel-drive electric vehicle.
 #[derive(Parser, Debug)]
@@ -102,33 +104,15 @@ pub struct SweepArgs {
     /// Base scenario or sweep file (YAML); a bundled name also works. Default: the paper's
     /// cornering case (scenarios/paper/cornering.yaml).
     pub scenario: Option<String>,
-    /// Fault kinds: brake, ripple, open, stuck.
-    #[arg(long)]
-    pub fault: Option<String>,
-    /// Faulty wheels: RL,RR (one run each) or RL+RR (both at once).
-    #[arg(long)]
-    pub wheels: Option<String>,
-    /// Braking torque magnitude at the wheel [N m] (brake faults only).
-    #[arg(long, allow_hyphen_values = true)]
-    pub torque: Option<String>,
-    /// Road friction of all four wheels, in (0, 1.5].
-    #[arg(long, allow_hyphen_values = true)]
-    pub mu: Option<String>,
-    /// Speed command v_ref [m/s].
-    #[arg(long, allow_hyphen_values = true)]
-    pub speed: Option<String>,
-    /// Steering-wheel angle \[deg\] (road wheel = steer / i_s).
-    #[arg(long = "steer-deg", allow_hyphen_values = true)]
-    pub steer_deg: Option<String>,
-    /// Fault onset \[s\].
-    #[arg(long = "fault-time", allow_hyphen_values = true)]
-    pub fault_time: Option<String>,
+    /// The axes (flags from the axis table).
+    #[command(flatten)]
+    pub axes: AxisArgs,
     /// Latin-hypercube sample size (instead of the grid).
     #[arg(long)]
     pub samples: Option<usize>,
-    /// Seed of the sample.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// Seed of the sample (default: the sweep file's, else 0).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Integrator overrides.
     #[command(flatten)]
     pub integrator: IntegratorOverride,
@@ -147,9 +131,9 @@ pub struct SweepArgs {
     /// Which runs get time-series files.
     #[arg(long, value_enum, default_value = "all")]
     pub record: RecordArg,
-    /// Time-series rate \[Hz\] (must divide 1000).
-    #[arg(long, default_value_t = 100.0)]
-    pub rate: f64,
+    /// Time-series rate \[Hz\] (must divide 1000; default: the scenario's record.rate_hz).
+    #[arg(long)]
+    pub rate: Option<f64>,
     /// Time-series format.
     #[arg(long, value_enum, default_value = "mcap")]
     pub format: FormatArg,
@@ -165,6 +149,102 @@ pub struct SweepArgs {
     /// Print the number of runs and estimates of time and output size, then exit.
     #[arg(long = "dry-run")]
     pub dry_run: bool,
+    /// Exit 1 when any row is not `ok` (infeasible operating points included).
+    #[arg(long)]
+    pub strict: bool,
+}
+
+/// The axis flags, one per entry of the axis table (`evdyn_scenario::sweep::AXES`), plus
+/// `--vary PATH=VALUES` and `--zip A,B` (both repeatable).
+#[derive(Debug, Default)]
+pub struct AxisArgs {
+    /// Built-in axes given, by canonical name.
+    pub values: Vec<(&'static str, String)>,
+    /// `--vary` arguments.
+    pub vary: Vec<String>,
+    /// `--zip` arguments.
+    pub zip: Vec<String>,
+}
+
+impl AxisArgs {
+    /// Applies the flags over a sweep file's axes (flags win).
+    fn apply(&self, axes: &mut AxisTexts) -> Result<()> {
+        for (name, text) in &self.values {
+            axes.set(name, text.clone())?;
+        }
+        for v in &self.vary {
+            axes.set_vary(v)?;
+        }
+        for z in &self.zip {
+            axes.add_zip(z)?;
+        }
+        Ok(())
+    }
+}
+
+impl clap::FromArgMatches for AxisArgs {
+    fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        let many = |id: &str| -> Vec<String> {
+            m.get_many::<String>(id)
+                .map(|v| v.cloned().collect())
+                .unwrap_or_default()
+        };
+        Ok(AxisArgs {
+            values: AXES
+                .iter()
+                .filter_map(|d| m.get_one::<String>(d.name).map(|v| (d.name, v.clone())))
+                .collect(),
+            vary: many("vary"),
+            zip: many("zip"),
+        })
+    }
+
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(m)?;
+        Ok(())
+    }
+}
+
+impl clap::Args for AxisArgs {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        let mut cmd = cmd;
+        for d in AXES {
+            let help = if d.unit.is_empty() {
+                d.help.to_string()
+            } else {
+                format!("{} [{}]", d.help, d.unit)
+            };
+            cmd = cmd.arg(
+                clap::Arg::new(d.name)
+                    .long(d.name)
+                    .value_name("VALUES")
+                    .help(help)
+                    .allow_hyphen_values(true)
+                    .help_heading("Axes"),
+            );
+        }
+        cmd.arg(
+            clap::Arg::new("vary")
+                .long("vary")
+                .value_name("PATH=VALUES")
+                .action(clap::ArgAction::Append)
+                .allow_hyphen_values(true)
+                .help("Any numeric scenario field as an axis, e.g. vehicle.mass_kg=1300..1600:100 (repeatable)")
+                .help_heading("Axes"),
+        )
+        .arg(
+            clap::Arg::new("zip")
+                .long("zip")
+                .value_name("A,B")
+                .action(clap::ArgAction::Append)
+                .help("Axes of equal length that vary together instead of as a product, e.g. mu,speed (repeatable)")
+                .help_heading("Axes"),
+        )
+    }
+
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
 }
 
 /// `evdyn merge`.
@@ -376,20 +456,9 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         samples: file_samples,
         seed: file_seed,
     } = sweep::file::load(a.scenario.as_deref())?;
-    // flags override the sweep file's axes
-    for (dst, src) in [
-        (&mut axes.fault, &a.fault),
-        (&mut axes.wheels, &a.wheels),
-        (&mut axes.torque, &a.torque),
-        (&mut axes.mu, &a.mu),
-        (&mut axes.speed, &a.speed),
-        (&mut axes.steer_deg, &a.steer_deg),
-        (&mut axes.fault_time, &a.fault_time),
-    ] {
-        if src.is_some() {
-            dst.clone_from(src);
-        }
-    }
+    // flags override the sweep file's axes and the scenario's own values; a flag not given
+    // changes nothing
+    a.axes.apply(&mut axes)?;
     a.integrator.apply(&mut base);
     if let Some(w) = a.lane_half_width {
         base.metrics.lane_half_width_m = w;
@@ -397,16 +466,14 @@ fn sweep(a: SweepArgs) -> Result<u8> {
     if let Some(b) = a.beta_limit {
         base.metrics.beta_limit_deg = b;
     }
-    base.record.rate_hz = a.rate;
+    if let Some(r) = a.rate {
+        base.record.rate_hz = r;
+    }
     base.resolve()?;
     let sampling = match a.samples.or(file_samples) {
         Some(samples) => Sampling::LatinHypercube {
             samples,
-            seed: if a.samples.is_some() {
-                a.seed
-            } else {
-                file_seed.unwrap_or(a.seed)
-            },
+            seed: a.seed.or(file_seed).unwrap_or(0),
         },
         None => Sampling::Grid,
     };
@@ -443,7 +510,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
     };
     let plan = study.plan()?;
     if a.dry_run {
-        return dry_run(&plan, &study.base, record, format, encoding, jobs);
+        return dry_run(&plan, record, format, encoding, jobs);
     }
     let argv: Vec<String> = std::env::args().collect();
     let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -454,7 +521,8 @@ fn sweep(a: SweepArgs) -> Result<u8> {
     }
     let start = std::time::Instant::now();
     let mut progress = Progress::new(plan.len());
-    let report = study.run(a.resume, &argv, &cancel, &mut |done, total| {
+    let mut table = table::TableSink::default();
+    let (_, report) = study.run(a.resume, &argv, &cancel, &mut [&mut table], &mut |done, total| {
         progress.update(done, total)
     })?;
     progress.finish();
@@ -468,24 +536,33 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         );
         return Ok(130);
     }
-    print_sweep_summary(&a.out, &report, wall, jobs)?;
-    Ok(u8::from(report.failed > 0))
+    let mut w = std::io::stdout().lock();
+    table.print(&mut w)?;
+    writeln!(
+        w,
+        "{} rows ({} failed, {} infeasible{}) in {wall:.2} s on {jobs} thread(s), {:.0} rows/s -> {}",
+        report.finished,
+        report.failed,
+        report.infeasible,
+        if report.resumed > 0 {
+            format!("; {} done before", report.resumed)
+        } else {
+            String::new()
+        },
+        report.finished as f64 / wall.max(1e-9),
+        a.out.join(sweep::sink::SUMMARY).display()
+    )?;
+    let not_ok = report.failed + if a.strict { report.infeasible } else { 0 };
+    Ok(u8::from(not_ok > 0))
 }
 
-fn dry_run(
-    plan: &Plan,
-    base: &Scenario,
-    record: RecordMode,
-    format: SeriesFormat,
-    encoding: Encoding,
-    jobs: usize,
-) -> Result<u8> {
+fn dry_run(plan: &Plan, record: RecordMode, format: SeriesFormat, encoding: Encoding, jobs: usize) -> Result<u8> {
     // time one representative faulty row (twin included) and size its file
     let probe = (0..plan.len())
         .map(|i| plan.task(i))
         .find(|t| t.fault.is_some())
         .unwrap_or_else(|| plan.task(0));
-    let sc = sweep::plan::scenario_for(base, &probe);
+    let sc = plan.row_scenario(&probe)?;
     let spec = sc.resolve()?;
     let mut recs = Vec::new();
     let mut push = |r: &evdyn_core::Record| recs.push(*r);
@@ -507,19 +584,22 @@ fn dry_run(
         SeriesFormat::Csv => recs.len() * 62 * 20,
     };
     let files = match record {
-        RecordMode::Summary => 0,
+        RecordMode::Summary | RecordMode::Failed => 0,
         RecordMode::All => plan.len(),
-        RecordMode::Failed => 0,
     };
     let bytes = plan.len() * 420 + files * file_bytes;
     let mut o = std::io::stdout().lock();
     writeln!(
         o,
-        "runs: {} ({} faulty + {} faultless twins)",
+        "runs: {} ({} faulty + {} faultless twins)\ngroups: {} (one trim and one twin each)",
         plan.len(),
         plan.faulty_runs(),
+        plan.groups.len(),
         plan.groups.len()
     )?;
+    for (name, n) in table::axis_counts(plan) {
+        writeln!(o, "  {name:<24} {n} value(s)")?;
+    }
     writeln!(
         o,
         "estimated time: {:.1} s on {jobs} thread(s) ({:.2} ms per run)",
@@ -533,68 +613,6 @@ fn dry_run(
         file_bytes as f64 / 1e3
     )?;
     Ok(0)
-}
-
-fn print_sweep_summary(out: &Path, report: &sweep::SweepReport, wall: f64, jobs: usize) -> Result<()> {
-    let text = std::fs::read_to_string(out.join(sweep::exec::SUMMARY))?;
-    let mut rdr = text.lines();
-    let header: Vec<&str> = rdr.next().unwrap_or_default().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n);
-    let (ci, cf, cw, cm, cd, cl) = (
-        col("run_id"),
-        col("fault"),
-        col("wheels"),
-        col("mu"),
-        col("dyaw_rate_1s_deg_s"),
-        col("lat_dev_1s_m"),
-    );
-    let mut w = std::io::stdout().lock();
-    writeln!(
-        w,
-        "{:<8} {:<7} {:>6} {:>18} {:>14}",
-        "fault", "wheels", "mu", "dyaw_rate_1s_deg_s", "lat_dev_1s_m"
-    )?;
-    let mut shown = 0;
-    let mut worst: Option<(f64, String)> = None;
-    for line in rdr {
-        let c: Vec<&str> = line.split(',').collect();
-        let get = |i: Option<usize>| i.and_then(|i| c.get(i)).copied().unwrap_or("");
-        if get(cf) == "none" {
-            continue;
-        }
-        if let Ok(d) = get(cl).parse::<f64>() {
-            if worst.as_ref().is_none_or(|(v, _)| d.abs() > v.abs()) {
-                worst = Some((d, get(ci).to_string()));
-            }
-        }
-        if shown < 20 {
-            writeln!(
-                w,
-                "{:<8} {:<7} {:>6} {:>18} {:>14}",
-                get(cf),
-                get(cw),
-                get(cm),
-                get(cd),
-                get(cl)
-            )?;
-            shown += 1;
-        }
-    }
-    if shown == 20 {
-        writeln!(w, "... (see summary.csv)")?;
-    }
-    if let Some((d, id)) = worst {
-        writeln!(w, "largest |lat_dev_1s_m|: {d:.4} m ({id})")?;
-    }
-    writeln!(
-        w,
-        "{} rows ({} failed) in {wall:.2} s on {jobs} thread(s), {:.0} rows/s -> {}",
-        report.finished,
-        report.failed,
-        report.finished as f64 / wall.max(1e-9),
-        out.join(sweep::exec::SUMMARY).display()
-    )?;
-    Ok(())
 }
 
 /// A progress bar with rate and ETA on a terminal; plain lines every few seconds otherwise.

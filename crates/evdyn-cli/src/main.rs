@@ -2,6 +2,7 @@
 //! failed (its error printed, the rest still written), 2 usage or I/O error.
 
 mod cli;
+mod table;
 
 use std::process::ExitCode;
 

@@ -52,6 +52,8 @@ const SMALL: &[&str] = &[
     "0.6,1.0",
     "--speed",
     "10,13.9",
+    "--rate",
+    "100",
 ];
 
 #[test]
@@ -64,7 +66,7 @@ fn small_sweep_end_to_end_with_mcap_read_back() {
         .arg(&out)
         .assert()
         .success()
-        .stdout(predicate::str::contains("rows (0 failed)"));
+        .stdout(predicate::str::contains("rows (0 failed, 0 infeasible)"));
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     let lines: Vec<&str> = summary.lines().collect();
     // 4 groups x (1 twin + 6 faulty)
@@ -211,11 +213,12 @@ const LONG: &[&str] = &[
 fn sigint_then_resume_equals_an_uninterrupted_sweep() {
     let dir = tempfile::tempdir().unwrap();
     let (full, cut) = (dir.path().join("full"), dir.path().join("cut"));
-    // some points of this study have no steady state: they are failed rows, exit code 1
-    evdyn().args(LONG).arg("--out").arg(&full).assert().code(1);
+    // some points of this study have no steady state: they are infeasible rows, not
+    // failures (exit 0); --strict makes them exit 1
+    evdyn().args(LONG).arg("--out").arg(&full).assert().code(0);
     assert!(std::fs::read_to_string(full.join("summary.csv"))
         .unwrap()
-        .contains(",failed,no steady state"));
+        .contains(",infeasible,no steady state"));
     let bin = assert_cmd::cargo::cargo_bin("evdyn");
     let child = std::process::Command::new(&bin)
         .current_dir(ROOT)
@@ -269,7 +272,7 @@ fn sigint_then_resume_equals_an_uninterrupted_sweep() {
         .arg(&cut)
         .arg("--resume")
         .assert()
-        .code(1);
+        .code(0);
     let text = String::from_utf8_lossy(&resumed.get_output().stdout).to_string();
     let total = 1 + std::fs::read_to_string(full.join("summary.csv"))
         .unwrap()

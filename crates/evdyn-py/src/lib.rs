@@ -83,13 +83,14 @@ where
 /// as JSON. The GIL is released while Rust works; Ctrl-C (KeyboardInterrupt) stops it
 /// within ~50 ms, keeping finished rows (resume with `resume=True`).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, axes, *, out_dir, samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false))]
-#[allow(clippy::too_many_arguments)]
-fn sweep(
-    py: Python<'_>,
+#[pyo3(signature = (scenario_json, axes, *, out_dir, zip = Vec::new(), samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn sweep<'py>(
+    py: Python<'py>,
     scenario_json: &str,
     axes: std::collections::BTreeMap<String, String>,
     out_dir: &str,
+    zip: Vec<Vec<String>>,
     samples: Option<usize>,
     seed: u64,
     shard: Option<(usize, usize)>,
@@ -98,15 +99,19 @@ fn sweep(
     format: &str,
     encoding: &str,
     resume: bool,
-) -> PyResult<String> {
+) -> PyResult<(String, Vec<String>, Vec<Bound<'py, PyAny>>)> {
     use evdyn_scenario::sweep::{self, ExecOptions, RecordMode, Sampling, SeriesFormat};
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     let base = Scenario::from_yaml_str(scenario_json, None).map_err(PyEvdynErr::from)?;
     let mut ax = sweep::AxisTexts::default();
     for (k, v) in axes {
-        sweep::file::set_axis(&mut ax, &k, v)
-            .map_err(|r| PyEvdynErr::from(evdyn_scenario::ScenarioError::new(format!("axes.{k}"), r)))?;
+        ax.set(&k, v)
+            .map_err(|e| PyEvdynErr::from(evdyn_scenario::ScenarioError::new(format!("axes.{k}"), e.to_string())))?;
+    }
+    for z in zip {
+        ax.add_zip(&z.join(","))
+            .map_err(|e| PyEvdynErr::from(evdyn_scenario::ScenarioError::new("zip", e.to_string())))?;
     }
     if let Some((i, n)) = shard {
         if n == 0 || i >= n {
@@ -154,7 +159,13 @@ fn sweep(
     let worker = {
         let (study, cancel) = (study.clone(), cancel.clone());
         let argv = vec!["python".to_string(), "evdyn.sweep".to_string()];
-        std::thread::spawn(move || study.run(resume, &argv, &cancel, &mut |_, _| {}))
+        let dir = std::path::PathBuf::from(out_dir);
+        std::thread::spawn(move || {
+            let mut rows = sweep::columns::ColumnSink::new(&dir);
+            study
+                .run(resume, &argv, &cancel, &mut [&mut rows], &mut |_, _| {})
+                .map(|(_, report)| (report, rows.table))
+        })
     };
     loop {
         py.detach(|| {
@@ -174,18 +185,45 @@ fn sweep(
             return Err(e);
         }
     }
-    let report = worker
+    let (report, table) = worker
         .join()
         .map_err(|_| SimulationError::new_err("sweep worker panicked"))?
         .map_err(PyEvdynErr::from)?;
-    Ok(serde_json::json!({
+    let json = serde_json::json!({
         "total": report.total,
         "resumed": report.resumed,
         "finished": report.finished,
         "failed": report.failed,
+        "infeasible": report.infeasible,
         "interrupted": report.interrupted,
     })
-    .to_string())
+    .to_string();
+    let (names, columns) = match table {
+        Some(t) => (t.names, t.columns),
+        None => (Vec::new(), Vec::new()),
+    };
+    let columns = columns
+        .into_iter()
+        .map(|c| column_to_py(py, c))
+        .collect::<PyResult<_>>()?;
+    Ok((json, names, columns))
+}
+
+/// A summary column as Python: numbers as a float64 array (NaN for empty), text as a list of
+/// str, booleans as a list of `True`/`False`/`None`.
+fn column_to_py(py: Python<'_>, c: evdyn_scenario::sweep::columns::Column) -> PyResult<Bound<'_, PyAny>> {
+    use evdyn_scenario::sweep::columns::Column;
+    Ok(match c {
+        Column::Number(v) => v.into_pyarray(py).into_any(),
+        Column::OptNumber(v) => v
+            .into_iter()
+            .map(|x| x.unwrap_or(f64::NAN))
+            .collect::<Vec<f64>>()
+            .into_pyarray(py)
+            .into_any(),
+        Column::Text(v) => v.into_pyobject(py)?.into_any(),
+        Column::OptBool(v) => v.into_pyobject(py)?.into_any(),
+    })
 }
 
 /// Reads an MCAP run file the CLI wrote: (columns, arrays, scenario YAML, metrics, status, error).
@@ -218,6 +256,28 @@ fn manifest_json(dir: &str) -> PyResult<String> {
     serde_json::to_string(&m).map_err(|e| EvdynError::new_err(e.to_string()))
 }
 
+/// The built-in sweep axes of the axis table: (name, aliases, unit, help, level).
+#[pyfunction]
+fn axes() -> Vec<(
+    &'static str,
+    Vec<&'static str>,
+    &'static str,
+    &'static str,
+    &'static str,
+)> {
+    use evdyn_scenario::sweep::axis::Level;
+    evdyn_scenario::sweep::AXES
+        .iter()
+        .map(|d| {
+            let level = match d.level {
+                Level::Group => "group",
+                Level::Fault => "fault",
+            };
+            (d.name, d.aliases.to_vec(), d.unit, d.help, level)
+        })
+        .collect()
+}
+
 /// The metric names of MODEL.md 10.3, in contract order.
 #[pyfunction]
 fn metric_names() -> Vec<&'static str> {
@@ -235,6 +295,7 @@ fn _evdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(metric_names, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(axes, m)?)?;
     m.add_function(wrap_pyfunction!(read_run_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(manifest_json, m)?)?;
     Ok(())

@@ -52,8 +52,8 @@ def test_bad_axes_raise_scenario_error_naming_the_axis():
 
 
 def test_read_run_round_trips_mcap_and_csv(tmp_path):
-    cli_sweep(tmp_path / "m")
-    cli_sweep(tmp_path / "c", "--format", "csv")
+    cli_sweep(tmp_path / "m", "--rate", "100")
+    cli_sweep(tmp_path / "c", "--format", "csv", "--rate", "100")
     summary = evdyn.read_sweep(tmp_path / "m")
     rid = summary.loc[(summary["wheels"] == "RL") & (summary["fault"] == "brake"), "run_id"].iloc[0]
     m = evdyn.read_run(tmp_path / "m" / "runs" / f"{rid}.mcap")

@@ -35,7 +35,8 @@ def test_default_cdr_mcap_decodes_with_mcap_ros2(tmp_path):
                 state_at_1s = msg
             if channel.topic == "/metrics":
                 metrics = msg
-    assert counts["/vehicle/state"] == 401 and counts["/wheel/FL"] == 401 and counts["/fault/events"] == 1
+    # paper/cornering records every 1 ms step (record.rate_hz: 1000): no flag overrides it
+    assert counts["/vehicle/state"] == 4001 and counts["/wheel/FL"] == 4001 and counts["/fault/events"] == 1
     # the file's sample at t_e and its final metrics agree with the summary row
     assert state_at_1s.yaw_rate_deg_s == float(rl["yaw_rate_1s_deg_s"])
     assert metrics.dyaw_rate_1s_deg_s == float(rl["dyaw_rate_1s_deg_s"])

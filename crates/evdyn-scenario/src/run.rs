@@ -145,7 +145,7 @@ pub fn run_from(
 ) -> Result<RunOutput, RunError> {
     let start = Instant::now();
     let twin = match spec.fault {
-        Some(_) => Some(run_twin(spec, x0, init.clone(), twin_series)?.1),
+        Some(_) => Some(run_twin(spec, x0, init.clone(), true, twin_series)?.1),
         None => None,
     };
     let mut out = run_against(spec, x0, init, twin.as_ref(), series)?;
@@ -154,7 +154,9 @@ pub fn run_from(
 }
 
 /// Runs the faultless twin of `spec` (its fault removed): its own metrics (a faultless run is
-/// its own twin: all differences 0) and its track for the faulty runs' deviations.
+/// its own twin: all differences 0) and its track for the faulty runs' deviations. With
+/// `share_onset`, the twin is run in two parts at the fault onset `spec.fault_time_s` and
+/// keeps the first part, so that faulty runs can start there ([`run_against`]).
 ///
 /// # Errors
 /// A failed run.
@@ -162,6 +164,7 @@ pub fn run_twin(
     spec: &RunSpec,
     x0: &State,
     init: InitInfo,
+    share_onset: bool,
     series: Option<SeriesSink<'_>>,
 ) -> Result<(RunOutput, TwinTrack), RunError> {
     let start = Instant::now();
@@ -170,7 +173,7 @@ pub fn run_twin(
     let metrics = metric_observer(spec, None, series);
     let cfg = config(spec);
     let mut both = Tee(metrics, &mut track);
-    let stats = match split_step(spec) {
+    let stats = match split_step(spec).filter(|_| share_onset) {
         // two parts, so that the faulty runs can start from the twin's state at the onset
         Some(k_fault) => {
             let mut head = Tee(&mut both, Records::default());
@@ -262,8 +265,8 @@ fn metric_observer<'a, 'b>(
 /// bit for bit (tested); it only skips recomputing what the twin already computed.
 fn split_step(spec: &RunSpec) -> Option<u64> {
     let Method::Rk4 { dt_s } = spec.method else { return None };
-    // a faultless spec (a sweep's twin row) splits at its group's fault time
-    let onset = spec.fault.map_or(spec.fault_time_s, |f| f.onset_s);
+    // the onset of a faulty spec; a twin's fault time (they are equal, see `Scenario::resolve`)
+    let onset = spec.fault_time_s;
     if spec.stop_below_speed_m_s.is_some() || onset <= spec.t0_s || onset >= spec.t1_s {
         return None;
     }

@@ -489,6 +489,15 @@ fn check_rk4_grid(m: &Maneuver, fault: Option<&Fault>, t0: f64, t1: f64, dt: f64
     Ok(())
 }
 
+/// The RK4 grid rule of [`check_rk4_grid`] on a resolved spec (a sweep's row, built from
+/// its group's twin without a second resolution).
+pub(crate) fn check_rk4_spec(spec: &RunSpec) -> Result<(), ScenarioError> {
+    match spec.method {
+        Method::Rk4 { dt_s } => check_rk4_grid(&spec.maneuver, spec.fault.as_ref(), spec.t0_s, spec.t1_s, dt_s),
+        Method::Rk45 { .. } => Ok(()),
+    }
+}
+
 /// Converts a core parameter error into a scenario error on a dotted path.
 pub(crate) fn param_error(e: ParamError) -> ScenarioError {
     let (field, reason) = match e {
@@ -757,7 +766,7 @@ impl Scenario {
         })
     }
 
-    fn resolve_fault(&self, f: &FaultSpec) -> Result<Fault, ScenarioError> {
+    pub(crate) fn resolve_fault(&self, f: &FaultSpec) -> Result<Fault, ScenarioError> {
         let wheels = f.wheels.to_set().map_err(|e| ScenarioError::new("fault.wheels", e))?;
         let onset_s = finite("fault.onset_s", f.onset_s)?;
         let unused = |name: &str, v: &Option<f64>| match v {

@@ -22,6 +22,7 @@ __all__ = [
     "EvdynError",
     "Scenario",
     "ScenarioError",
+    "axes",
     "SimulationError",
     "bundled_scenarios",
     "metric_names",
@@ -178,17 +179,35 @@ def _exact_floats() -> Dict[str, Any]:
     return {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
 
 
+_TEXT_COLUMNS = {"run_id": str, "status": str, "error": str, "fault": str, "wheels": str}
+
+
+def _typed(df):
+    """One set of dtypes for every summary frame: text columns str, numbers float64 (NaN for
+    an empty cell), ``unstable`` True/False/None."""
+    import pandas as pd
+
+    for c in df.columns:
+        if c in _TEXT_COLUMNS:
+            df[c] = df[c].astype(object)
+        elif c == "unstable":
+            df[c] = df[c].map({"true": True, "false": False, True: True, False: False, "": None, None: None})
+        elif df[c].dtype != np.float64:
+            df[c] = pd.to_numeric(df[c].replace("", np.nan), errors="coerce").astype(np.float64)
+    return df
+
+
 def _read_summary(path: str):
     import pandas as pd
 
-    text_cols = {"run_id": str, "status": str, "error": str, "fault": str, "wheels": str}
-    df = pd.read_csv(path, dtype=text_cols, keep_default_na=False, na_values={"torque_nm": [""]}, **_exact_floats())
-    for c in df.columns:
-        if c not in text_cols and c != "unstable" and df[c].dtype == object:
-            df[c] = pd.to_numeric(df[c].replace("", np.nan), errors="coerce")
-    if "unstable" in df.columns:
-        df["unstable"] = df["unstable"].map({"true": True, "false": False, True: True, False: False, "": None})
-    return df
+    df = pd.read_csv(path, dtype=_TEXT_COLUMNS, keep_default_na=False, na_values={"torque_nm": [""]}, **_exact_floats())
+    return _typed(df)
+
+
+def _frame(names, columns):
+    import pandas as pd
+
+    return _typed(pd.DataFrame({n: c for n, c in zip(names, columns)}, columns=list(names)))
 
 
 def sweep(
@@ -204,15 +223,23 @@ def sweep(
     format: str = "mcap",
     encoding: str = "cdr",
     resume: bool = False,
+    zip: Optional[list] = None,
 ):
     """Runs a sweep (the CLI's engine and grammar) and returns its summary as a DataFrame.
 
-    ``axes`` maps the CLI's axis names (``fault``, ``wheels``, ``torque``, ``mu``, ``speed``,
-    ``steer_deg``/``steer-deg``, ``fault_time``) to the CLI's strings (``"0.3..1.0"``,
-    ``"RL,RR"``) or to Python numbers and lists. Rows, metric names and values equal the
-    CLI's for the same points, at any ``jobs``. Without ``out_dir`` the files go to a
-    temporary directory that is removed afterwards (use ``record="summary"``). The GIL is
-    released while Rust works; Ctrl-C raises KeyboardInterrupt promptly.
+    ``axes`` maps axis names to the CLI's strings (``"0.3..1.0"``, ``"RL,RR"``) or to Python
+    numbers and lists. The names are those of the axis table (see ``evdyn.axes()``):
+
+    {axes}
+
+    and any numeric scenario field by its dotted path (``"vehicle.mass_kg": [1300, 1500]``),
+    as ``Scenario.get/set`` name them. ``zip`` lists sets of axes of equal length that vary
+    together (``zip=[["mu", "speed"]]``). Rows, metric names and values equal the CLI's for
+    the same points, at any ``jobs``; the frame is built from the rows themselves. Rows
+    without a steady state have status ``infeasible``, failed runs ``failed``. Without
+    ``out_dir`` the files go to a temporary directory that is removed afterwards (use
+    ``record="summary"``). The GIL is released while Rust works; Ctrl-C raises
+    KeyboardInterrupt promptly.
     """
     import tempfile
 
@@ -225,16 +252,15 @@ def sweep(
     else:
         out = os.fspath(out_dir)
     try:
-        report = json.loads(
-            _evdyn.sweep(
-                json.dumps(sc._data), ax, out_dir=out, samples=samples, seed=seed,
-                shard=tuple(shard) if shard else None, jobs=jobs, record=record,
-                format=format, encoding=encoding, resume=resume,
-            )
+        report, names, columns = _evdyn.sweep(
+            json.dumps(sc._data), ax, out_dir=out, zip=[list(z) for z in (zip or [])], samples=samples,
+            seed=seed, shard=tuple(shard) if shard else None, jobs=jobs, record=record,
+            format=format, encoding=encoding, resume=resume,
         )
+        report = json.loads(report)
         if report["interrupted"]:
             raise KeyboardInterrupt("sweep interrupted")
-        df = _read_summary(os.path.join(out, "summary.csv"))
+        df = _frame(names, columns)
         df.attrs["report"] = report
         if tmp is None:
             df.attrs["out_dir"] = out
@@ -242,6 +268,22 @@ def sweep(
     finally:
         if tmp is not None:
             tmp.cleanup()
+
+
+def axes() -> list:
+    """The built-in sweep axes: dicts with ``name``, ``aliases``, ``unit``, ``help`` and
+    ``level`` (``group``: shared by a faulty run and its twin; ``fault``: varies the faulty
+    runs of a group)."""
+    return [dict(zip(("name", "aliases", "unit", "help", "level"), a)) for a in _evdyn.axes()]
+
+
+sweep.__doc__ = sweep.__doc__.replace(
+    "{axes}",
+    "\n    ".join(
+        f"- ``{a[0]}``" + (f" (also {', '.join(a[1])})" if a[1] else "") + f": {a[3]}" + (f" [{a[2]}]" if a[2] else "")
+        for a in _evdyn.axes()
+    ),
+)
 
 
 def read_sweep(path: Union[str, os.PathLike]):

@@ -50,8 +50,12 @@ def sweep(
     format: str = "mcap",
     encoding: str = "cdr",
     resume: bool = False,
+    zip: list[list[str]] | None = None,
 ) -> Any:
     """Runs a sweep (CLI grammar, rows and determinism); returns the summary DataFrame."""
+
+def axes() -> list[dict[str, Any]]:
+    """The built-in sweep axes (name, aliases, unit, help, level)."""
 
 def read_sweep(path: str | os.PathLike[str]) -> Any:
     """A sweep directory's summary DataFrame, manifest in attrs["manifest"]."""

@@ -1,4 +1,4 @@
-from typing import List, Optional, Tuple
+from typing import Any, List, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -25,6 +25,7 @@ def sweep(
     axes: dict[str, str],
     *,
     out_dir: str,
+    zip: List[List[str]] = ...,
     samples: Optional[int] = None,
     seed: int = 0,
     shard: Optional[Tuple[int, int]] = None,
@@ -33,6 +34,7 @@ def sweep(
     format: str = "mcap",
     encoding: str = "cdr",
     resume: bool = False,
-) -> str: ...
+) -> Tuple[str, List[str], List[Any]]: ...
+def axes() -> List[Tuple[str, List[str], str, str, str]]: ...
 def read_run_mcap(path: str) -> Tuple[List[str], List[npt.NDArray[np.float64]], str, List[Tuple[str, float]], str, str]: ...
 def manifest_json(dir: str) -> str: ...

@@ -1,30 +1,34 @@
-//! Sweep execution: rayon workers pull rows in plan order from one atomic counter, keep
-//! per-thread state (the current group's initial state and twin track, record buffers), write
-//! their own run files (atomically), and hand finished summary rows to the single writer
-//! (the calling thread), which emits them strictly in plan order through a small reorder
-//! buffer. Nothing holds all runs in memory; results do not depend on the thread count.
+//! Sweep execution. The unit of work is a group ([`super::group`]): a worker takes a whole
+//! group, trims it once, runs its twin once and then its faulty runs. When there are fewer
+//! groups than the threads can share evenly, large groups are cut into slices of rows that
+//! share one twin (computed by whichever worker needs it first; the others wait for it, never
+//! recompute it). Workers write their own run files (atomically) and hand finished rows to the
+//! single writer (the calling thread), which passes them to the sinks strictly in plan order
+//! through a small reorder buffer. Nothing holds all runs in memory; results do not depend on
+//! the thread count or the slicing.
 //!
-//! Resumability: the summary grows as `summary.csv.partial` (flushed as rows arrive, always a
-//! prefix of the final file) and becomes `summary.csv` by rename when every row is done. On
-//! cancellation (Ctrl-C, SIGTERM) workers finish the row in hand and stop; the writer drains,
-//! so every finished row is kept. A resumed sweep skips the rows already in the partial
-//! summary (a torn last line is dropped) and rewrites nothing it trusts.
+//! Resumability: the CSV journal ([`super::sink::CsvJournal`]) is always a prefix of the final
+//! summary. On cancellation (Ctrl-C, SIGTERM) workers finish the row in hand and stop; the
+//! writer drains, so every finished row is kept. A resumed sweep starts after the rows in the
+//! journal (their group's twin is recomputed when the group was cut, its row not rewritten).
+//! An I/O error (a run file that cannot be written, a full disk) is not a row's failure: the
+//! sweep stops, the journal keeps only rows whose files were written, and the error names
+//! the path.
 
 use std::collections::BTreeMap;
-use std::fs::{self, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
-use std::path::{Path, PathBuf};
+use std::fs;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc;
+use std::sync::{mpsc, Arc, OnceLock};
 
 use evdyn_core::Record;
 
-use super::plan::{run_id, scenario_for, Plan, Task};
-use super::summary;
+use super::group::{self, Prepared};
+use super::plan::{Plan, Task};
+use super::row::{Row, Status};
+use super::sink::{CsvJournal, Sink};
 use crate::mcap_out::{write_run_mcap, Encoding, FaultEvent, RunFile};
-use crate::metrics::{Metrics, TwinTrack};
-use crate::run::{initial_state, run_against, run_twin, InitInfo};
-use crate::schema::Scenario;
+use crate::run::SeriesSink;
 use crate::timeseries::CsvSeries;
 
 /// Which runs get time-series files.
@@ -35,7 +39,7 @@ pub enum RecordMode {
     /// Every run (twins included).
     #[default]
     All,
-    /// Failed runs only.
+    /// Runs that are not `ok` only.
     Failed,
 }
 
@@ -73,199 +77,205 @@ pub struct SweepReport {
     pub resumed: usize,
     /// Rows finished now.
     pub finished: usize,
-    /// Failed rows among all finished ones (this invocation).
+    /// Failed rows among those finished now.
     pub failed: usize,
+    /// Infeasible rows (no steady state) among those finished now.
+    pub infeasible: usize,
     /// True if cancelled before the end.
     pub interrupted: bool,
 }
 
-/// Name of the growing summary.
-pub const PARTIAL: &str = "summary.csv.partial";
-/// Name of the final summary.
-pub const SUMMARY: &str = "summary.csv";
-
-/// Rows already in a partial summary (complete lines after the header). A torn last line is
-/// truncated away.
-///
-/// # Errors
-/// I/O, or a header that is not this version's.
-pub fn completed_rows(dir: &Path) -> std::io::Result<usize> {
-    let path = dir.join(PARTIAL);
-    if !path.exists() {
-        return Ok(0);
-    }
-    let text = fs::read(&path)?;
-    let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-    if keep < text.len() {
-        OpenOptions::new().write(true).open(&path)?.set_len(keep as u64)?;
-    }
-    let reader = BufReader::new(&text[..keep]);
-    let mut lines = reader.lines();
-    match lines.next().transpose()? {
-        Some(h) if h == summary::header() => {}
-        Some(_) => return Err(std::io::Error::other(format!("{} has another header", path.display()))),
-        None => return Ok(0),
-    }
-    Ok(lines.count())
-}
-
-struct GroupCache {
+/// A contiguous slice of one group's rows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Unit {
     group: usize,
-    state: Result<(evdyn_core::State, InitInfo, Option<TwinTrack>), String>,
+    /// Global row range `lo..hi`.
+    lo: usize,
+    hi: usize,
+    /// Index of the group's shared twin slot, when the group is cut into several units.
+    shared: Option<usize>,
 }
 
-/// Per-thread worker state.
+/// The units of work for the rows from `resumed` on: a unit per group, or, with fewer than
+/// four groups per thread, slices of about `rows / (4 jobs)` rows.
+fn units(plan: &Plan, resumed: usize, jobs: usize) -> (Vec<Unit>, usize) {
+    let total = plan.len();
+    if resumed >= total {
+        return (Vec::new(), 0);
+    }
+    let first = plan.group_of(resumed);
+    let groups = plan.groups.len() - first;
+    let target = 4 * jobs;
+    let chunk = if groups >= target || jobs == 1 {
+        usize::MAX
+    } else {
+        (total - resumed).div_ceil(target).max(1)
+    };
+    let mut out = Vec::new();
+    let mut slots = 0;
+    for g in first..plan.groups.len() {
+        let lo = plan.group_start(g).max(resumed);
+        let hi = plan.group_start(g + 1);
+        if hi - lo <= chunk {
+            out.push(Unit {
+                group: g,
+                lo,
+                hi,
+                shared: None,
+            });
+            continue;
+        }
+        let slot = slots;
+        slots += 1;
+        let mut a = lo;
+        while a < hi {
+            let b = (a + chunk).min(hi);
+            out.push(Unit {
+                group: g,
+                lo: a,
+                hi: b,
+                shared: Some(slot),
+            });
+            a = b;
+        }
+    }
+    (out, slots)
+}
+
+/// A message from a worker to the writer.
+type Done = Result<Row, std::io::Error>;
+
 struct Worker<'a> {
     plan: &'a Plan,
-    base: &'a Scenario,
     opts: &'a ExecOptions,
-    cache: Option<GroupCache>,
     records: Vec<Record>,
 }
 
 impl Worker<'_> {
-    fn group_state(
-        &mut self,
-        task: &Task<'_>,
-    ) -> &mut Result<(evdyn_core::State, InitInfo, Option<TwinTrack>), String> {
-        if self.cache.as_ref().is_none_or(|c| c.group != task.group) {
-            let twin_task = self.plan.task(self.plan.group_start(task.group));
-            let spec = scenario_for(self.base, &twin_task).resolve().map_err(|e| e.to_string());
-            let state = spec.and_then(|s| initial_state(&s).map(|(x, i)| (x, i, None)).map_err(|e| e.to_string()));
-            self.cache = Some(GroupCache {
-                group: task.group,
-                state,
-            });
-        }
-        &mut self.cache.as_mut().expect("just set").state
+    fn wants_series(&self) -> bool {
+        self.opts.record != RecordMode::Summary
     }
 
-    /// Runs one row; returns its summary line and whether it failed.
-    fn run(&mut self, task: &Task<'_>) -> (String, bool) {
-        let sc = scenario_for(self.base, task);
-        let spec = match sc.resolve() {
-            Ok(s) => s,
-            Err(e) => return self.finish(task, &sc, Err(e.to_string())),
+    fn unit(
+        &mut self,
+        unit: &Unit,
+        shared: &[OnceLock<Arc<Prepared>>],
+        stop: &dyn Fn() -> bool,
+        tx: &mpsc::Sender<Done>,
+    ) -> bool {
+        let g = unit.group;
+        let record = self.wants_series();
+        let prepared = match unit.shared {
+            Some(s) => shared[s]
+                .get_or_init(|| Arc::new(group::prepare(self.plan, g, record)))
+                .clone(),
+            None => Arc::new(group::prepare(self.plan, g, record)),
         };
-        let want_series = self.opts.record != RecordMode::Summary;
-        self.records.clear();
-        let mut records = std::mem::take(&mut self.records);
-        // borrow the group's twin track out of the cache (no copy); it goes back below
-        let prepared = match self.group_state(task) {
-            Err(e) => Err(e.clone()),
-            Ok((x0, init, track)) => Ok((*x0, init.clone(), track.take())),
-        };
-        let result: Result<Metrics, String> = match prepared {
-            Err(e) => Err(e),
-            Ok((x0, init, track)) => {
+        let start = self.plan.group_start(g);
+        for i in unit.lo..unit.hi {
+            if stop() {
+                return false;
+            }
+            let task = self.plan.task(i);
+            let row = if i == start {
+                Row {
+                    index: i,
+                    run_id: self.plan.run_id(&task),
+                    outcome: prepared.twin_row.clone(),
+                }
+            } else {
+                self.records.clear();
+                let mut records = std::mem::take(&mut self.records);
                 let mut push = |r: &Record| records.push(*r);
-                let sink: Option<&mut dyn FnMut(&Record)> = if want_series { Some(&mut push) } else { None };
-                match task.fault {
-                    None => match run_twin(&spec, &x0, init, sink) {
-                        Ok((out, tr)) => {
-                            if let Some(Ok(st)) = self.cache.as_mut().map(|c| &mut c.state) {
-                                st.2 = Some(tr);
-                            }
-                            Ok(out.metrics)
-                        }
-                        Err(e) => Err(e.to_string()),
-                    },
-                    Some(_) => {
-                        let track = match track {
-                            Some(t) => Ok(t),
-                            None => {
-                                let mut twin_spec = spec.clone();
-                                twin_spec.fault = None;
-                                run_twin(&twin_spec, &x0, init.clone(), None)
-                                    .map(|(_, t)| t)
-                                    .map_err(|e| format!("faultless twin failed: {e}"))
-                            }
-                        };
-                        match track {
-                            Err(e) => Err(e),
-                            Ok(t) => {
-                                let r = run_against(&spec, &x0, init, Some(&t), sink)
-                                    .map(|o| o.metrics)
-                                    .map_err(|e| e.to_string());
-                                if let Some(Ok(st)) = self.cache.as_mut().map(|c| &mut c.state) {
-                                    st.2 = Some(t);
-                                }
-                                r
-                            }
-                        }
-                    }
+                let sink: Option<SeriesSink<'_>> = if record { Some(&mut push) } else { None };
+                let outcome = group::fault_row(self.plan, g, i - start - 1, &prepared, sink);
+                self.records = records;
+                Row {
+                    index: i,
+                    run_id: self.plan.run_id(&task),
+                    outcome,
+                }
+            };
+            let write = match self.opts.record {
+                RecordMode::Summary => false,
+                RecordMode::All => true,
+                RecordMode::Failed => row.outcome.is_err(),
+            };
+            if write {
+                let recs = if i == start {
+                    &prepared.twin_records
+                } else {
+                    &self.records
+                };
+                if let Err(e) = write_series(self.plan, self.opts, &task, &row, recs) {
+                    let _ = tx.send(Err(e));
+                    return false;
                 }
             }
-        };
-        self.records = records;
-        self.finish(task, &sc, result)
-    }
-
-    fn finish(&mut self, task: &Task<'_>, sc: &Scenario, result: Result<Metrics, String>) -> (String, bool) {
-        let failed = result.is_err();
-        let write = match self.opts.record {
-            RecordMode::Summary => false,
-            RecordMode::All => true,
-            RecordMode::Failed => failed,
-        };
-        let mut result = result;
-        if write {
-            if let Err(e) = self.write_series(task, sc, &result) {
-                result = Err(format!("cannot write time series: {e}"));
+            if tx.send(Ok(row)).is_err() {
+                return false;
             }
         }
-        let line = summary::row(task, &result, self.base.road.mu);
-        (line, result.is_err())
-    }
-
-    fn write_series(&self, task: &Task<'_>, sc: &Scenario, result: &Result<Metrics, String>) -> std::io::Result<()> {
-        let dir = self.opts.out_dir.join("runs");
-        let id = run_id(task);
-        match self.opts.format {
-            SeriesFormat::Csv => {
-                let mut s = CsvSeries::default();
-                self.records.iter().for_each(|r| s.push(r));
-                s.write(&dir.join(format!("{id}.csv")))
-            }
-            SeriesFormat::Mcap => {
-                let yaml = sc.to_yaml();
-                let fault = task.fault.map(|f| FaultEvent {
-                    t_s: task.point.fault_time_s,
-                    kind: f.kind.as_str().into(),
-                    wheels: f.wheels.to_string(),
-                    description: match f.torque_nm {
-                        Some(t) => format!("{} fault on {}, {t} N m at the wheel", f.kind.as_str(), f.wheels),
-                        None => format!("{} fault on {}", f.kind.as_str(), f.wheels),
-                    },
-                });
-                let (status, error) = match result {
-                    Ok(_) => ("ok", String::new()),
-                    Err(e) => ("failed", e.clone()),
-                };
-                let file = RunFile {
-                    records: &self.records,
-                    t0_s: sc.time.start_s,
-                    fault,
-                    metrics: result.as_ref().ok(),
-                    status: (status, &error),
-                    scenario_yaml: &yaml,
-                };
-                write_run_mcap(&dir.join(format!("{id}.mcap")), &file, self.opts.encoding)
-            }
-        }
+        true
     }
 }
 
-/// Executes `plan` over `base` into `opts.out_dir`, resuming after the rows already in the
-/// partial summary. `cancel` stops it cleanly; `progress(done, total)` is called by the
-/// writer as rows land.
+fn write_series(
+    plan: &Plan,
+    opts: &ExecOptions,
+    task: &Task<'_>,
+    row: &Row,
+    records: &[Record],
+) -> std::io::Result<()> {
+    let dir = opts.out_dir.join("runs");
+    let (path, result) = match opts.format {
+        SeriesFormat::Csv => {
+            let path = dir.join(format!("{}.csv", row.run_id));
+            let mut s = CsvSeries::default();
+            records.iter().for_each(|r| s.push(r));
+            let r = s.write(&path);
+            (path, r)
+        }
+        SeriesFormat::Mcap => {
+            let path = dir.join(format!("{}.mcap", row.run_id));
+            let sc = plan.row_scenario(task).map_err(std::io::Error::other)?;
+            let yaml = sc.to_yaml();
+            let tf = sc.metrics.fault_time_s;
+            let fault = task.fault.map(|f| FaultEvent {
+                t_s: tf,
+                kind: f.kind.as_str().into(),
+                wheels: f.wheels.to_string(),
+                description: match f.torque_nm {
+                    Some(t) => format!("{} fault on {}, {t} N m at the wheel", f.kind.as_str(), f.wheels),
+                    None => format!("{} fault on {}", f.kind.as_str(), f.wheels),
+                },
+            });
+            let error = row.outcome.as_ref().err().map_or(String::new(), ToString::to_string);
+            let file = RunFile {
+                records,
+                t0_s: sc.time.start_s,
+                fault,
+                metrics: row.outcome.as_ref().ok(),
+                status: (row.status().as_str(), &error),
+                scenario_yaml: &yaml,
+            };
+            let r = write_run_mcap(&path, &file, opts.encoding);
+            (path, r)
+        }
+    };
+    result.map_err(|e| std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display())))
+}
+
+/// Executes `plan` into `opts.out_dir`, resuming after the rows already in the journal, and
+/// hands every row to the journal and then to `sinks`. `cancel` stops it cleanly;
+/// `progress(done, total)` is called by the writer as rows land.
 ///
 /// # Errors
-/// I/O on the summary (run failures are rows, not errors).
+/// I/O on the summary or a run file (run failures are rows, not errors).
 pub fn execute(
     plan: &Plan,
-    base: &Scenario,
     opts: &ExecOptions,
+    sinks: &mut [&mut dyn Sink],
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> std::io::Result<SweepReport> {
@@ -274,48 +284,43 @@ pub fn execute(
         fs::create_dir_all(opts.out_dir.join("runs"))?;
     }
     let total = plan.len();
-    let resumed = completed_rows(&opts.out_dir)?;
-    let partial = opts.out_dir.join(PARTIAL);
-    let mut out = std::io::BufWriter::new(OpenOptions::new().create(true).append(true).open(&partial)?);
-    if resumed == 0 && fs::metadata(&partial)?.len() == 0 {
-        writeln!(out, "{}", summary::header())?;
-        out.flush()?;
+    let resumed = CsvJournal::rows_done(&opts.out_dir, plan)?;
+    let mut journal = CsvJournal::new(&opts.out_dir);
+    journal.begin(plan, resumed)?;
+    for s in sinks.iter_mut() {
+        s.begin(plan, resumed)?;
     }
     let mut report = SweepReport {
         total,
         resumed,
         ..SweepReport::default()
     };
-    let next = AtomicUsize::new(resumed);
     let jobs = opts.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
+    let (work, slots) = units(plan, resumed, jobs);
+    let shared: Vec<OnceLock<Arc<Prepared>>> = (0..slots).map(|_| OnceLock::new()).collect();
+    let next = AtomicUsize::new(0);
+    let failed_io = AtomicBool::new(false);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
         .map_err(std::io::Error::other)?;
-    let (tx, rx) = mpsc::channel::<(usize, String, bool)>();
-    let mut io_result = Ok(());
+    let (tx, rx) = mpsc::channel::<Done>();
+    let mut io_result: std::io::Result<()> = Ok(());
     pool.in_place_scope(|s| {
         for _ in 0..jobs {
             let tx = tx.clone();
-            let next = &next;
+            let (next, work, shared, failed_io) = (&next, &work, &shared, &failed_io);
             s.spawn(move |_| {
                 let mut w = Worker {
                     plan,
-                    base,
                     opts,
-                    cache: None,
                     records: Vec::new(),
                 };
-                loop {
-                    if cancel.load(Ordering::Relaxed) {
-                        break;
-                    }
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    if i >= total {
-                        break;
-                    }
-                    let (line, failed) = w.run(&plan.task(i));
-                    if tx.send((i, line, failed)).is_err() {
+                let stop = || cancel.load(Ordering::Relaxed) || failed_io.load(Ordering::Relaxed);
+                while !stop() {
+                    let u = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(unit) = work.get(u) else { break };
+                    if !w.unit(unit, shared, &stop, &tx) {
                         break;
                     }
                 }
@@ -323,36 +328,93 @@ pub fn execute(
         }
         drop(tx);
         // the single writer: plan order through a reorder buffer
-        let mut pending: BTreeMap<usize, (String, bool)> = BTreeMap::new();
+        let mut pending: BTreeMap<usize, Row> = BTreeMap::new();
         let mut expect = resumed;
         progress(expect, total);
-        for (i, line, failed) in rx {
-            pending.insert(i, (line, failed));
+        for done in rx {
+            let row = match done {
+                Ok(row) => row,
+                Err(e) => {
+                    failed_io.store(true, Ordering::Relaxed);
+                    if io_result.is_ok() {
+                        io_result = Err(e);
+                    }
+                    continue;
+                }
+            };
+            pending.insert(row.index, row);
             let mut wrote = false;
-            while let Some((line, failed)) = pending.remove(&expect) {
+            while let Some(row) = pending.remove(&expect) {
                 if io_result.is_ok() {
-                    io_result = writeln!(out, "{line}");
+                    io_result = journal.row(plan, &row);
+                    for s in sinks.iter_mut() {
+                        if io_result.is_ok() {
+                            io_result = s.row(plan, &row);
+                        }
+                    }
+                }
+                if io_result.is_err() {
+                    failed_io.store(true, Ordering::Relaxed);
+                    break;
                 }
                 report.finished += 1;
-                report.failed += usize::from(failed);
+                match row.status() {
+                    Status::Ok => {}
+                    Status::Failed => report.failed += 1,
+                    Status::Infeasible => report.infeasible += 1,
+                }
                 expect += 1;
                 wrote = true;
             }
-            if wrote {
-                if io_result.is_ok() {
-                    io_result = out.flush();
+            if wrote && io_result.is_ok() {
+                io_result = journal.flush();
+                for s in sinks.iter_mut() {
+                    if io_result.is_ok() {
+                        io_result = s.flush();
+                    }
                 }
                 progress(expect, total);
             }
         }
     });
+    journal.flush()?;
     io_result?;
-    out.flush()?;
-    drop(out);
     let done = resumed + report.finished;
     report.interrupted = done < total;
     if !report.interrupted {
-        fs::rename(&partial, opts.out_dir.join(SUMMARY))?;
+        journal.commit(plan)?;
+        for s in sinks.iter_mut() {
+            s.commit(plan)?;
+        }
     }
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::{axis::AxisTexts, plan::Sampling};
+    use crate::Scenario;
+
+    #[test]
+    fn units_cover_the_rows_once_and_cut_only_few_large_groups() {
+        let mut a = AxisTexts::default();
+        a.set("fault", "brake").unwrap();
+        a.set("wheels", "RL").unwrap();
+        a.set("torque", "50..300:1").unwrap();
+        let p = Plan::new(&Scenario::default(), &a, Sampling::Grid).unwrap();
+        assert_eq!(p.groups.len(), 1);
+        for (resumed, jobs, cut) in [(0, 1, 0), (0, 2, 1), (17, 2, 1), (251, 2, 0), (0, 8, 1)] {
+            let (u, slots) = units(&p, resumed, jobs);
+            let rows: Vec<usize> = u.iter().flat_map(|u| u.lo..u.hi).collect();
+            assert_eq!(rows, (resumed..p.len()).collect::<Vec<_>>());
+            assert_eq!(slots, cut, "resumed {resumed}, jobs {jobs}");
+        }
+        a.set("mu", "0.3..1.0/20").unwrap();
+        a.set("torque", "100,200").unwrap();
+        let p = Plan::new(&Scenario::default(), &a, Sampling::Grid).unwrap();
+        let (u, slots) = units(&p, 4, 2);
+        assert_eq!((u.len(), slots), (19, 0));
+        assert_eq!((u[0].lo, u[0].hi, u[1].lo), (4, 6, 6));
+    }
 }

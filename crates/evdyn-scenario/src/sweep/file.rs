@@ -1,7 +1,9 @@
 //! Sweep files: YAML with a base scenario (a path relative to the file, a bundled name, or an
 //! inline scenario) and an `axes:` map whose keys and value syntax are the CLI flags'
-//! (`mu: 0.3..1.0`, `wheels: RL,RR`; numbers and lists work too), plus optional `samples:`
-//! and `seed:` for a Latin-hypercube sample. A plain scenario file is a sweep with no axes.
+//! (`mu: 0.3..1.0`, `wheels: RL,RR`; numbers and lists work too), a `vary:` map of parameter
+//! axes by dotted scenario path (`vehicle.cg_height_m: 0.5..0.6/3`), `zip:` (a list of axis
+//! names, or a list of such lists, that vary together), plus optional `samples:` and `seed:`
+//! for a Latin-hypercube sample. A plain scenario file is a sweep with no axes.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -9,7 +11,7 @@ use std::path::Path;
 use serde::Deserialize;
 use serde_yaml_ng::Value;
 
-use super::plan::AxisTexts;
+use super::axis::AxisTexts;
 use crate::error::ScenarioError;
 use crate::schema::Scenario;
 
@@ -19,6 +21,10 @@ struct SweepFile {
     base: Option<Value>,
     #[serde(default)]
     axes: BTreeMap<String, Value>,
+    #[serde(default)]
+    vary: BTreeMap<String, Value>,
+    #[serde(default)]
+    zip: Vec<Value>,
     samples: Option<usize>,
     seed: Option<u64>,
 }
@@ -47,29 +53,6 @@ pub fn axis_text(v: &Value) -> Result<String, String> {
         Value::Sequence(items) => items.iter().map(axis_text).collect::<Result<Vec<_>, _>>()?.join(","),
         other => return Err(format!("{other:?} is not a number, range string or list")),
     })
-}
-
-/// Sets axis `key` (flag name, `-` or `_`) to `value`.
-///
-/// # Errors
-/// Unknown axis name.
-pub fn set_axis(axes: &mut AxisTexts, key: &str, value: String) -> Result<(), String> {
-    let slot = match key {
-        "fault" => &mut axes.fault,
-        "wheels" => &mut axes.wheels,
-        "torque" => &mut axes.torque,
-        "mu" => &mut axes.mu,
-        "speed" => &mut axes.speed,
-        "steer-deg" | "steer_deg" => &mut axes.steer_deg,
-        "fault-time" | "fault_time" => &mut axes.fault_time,
-        other => {
-            return Err(format!(
-                "unknown axis {other:?} (fault, wheels, torque, mu, speed, steer-deg, fault-time)"
-            ))
-        }
-    };
-    *slot = Some(value);
-    Ok(())
 }
 
 /// Loads a sweep file or a scenario (path or bundled name); `None` is the paper's cornering.
@@ -132,10 +115,37 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
         }
     };
     let mut axes = AxisTexts::default();
-    for (k, v) in &sf.axes {
-        let field = format!("axes.{k}");
-        let t = axis_text(v).map_err(|r| ScenarioError::new(field.clone(), r).in_file(file))?;
-        set_axis(&mut axes, k, t).map_err(|r| ScenarioError::new(field, r).in_file(file))?;
+    for (section, map) in [("axes", &sf.axes), ("vary", &sf.vary)] {
+        for (k, v) in map {
+            let field = format!("{section}.{k}");
+            let t = axis_text(v).map_err(|r| ScenarioError::new(field.clone(), r).in_file(file))?;
+            if section == "vary" && !k.contains('.') {
+                return Err(ScenarioError::new(
+                    field,
+                    "a parameter axis is a dotted scenario path, e.g. vehicle.mass_kg",
+                )
+                .in_file(file));
+            }
+            axes.set(k, t)
+                .map_err(|e| ScenarioError::new(field, e.reason).in_file(file))?;
+        }
+    }
+    let zips: Vec<&Value> = match sf.zip.first() {
+        Some(Value::Sequence(_)) => sf.zip.iter().collect(),
+        Some(_) => vec![],
+        None => vec![],
+    };
+    let single = Value::Sequence(sf.zip.clone());
+    let zips = if zips.is_empty() && !sf.zip.is_empty() {
+        vec![&single]
+    } else {
+        zips
+    };
+    for (i, z) in zips.into_iter().enumerate() {
+        let field = format!("zip[{i}]");
+        let names = axis_text(z).map_err(|r| ScenarioError::new(field.clone(), r).in_file(file))?;
+        axes.add_zip(&names)
+            .map_err(|e| ScenarioError::new(field, e.reason).in_file(file))?;
     }
     Ok(SweepInput {
         base,

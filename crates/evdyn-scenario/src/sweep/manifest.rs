@@ -8,8 +8,10 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::exec::{RecordMode, SeriesFormat, SUMMARY};
-use super::plan::{AxisTexts, Sampling};
+use super::axis::AxisTexts;
+use super::exec::{RecordMode, SeriesFormat};
+use super::plan::Sampling;
+use super::sink::SUMMARY;
 use crate::mcap_out::Encoding;
 use crate::schema::Scenario;
 use crate::timeseries::AtomicFile;

@@ -1,15 +1,25 @@
-//! Sweeps: plan expansion (grid or Latin hypercube), parallel execution with one ordered
-//! writer, resumable outputs, shards and merging. Shared by the CLI and the Python wheel.
+//! Sweeps: the axis table, plan expansion (grid, zipped sets, Latin hypercube) into groups,
+//! parallel execution by groups with one ordered writer, typed result rows into sinks,
+//! resumable outputs, shards and merging. Shared by the CLI and the Python wheel.
 
 pub mod axes;
+pub mod axis;
+pub mod columns;
 pub mod exec;
 pub mod file;
+pub mod group;
 pub mod manifest;
+pub mod param;
 pub mod plan;
+pub mod row;
+pub mod sink;
 pub mod summary;
 
+pub use axis::{AxisDef, AxisTexts, AXES};
 pub use exec::{execute, ExecOptions, RecordMode, SeriesFormat, SweepReport};
-pub use plan::{AxisTexts, Plan, Sampling};
+pub use plan::{Plan, Sampling};
+pub use row::{Row, RowError, Status};
+pub use sink::Sink;
 
 use std::sync::atomic::AtomicBool;
 
@@ -56,7 +66,8 @@ pub enum StudyError {
 }
 
 impl Study {
-    /// Expands and validates the plan (every point must resolve) without running anything.
+    /// Expands and validates the plan (every row's spec must build) without running
+    /// anything.
     ///
     /// # Errors
     /// Bad base, axis or point.
@@ -67,15 +78,7 @@ impl Study {
             Some((i, n)) => full.shard(i, n),
             None => full,
         };
-        for i in 0..plan.len() {
-            let t = plan.task(i);
-            plan::scenario_for(&self.base, &t)
-                .resolve()
-                .map_err(|error| StudyError::Point {
-                    run_id: plan::run_id(&t),
-                    error: Box::new(error),
-                })?;
-        }
+        plan.validate()?;
         Ok(plan)
     }
 
@@ -93,7 +96,8 @@ impl Study {
     }
 
     /// Validates everything, prepares the output directory (refusing a foreign one; with
-    /// `resume`, continuing this study), runs it and writes the final manifest.
+    /// `resume`, continuing this study), runs it into the summary journal and `sinks`, and
+    /// writes the final manifest.
     ///
     /// # Errors
     /// Bad input (before any run starts), a refused directory, I/O.
@@ -102,15 +106,16 @@ impl Study {
         resume: bool,
         command_line: &[String],
         cancel: &AtomicBool,
+        sinks: &mut [&mut dyn Sink],
         progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<SweepReport, StudyError> {
+    ) -> Result<(Plan, SweepReport), StudyError> {
         let plan = self.plan()?;
         let def = self.definition();
         manifest::prepare(&self.exec.out_dir, &def, plan.len(), resume, command_line)?;
-        let report = execute(&plan, &self.base, &self.exec, cancel, progress)?;
+        let report = execute(&plan, &self.exec, sinks, cancel, progress)?;
         if !report.interrupted {
             manifest::write(&self.exec.out_dir, &def, plan.len(), true, command_line)?;
         }
-        Ok(report)
+        Ok((plan, report))
     }
 }

@@ -1,49 +1,35 @@
-//! Sweep plans: the axes of a study expanded (grid) or sampled (Latin hypercube) into groups
-//! of runs that share one faultless twin and one initial steady state.
+//! Sweep plans: the axes of a study ([`super::axis`]) expanded (grid, with optional zipped
+//! sets) or sampled (Latin hypercube) into groups of runs that share one faultless twin and
+//! one initial steady state.
 //!
-//! Plan order (the summary's row order): groups nest mu, speed, steer, fault time (outer to
-//! inner); inside a group the twin row (`fault = none`) comes first, then the faulty runs by
-//! fault kind, wheels and torque. `--torque` crosses in for `brake` only.
+//! Plan order (the summary's row order): groups nest the group axes in table order (mu,
+//! speed, steer, fault time; outer to inner), then parameter axes by path; inside a group
+//! the twin row (`fault = none`) comes first, then the faulty runs by fault kind, wheels and
+//! torque. `--torque` crosses in for `brake` only.
+//!
+//! A group's run specs are built from the base resolved once: the twin by applying the
+//! group's values to a clone of the resolved base (parameter axes, which name user-edge
+//! fields, go through one scenario resolution per group), each faulty run by adding its
+//! fault to a clone of the twin. The user-edge scenario of a row is only built for the file
+//! it is attached to ([`Plan::row_scenario`]).
 
-use evdyn_core::WheelSet;
+use std::sync::Arc;
+
+use evdyn_core::{Fault, FaultKind, WheelSet};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use super::axes::{self, AxisError, Item};
-use crate::schema::{FaultKindName, FaultSpec, RippleMinMode, Scenario, SteerSpec, WheelList};
-
-/// The axes as the user wrote them (flags or sweep-file keys); `None`: the base's value.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AxisTexts {
-    /// Fault kinds, e.g. `brake,ripple`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fault: Option<String>,
-    /// Faulty wheel sets, e.g. `RL,RR,RL+RR`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub wheels: Option<String>,
-    /// Brake torque at the wheel [N m].
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub torque: Option<String>,
-    /// Road friction of all four wheels.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub mu: Option<String>,
-    /// Speed command v_ref [m/s].
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub speed: Option<String>,
-    /// Steering-wheel angle \[deg\] (the amplitude of a sine steer).
-    #[serde(skip_serializing_if = "Option::is_none", alias = "steer_deg", rename = "steer-deg")]
-    pub steer_deg: Option<String>,
-    /// Fault onset \[s\].
-    #[serde(skip_serializing_if = "Option::is_none", alias = "fault_time", rename = "fault-time")]
-    pub fault_time: Option<String>,
-}
+use super::axis::{self, AxisDef, AxisKind, AxisTexts, GroupAxis, IdFormat, Level, AXES};
+use super::param;
+use crate::error::ScenarioError;
+use crate::schema::{FaultKindName, FaultSpec, RippleMinMode, RunSpec, Scenario, WheelList};
 
 /// Grid or sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Sampling {
-    /// Cartesian product of all axes.
+    /// Cartesian product of all axes (zipped sets vary together).
     Grid,
     /// Latin-hypercube sample of the same ranges.
     LatinHypercube {
@@ -65,26 +51,48 @@ pub struct FaultPoint {
     pub torque_nm: Option<f64>,
 }
 
-/// What a group's runs share.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GroupPoint {
-    /// Road friction (None: the base's road, e.g. split-mu).
-    pub mu: Option<f64>,
-    /// Speed command [m/s].
-    pub speed_m_s: f64,
-    /// Steering-wheel angle \[deg\].
-    pub steer_deg: f64,
-    /// Fault onset and metric reference time \[s\].
-    pub fault_time_s: f64,
+/// A group axis of a plan.
+#[derive(Clone, Debug, PartialEq)]
+pub enum GroupAxisRef {
+    /// A built-in axis: its index in [`AXES`].
+    Builtin(usize),
+    /// A parameter axis: the dotted scenario path.
+    Param(String),
+}
+
+impl GroupAxisRef {
+    /// The summary column name.
+    pub fn column(&self) -> &str {
+        match self {
+            GroupAxisRef::Builtin(i) => AXES[*i].column,
+            GroupAxisRef::Param(p) => p,
+        }
+    }
+
+    /// The axis name as the user writes it.
+    pub fn name(&self) -> &str {
+        match self {
+            GroupAxisRef::Builtin(i) => AXES[*i].name,
+            GroupAxisRef::Param(p) => p,
+        }
+    }
+}
+
+fn group_def(i: usize) -> &'static GroupAxis {
+    match &AXES[i].kind {
+        AxisKind::Group(g) => g,
+        _ => unreachable!("only group axes are group axes"),
+    }
 }
 
 /// A twin and its faulty runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Group {
-    /// Shared parameters.
-    pub point: GroupPoint,
+    /// One value per [`Plan::group_axes`] entry; `None`: the base's (an unswept optional
+    /// axis, e.g. a split-mu road).
+    pub values: Vec<Option<f64>>,
     /// The faulty runs.
-    pub faults: Vec<FaultPoint>,
+    pub faults: Arc<[FaultPoint]>,
 }
 
 /// One row of the plan.
@@ -94,55 +102,39 @@ pub struct Task<'p> {
     pub index: usize,
     /// Group index.
     pub group: usize,
-    /// The group's parameters.
-    pub point: &'p GroupPoint,
+    /// The group's values.
+    pub values: &'p [Option<f64>],
     /// The fault (`None`: the twin).
     pub fault: Option<&'p FaultPoint>,
 }
 
-/// An expanded study.
-#[derive(Clone, Debug, PartialEq)]
+/// An expanded study over a base scenario.
+#[derive(Clone, Debug)]
 pub struct Plan {
+    /// The base scenario.
+    pub base: Scenario,
+    /// The group axes: every built-in group axis in table order (their values fill the
+    /// summary's parameter columns), then the parameter axes by path.
+    pub group_axes: Vec<GroupAxisRef>,
     /// The groups in plan order.
     pub groups: Vec<Group>,
     offsets: Vec<usize>,
+    ctx: Arc<BaseContext>,
 }
 
-fn value_axis(
-    name: &str,
-    text: &Option<String>,
-    check: impl Fn(f64) -> Option<&'static str>,
-) -> Result<Option<Vec<Item>>, AxisError> {
-    let Some(t) = text else { return Ok(None) };
-    // validate every expanded point, keep the items (for sampling)
-    axes::parse_values(name, t, &check)?;
-    let items = axes::parse_items(name, t)?;
-    for it in &items {
-        let (lo, hi) = it.bounds();
-        for v in [lo, hi] {
-            if let Some(r) = check(v) {
-                return Err(AxisError {
-                    axis: name.into(),
-                    text: t.clone(),
-                    reason: format!("{v}: {r}"),
-                });
-            }
-        }
+impl PartialEq for Plan {
+    fn eq(&self, o: &Plan) -> bool {
+        self.base == o.base && self.group_axes == o.group_axes && self.groups == o.groups
     }
-    Ok(Some(items))
 }
 
-fn mu_check(v: f64) -> Option<&'static str> {
-    (!(v > 0.0 && v <= 1.5)).then_some("mu must be in (0, 1.5]")
-}
-fn speed_check(v: f64) -> Option<&'static str> {
-    (v < 0.0).then_some("speed must be >= 0")
-}
-fn torque_check(v: f64) -> Option<&'static str> {
-    (v < 0.0).then_some("the braking torque magnitude must be >= 0")
-}
-fn any(_: f64) -> Option<&'static str> {
-    None
+/// What every group's specs are built from, resolved once.
+#[derive(Debug)]
+struct BaseContext {
+    /// The resolved base.
+    spec: RunSpec,
+    /// The base's serialised form, when there are parameter axes.
+    value: Option<serde_json::Value>,
 }
 
 fn points(items: &Option<Vec<Item>>, default: f64) -> Vec<f64> {
@@ -160,104 +152,241 @@ fn points(items: &Option<Vec<Item>>, default: f64) -> Vec<f64> {
     }
 }
 
-/// The base scenario's values of the swept quantities.
-fn base_values(base: &Scenario) -> (f64, f64, f64, f64) {
-    let steer = match base.maneuver.steer {
-        SteerSpec::Constant { angle_deg } => angle_deg,
-        SteerSpec::Sine { amplitude_deg, .. } => amplitude_deg,
+fn value_items(
+    name: &str,
+    text: Option<&str>,
+    check: fn(f64) -> Result<(), &'static str>,
+) -> Result<Option<Vec<Item>>, AxisError> {
+    let Some(t) = text else { return Ok(None) };
+    let items = axes::parse_items(name, t)?;
+    let bad = |v: f64, r: &str| AxisError {
+        axis: name.into(),
+        text: t.into(),
+        reason: format!("{v}: {r}"),
     };
-    let tf = base.fault.as_ref().map_or(base.metrics.fault_time_s, |f| f.onset_s);
-    (base.road.mu, base.maneuver.speed_m_s, steer, tf)
+    for it in &items {
+        for v in it.points() {
+            check(v).map_err(|r| bad(v, r))?;
+        }
+        let (lo, hi) = it.bounds();
+        for v in [lo, hi] {
+            check(v).map_err(|r| bad(v, r))?;
+        }
+    }
+    Ok(Some(items))
+}
+
+fn axis_err(axis: &str, text: &str, reason: impl Into<String>) -> AxisError {
+    AxisError {
+        axis: axis.into(),
+        text: text.into(),
+        reason: reason.into(),
+    }
+}
+
+/// The grid dimension of one axis or one zipped set: the axes (positions in
+/// `group_axes`) and, per point, their values.
+struct Dim {
+    axes: Vec<usize>,
+    points: Vec<Vec<Option<f64>>>,
 }
 
 impl Plan {
-    /// Expands `axes` over `base`.
+    /// Expands `texts` over `base`. Every value is checked before anything runs: built-in
+    /// axes by their range rule and, like parameter axes, by resolving the base with that
+    /// value (the scenario file's rules, naming the field).
     ///
     /// # Errors
     /// A malformed axis or a value out of range (mu outside (0, 1.5], negative speed or
-    /// torque, unknown wheel or fault kind), or a fault axis without wheels.
-    pub fn new(base: &Scenario, axes_in: &AxisTexts, sampling: Sampling) -> Result<Plan, AxisError> {
-        let mu = value_axis("mu", &axes_in.mu, mu_check)?;
-        let speed = value_axis("speed", &axes_in.speed, speed_check)?;
-        let steer = value_axis("steer-deg", &axes_in.steer_deg, any)?;
-        let tf = value_axis("fault-time", &axes_in.fault_time, any)?;
-        let torque = value_axis("torque", &axes_in.torque, torque_check)?;
-        let kinds = match &axes_in.fault {
+    /// torque, unknown wheel or fault kind, a bad parameter path or value), a fault axis
+    /// without wheels, a bad zip.
+    pub fn new(base: &Scenario, texts: &AxisTexts, sampling: Sampling) -> Result<Plan, AxisError> {
+        let base_spec = base.resolve().map_err(|e| axis_err("base", "", e.to_string()))?;
+        // fault-level axes
+        let kinds = match texts.axes.get("fault") {
             Some(t) => axes::parse_faults(t)?,
             None => base.fault.as_ref().map(|f| vec![f.kind]).unwrap_or_default(),
         };
-        let wheels = match &axes_in.wheels {
+        let wheels = match texts.axes.get("wheels") {
             Some(t) => axes::parse_wheels(t)?,
             None => match base.fault.as_ref().map(|f| f.wheels.to_set()) {
                 Some(Ok(set)) => vec![set],
                 _ if kinds.is_empty() => vec![],
                 _ => {
-                    return Err(AxisError {
-                        axis: "wheels".into(),
-                        text: String::new(),
-                        reason: "a fault axis needs --wheels (the base scenario has no faulty wheels)".into(),
-                    })
+                    return Err(axis_err(
+                        "wheels",
+                        "",
+                        "a fault axis needs --wheels (the base scenario has no faulty wheels)",
+                    ))
                 }
             },
         };
-        if axes_in.wheels.is_some() && kinds.is_empty() {
-            return Err(AxisError {
-                axis: "fault".into(),
-                text: String::new(),
-                reason: "--wheels needs a fault kind (--fault brake, ...) when the base scenario has none".into(),
+        if texts.axes.contains_key("wheels") && kinds.is_empty() {
+            return Err(axis_err(
+                "fault",
+                "",
+                "--wheels needs a fault kind (--fault brake, ...) when the base scenario has none",
+            ));
+        }
+        let torque = value_items(
+            "torque",
+            texts.axes.get("torque").map(String::as_str),
+            axis::torque_check,
+        )?;
+        let base_torque = base
+            .fault
+            .as_ref()
+            .and_then(|f| f.torque_nm)
+            .unwrap_or(FaultKind::PAPER_BRAKE_WHEEL_TORQUE_NM);
+
+        // group axes: the built-ins in table order, then parameter axes by path
+        let mut group_axes = Vec::new();
+        let mut items: Vec<Option<Vec<Item>>> = Vec::new();
+        let mut defaults: Vec<Option<f64>> = Vec::new();
+        for (i, d) in AXES.iter().enumerate() {
+            let AxisKind::Group(g) = &d.kind else { continue };
+            group_axes.push(GroupAxisRef::Builtin(i));
+            items.push(value_items(d.name, texts.get(d), g.check)?);
+            defaults.push(match g.id {
+                IdFormat::Optional => None,
+                IdFormat::Value => Some((g.base)(base)),
             });
         }
-        let base_torque = base.fault.as_ref().and_then(|f| f.torque_nm).unwrap_or(255.0);
-        let (mu0, v0, s0, tf0) = base_values(base);
-        let mu_given = axes_in.mu.is_some();
+        let owned = |path: &str| {
+            AXES.iter().find(|d| match &d.kind {
+                AxisKind::Group(g) => g.owns.iter().any(|o| path == *o || path.starts_with(&format!("{o}."))),
+                AxisKind::Torque => path == "fault.torque_nm",
+                AxisKind::FaultKinds | AxisKind::Wheels => path == "fault.kind" || path.starts_with("fault.wheels"),
+            })
+        };
+        let base_value = (!texts.vary.is_empty()).then(|| param::to_value(base));
+        for (path, text) in &texts.vary {
+            if let Some(d) = owned(path) {
+                return Err(axis_err(
+                    path,
+                    text,
+                    format!("{path} is the built-in axis --{} (use that)", d.name),
+                ));
+            }
+            group_axes.push(GroupAxisRef::Param(path.clone()));
+            items.push(Some(axes::parse_items(path, text)?));
+            defaults.push(None);
+        }
+        // every distinct value of every group axis resolves on the base (with a fault of the
+        // study, so that fault times meet the fault's rules too)
+        let mut probe = base.clone();
+        if let (None, Some(&kind), Some(&w)) = (&probe.fault, kinds.first(), wheels.first()) {
+            probe.fault = Some(FaultSpec {
+                kind,
+                wheels: WheelList::Joined(w.to_string()),
+                onset_s: base.metrics.fault_time_s,
+                torque_nm: (kind == FaultKindName::Brake).then_some(base_torque),
+                period_s: None,
+                min_torque_nm: None,
+                min_mode: RippleMinMode::Absolute,
+                min_fraction: None,
+            });
+        }
+        let probe_value = base_value.as_ref().map(|_| param::to_value(&probe));
+        for (k, ax) in group_axes.iter().enumerate() {
+            let Some(its) = &items[k] else { continue };
+            let text = match ax {
+                GroupAxisRef::Builtin(i) => texts.get(&AXES[*i]).unwrap_or_default(),
+                GroupAxisRef::Param(p) => texts.vary[p].as_str(),
+            };
+            let mut seen: Vec<f64> = Vec::new();
+            for it in its {
+                let (lo, hi) = it.bounds();
+                for v in it.points().into_iter().chain([lo, hi]) {
+                    if seen.contains(&v) {
+                        continue;
+                    }
+                    seen.push(v);
+                    let checked = match ax {
+                        GroupAxisRef::Builtin(i) => {
+                            let mut s = probe.clone();
+                            (group_def(*i).edge)(&mut s, v);
+                            s.resolve().map(|_| ())
+                        }
+                        GroupAxisRef::Param(p) => {
+                            let pv = probe_value.as_ref().expect("set with parameter axes");
+                            param::apply(pv, &[(p, v)]).and_then(|s| s.resolve().map(|_| ()))
+                        }
+                    };
+                    checked.map_err(|e| {
+                        let field = if e.field.is_empty() {
+                            ax.name().to_string()
+                        } else {
+                            e.field
+                        };
+                        axis_err(ax.name(), text, format!("{v}: {field}: {}", e.reason))
+                    })?;
+                }
+            }
+        }
+
+        let faults_grid = || -> Vec<FaultPoint> {
+            let torques = points(&torque, base_torque);
+            let mut out = Vec::new();
+            for &kind in &kinds {
+                for &w in &wheels {
+                    if kind == FaultKindName::Brake {
+                        out.extend(torques.iter().map(|&t| FaultPoint {
+                            kind,
+                            wheels: w,
+                            torque_nm: Some(t),
+                        }));
+                    } else {
+                        out.push(FaultPoint {
+                            kind,
+                            wheels: w,
+                            torque_nm: None,
+                        });
+                    }
+                }
+            }
+            out
+        };
+
         let groups = match sampling {
             Sampling::Grid => {
-                let torques = points(&torque, base_torque);
-                let faults: Vec<FaultPoint> = kinds
-                    .iter()
-                    .flat_map(|&kind| {
-                        let torques = &torques;
-                        wheels.iter().flat_map(move |&w| {
-                            let ts: Vec<Option<f64>> = if kind == FaultKindName::Brake {
-                                torques.iter().map(|&t| Some(t)).collect()
-                            } else {
-                                vec![None]
-                            };
-                            ts.into_iter().map(move |t| FaultPoint {
-                                kind,
-                                wheels: w,
-                                torque_nm: t,
-                            })
-                        })
-                    })
-                    .collect();
-                let mut groups = Vec::new();
-                for &m in &points(&mu, mu0) {
-                    for &v in &points(&speed, v0) {
-                        for &s in &points(&steer, s0) {
-                            for &t in &points(&tf, tf0) {
-                                groups.push(Group {
-                                    point: GroupPoint {
-                                        mu: mu_given.then_some(m),
-                                        speed_m_s: v,
-                                        steer_deg: s,
-                                        fault_time_s: t,
-                                    },
-                                    faults: faults.clone(),
-                                });
-                            }
+                let dims = grid_dims(&group_axes, &items, &defaults, base, texts)?;
+                let faults: Arc<[FaultPoint]> = faults_grid().into();
+                let n: usize = dims.iter().map(|d| d.points.len()).product();
+                let mut groups = Vec::with_capacity(n);
+                let mut idx = vec![0usize; dims.len()];
+                for _ in 0..n {
+                    let mut values = defaults.clone();
+                    for (d, &k) in dims.iter().zip(&idx) {
+                        for (&a, &v) in d.axes.iter().zip(&d.points[k]) {
+                            values[a] = v;
                         }
+                    }
+                    groups.push(Group {
+                        values,
+                        faults: faults.clone(),
+                    });
+                    // odometer: the last dimension is the innermost
+                    for j in (0..dims.len()).rev() {
+                        idx[j] += 1;
+                        if idx[j] < dims[j].points.len() {
+                            break;
+                        }
+                        idx[j] = 0;
                     }
                 }
                 groups
             }
             Sampling::LatinHypercube { samples, seed } => {
                 if samples == 0 {
-                    return Err(AxisError {
-                        axis: "samples".into(),
-                        text: "0".into(),
-                        reason: "must be >= 1".into(),
-                    });
+                    return Err(axis_err("samples", "0", "must be >= 1"));
+                }
+                if !texts.zip.is_empty() {
+                    return Err(axis_err(
+                        "zip",
+                        &texts.zip.iter().map(|z| z.join(",")).collect::<Vec<_>>().join(" "),
+                        "--zip applies to grids; a Latin-hypercube sample varies all axes jointly",
+                    ));
                 }
                 let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
                 let mut dim = |items: &Option<Vec<Item>>, default: f64| -> Vec<f64> {
@@ -282,16 +411,26 @@ impl Plan {
                         })
                         .collect()
                 };
-                let (ms, vs, ss, ts, qs) = (
-                    dim(&mu, mu0),
-                    dim(&speed, v0),
-                    dim(&steer, s0),
-                    dim(&tf, tf0),
-                    dim(&torque, base_torque),
-                );
+                // Draw order (fixed, for reproducible samples): built-in group axes in table
+                // order, then the torque, then parameter axes by path.
+                let n_builtin = group_axes
+                    .iter()
+                    .filter(|a| matches!(a, GroupAxisRef::Builtin(_)))
+                    .count();
+                let mut cols: Vec<Vec<f64>> = Vec::with_capacity(group_axes.len());
+                for k in 0..n_builtin {
+                    let GroupAxisRef::Builtin(i) = group_axes[k] else {
+                        unreachable!()
+                    };
+                    cols.push(dim(&items[k], (group_def(i).base)(base)));
+                }
+                let qs = dim(&torque, base_torque);
+                for it in &items[n_builtin..] {
+                    cols.push(dim(it, 0.0));
+                }
                 let mut groups = Vec::with_capacity(samples);
                 for i in 0..samples {
-                    let faults = if kinds.is_empty() || wheels.is_empty() {
+                    let faults: Vec<FaultPoint> = if kinds.is_empty() || wheels.is_empty() {
                         vec![]
                     } else {
                         let kind = kinds[rng.random_range(0..kinds.len())];
@@ -302,24 +441,28 @@ impl Plan {
                             torque_nm: (kind == FaultKindName::Brake).then_some(qs[i]),
                         }]
                     };
+                    let values = (0..group_axes.len())
+                        .map(|k| match (&items[k], defaults[k]) {
+                            (None, d) => d,
+                            (Some(_), _) => Some(cols[k][i]),
+                        })
+                        .collect();
                     groups.push(Group {
-                        point: GroupPoint {
-                            mu: mu_given.then_some(ms[i]),
-                            speed_m_s: vs[i],
-                            steer_deg: ss[i],
-                            fault_time_s: ts[i],
-                        },
-                        faults,
+                        values,
+                        faults: faults.into(),
                     });
                 }
                 groups
             }
         };
-        Ok(Plan::from_groups(groups))
+        let ctx = Arc::new(BaseContext {
+            spec: base_spec,
+            value: base_value,
+        });
+        Ok(Plan::assemble(base.clone(), group_axes, groups, ctx))
     }
 
-    /// A plan from explicit groups.
-    pub fn from_groups(groups: Vec<Group>) -> Plan {
+    fn assemble(base: Scenario, group_axes: Vec<GroupAxisRef>, groups: Vec<Group>, ctx: Arc<BaseContext>) -> Plan {
         let mut offsets = Vec::with_capacity(groups.len() + 1);
         let mut n = 0;
         for g in &groups {
@@ -327,7 +470,13 @@ impl Plan {
             n += 1 + g.faults.len();
         }
         offsets.push(n);
-        Plan { groups, offsets }
+        Plan {
+            base,
+            group_axes,
+            groups,
+            offsets,
+            ctx,
+        }
     }
 
     /// Number of rows (runs, twins included).
@@ -350,15 +499,20 @@ impl Plan {
         self.offsets[g]
     }
 
+    /// The group of row `index`.
+    pub fn group_of(&self, index: usize) -> usize {
+        self.offsets.partition_point(|&o| o <= index) - 1
+    }
+
     /// The row at `index` in plan order.
     pub fn task(&self, index: usize) -> Task<'_> {
-        let g = self.offsets.partition_point(|&o| o <= index) - 1;
+        let g = self.group_of(index);
         let j = index - self.offsets[g];
         let group = &self.groups[g];
         Task {
             index,
             group: g,
-            point: &group.point,
+            values: &group.values,
             fault: if j == 0 { None } else { Some(&group.faults[j - 1]) },
         }
     }
@@ -368,39 +522,274 @@ impl Plan {
     pub fn shard(&self, i: usize, n: usize) -> Plan {
         let g = self.groups.len();
         let (lo, hi) = (i * g / n, (i + 1) * g / n);
-        Plan::from_groups(self.groups[lo..hi].to_vec())
+        Plan::assemble(
+            self.base.clone(),
+            self.group_axes.clone(),
+            self.groups[lo..hi].to_vec(),
+            self.ctx.clone(),
+        )
+    }
+
+    /// The summary value of group axis `k` of a row (the base's when the axis is absent).
+    pub fn value(&self, task: &Task<'_>, k: usize) -> f64 {
+        task.values[k].unwrap_or_else(|| match &self.group_axes[k] {
+            GroupAxisRef::Builtin(i) => (group_def(*i).base)(&self.base),
+            GroupAxisRef::Param(_) => f64::NAN,
+        })
+    }
+
+    /// The parameter axes (dotted paths), in plan order.
+    pub fn param_axes(&self) -> impl Iterator<Item = (usize, &str)> {
+        self.group_axes.iter().enumerate().filter_map(|(k, a)| match a {
+            GroupAxisRef::Param(p) => Some((k, p.as_str())),
+            GroupAxisRef::Builtin(_) => None,
+        })
+    }
+
+    /// The row's id, derived from its parameters only (never from scheduling):
+    /// `brake-RL-<hash>`, `none-<hash>` for a twin. The hashed key lists the axes in table
+    /// order (then parameter axes as `path=value`), so ids of existing axes never change
+    /// when axes are added.
+    pub fn run_id(&self, task: &Task<'_>) -> String {
+        let mut parts: Vec<String> = Vec::with_capacity(AXES.len() + 2);
+        for d in AXES {
+            parts.push(match &d.kind {
+                AxisKind::FaultKinds => task.fault.map_or("none", |f| f.kind.as_str()).to_string(),
+                AxisKind::Wheels => task.fault.map_or(String::new(), |f| f.wheels.to_string()),
+                AxisKind::Torque => format!("{:?}", task.fault.and_then(|f| f.torque_nm)),
+                AxisKind::Group(g) => {
+                    let k = self.builtin_pos(d);
+                    match g.id {
+                        IdFormat::Optional => format!("{:?}", task.values[k]),
+                        IdFormat::Value => format!("{:?}", self.value(task, k)),
+                    }
+                }
+            });
+        }
+        for (k, p) in self.param_axes() {
+            parts.push(format!("{p}={:?}", self.value(task, k)));
+        }
+        let key = parts.join("|");
+        let h = fnv1a(&key);
+        match task.fault {
+            None => format!("none-{h:016x}"),
+            Some(f) => format!("{}-{}-{h:016x}", f.kind.as_str(), f.wheels),
+        }
+    }
+
+    fn builtin_pos(&self, d: &AxisDef) -> usize {
+        self.group_axes
+            .iter()
+            .position(|a| matches!(a, GroupAxisRef::Builtin(i) if AXES[*i].name == d.name))
+            .expect("every built-in group axis is in the plan")
+    }
+
+    /// The resolved spec of group `g`'s faultless twin.
+    ///
+    /// # Errors
+    /// A parameter value the scenario rules refuse (checked when the plan is validated).
+    pub fn twin_spec(&self, g: usize) -> Result<RunSpec, ScenarioError> {
+        let group = &self.groups[g];
+        let mut spec = match &self.ctx.value {
+            Some(v) => {
+                let vals: Vec<(&str, f64)> = self
+                    .param_axes()
+                    .map(|(k, p)| (p, group.values[k].unwrap_or(f64::NAN)))
+                    .collect();
+                param::apply(v, &vals)?.resolve()?
+            }
+            None => self.ctx.spec.clone(),
+        };
+        for (k, a) in self.group_axes.iter().enumerate() {
+            if let (GroupAxisRef::Builtin(i), Some(v)) = (a, group.values[k]) {
+                (group_def(*i).resolved)(&mut spec, v);
+            }
+        }
+        spec.fault = None;
+        Ok(spec)
+    }
+
+    /// The resolved spec of a faulty run: its group's twin with the fault added.
+    ///
+    /// # Errors
+    /// A fault the core refuses (checked when the plan is validated).
+    pub fn fault_spec(&self, twin: &RunSpec, g: usize, f: &FaultPoint) -> Result<RunSpec, ScenarioError> {
+        let mut spec = twin.clone();
+        let kind = match f.kind {
+            FaultKindName::Brake => FaultKind::brake_at_wheel(
+                f.torque_nm.unwrap_or(FaultKind::PAPER_BRAKE_WHEEL_TORQUE_NM),
+                spec.vehicle.gear_ratio,
+                spec.vehicle.gear_efficiency,
+            ),
+            _ => {
+                // ripple parameters from the (group's) scenario's fault of the same kind
+                let sc = self.group_scenario(g)?;
+                sc.resolve_fault(&fault_spec_of(&sc, f, twin.fault_time_s))?.kind
+            }
+        };
+        let fault = Fault {
+            kind,
+            wheels: f.wheels,
+            onset_s: twin.fault_time_s,
+        };
+        fault.validate().map_err(crate::schema::param_error)?;
+        spec.fault = Some(fault);
+        Ok(spec)
+    }
+
+    /// The user-edge scenario of group `g` with its parameter values (the base when there
+    /// are none); built-in axes are not applied.
+    fn group_scenario(&self, g: usize) -> Result<std::borrow::Cow<'_, Scenario>, ScenarioError> {
+        match &self.ctx.value {
+            None => Ok(std::borrow::Cow::Borrowed(&self.base)),
+            Some(v) => {
+                let group = &self.groups[g];
+                let vals: Vec<(&str, f64)> = self
+                    .param_axes()
+                    .map(|(k, p)| (p, group.values[k].unwrap_or(f64::NAN)))
+                    .collect();
+                Ok(std::borrow::Cow::Owned(param::apply(v, &vals)?))
+            }
+        }
+    }
+
+    /// The row as a user-edge scenario (the base with the row's values, named by its run
+    /// id): what its run file carries, and what [`Plan::twin_spec`] / [`Plan::fault_spec`]
+    /// equal once resolved (tested).
+    ///
+    /// # Errors
+    /// As [`Plan::twin_spec`].
+    pub fn row_scenario(&self, task: &Task<'_>) -> Result<Scenario, ScenarioError> {
+        let mut s = self.group_scenario(task.group)?.into_owned();
+        for (k, a) in self.group_axes.iter().enumerate() {
+            if let (GroupAxisRef::Builtin(i), Some(v)) = (a, task.values[k]) {
+                (group_def(*i).edge)(&mut s, v);
+            }
+        }
+        let tf = self.value(
+            task,
+            self.builtin_pos(axis::builtin("fault-time").expect("in the table")),
+        );
+        s.metrics.fault_time_s = tf;
+        s.fault = task.fault.map(|f| fault_spec_of(&s, f, tf));
+        s.name = self.run_id(task);
+        Ok(s)
+    }
+
+    /// Checks every group's and row's spec (the core's rules for faults, the RK4 grid).
+    ///
+    /// # Errors
+    /// The first row that does not resolve, with its id.
+    pub fn validate(&self) -> Result<(), super::StudyError> {
+        let point = |run_id: String, e: ScenarioError| super::StudyError::Point {
+            run_id,
+            error: Box::new(e),
+        };
+        for g in 0..self.groups.len() {
+            let twin_task = self.task(self.group_start(g));
+            let twin = self.twin_spec(g).map_err(|e| point(self.run_id(&twin_task), e))?;
+            for (j, f) in self.groups[g].faults.iter().enumerate() {
+                let task = self.task(self.group_start(g) + 1 + j);
+                let id = || self.run_id(&task);
+                let spec = self.fault_spec(&twin, g, f).map_err(|e| point(id(), e))?;
+                crate::schema::check_rk4_spec(&spec).map_err(|e| point(id(), e))?;
+            }
+        }
+        Ok(())
     }
 }
 
-/// The scenario of one row: the base with the row's values.
-pub fn scenario_for(base: &Scenario, task: &Task<'_>) -> Scenario {
-    let mut s = base.clone();
-    let p = task.point;
-    if let Some(mu) = p.mu {
-        s.road.mu = mu;
-        s.road.mu_per_wheel = None;
+/// The fault of a faulty run at the user's edge: kind, wheels, torque, onset, and the ripple
+/// parameters of the scenario's own fault when it is of the same kind.
+fn fault_spec_of(s: &Scenario, f: &FaultPoint, onset_s: f64) -> FaultSpec {
+    let same_kind = s.fault.as_ref().filter(|b| b.kind == f.kind);
+    FaultSpec {
+        kind: f.kind,
+        wheels: WheelList::Joined(f.wheels.to_string()),
+        onset_s,
+        torque_nm: f.torque_nm,
+        period_s: same_kind.and_then(|b| b.period_s),
+        min_torque_nm: same_kind.and_then(|b| b.min_torque_nm),
+        min_mode: same_kind.map_or(RippleMinMode::Absolute, |b| b.min_mode),
+        min_fraction: same_kind.and_then(|b| b.min_fraction),
     }
-    s.maneuver.speed_m_s = p.speed_m_s;
-    match &mut s.maneuver.steer {
-        SteerSpec::Constant { angle_deg } => *angle_deg = p.steer_deg,
-        SteerSpec::Sine { amplitude_deg, .. } => *amplitude_deg = p.steer_deg,
-    }
-    s.metrics.fault_time_s = p.fault_time_s;
-    s.fault = task.fault.map(|f| {
-        let same_kind = base.fault.as_ref().filter(|b| b.kind == f.kind);
-        FaultSpec {
-            kind: f.kind,
-            wheels: WheelList::Joined(f.wheels.to_string()),
-            onset_s: p.fault_time_s,
-            torque_nm: f.torque_nm,
-            period_s: same_kind.and_then(|b| b.period_s),
-            min_torque_nm: same_kind.and_then(|b| b.min_torque_nm),
-            min_mode: same_kind.map_or(RippleMinMode::Absolute, |b| b.min_mode),
-            min_fraction: same_kind.and_then(|b| b.min_fraction),
+}
+
+/// Grid dimensions in nesting order: each swept group axis alone, or a zipped set at the
+/// place of its first member.
+fn grid_dims(
+    group_axes: &[GroupAxisRef],
+    items: &[Option<Vec<Item>>],
+    defaults: &[Option<f64>],
+    _base: &Scenario,
+    texts: &AxisTexts,
+) -> Result<Vec<Dim>, AxisError> {
+    let pos_of = |name: &str| -> Option<usize> {
+        let canon = axis::builtin(name).map_or(name.to_string(), |d| d.name.to_string());
+        group_axes.iter().position(|a| a.name() == canon)
+    };
+    let mut zip_of: Vec<Option<usize>> = vec![None; group_axes.len()];
+    for (z, set) in texts.zip.iter().enumerate() {
+        let text = set.join(",");
+        for name in set {
+            if axis::builtin(name).is_some_and(|d| d.level == Level::Fault) {
+                return Err(axis_err(
+                    "zip",
+                    &text,
+                    format!("{name} varies the faulty runs of a group; only group axes can be zipped"),
+                ));
+            }
+            let Some(k) = pos_of(name) else {
+                return Err(axis_err("zip", &text, format!("{name} is not an axis of this sweep")));
+            };
+            if items[k].is_none() {
+                return Err(axis_err("zip", &text, format!("{name} is not swept (give it values)")));
+            }
+            if zip_of[k].is_some() {
+                return Err(axis_err("zip", &text, format!("{name} is in two zipped sets")));
+            }
+            zip_of[k] = Some(z);
         }
-    });
-    s.name = run_id(task);
-    s
+    }
+    let mut dims: Vec<Dim> = Vec::new();
+    let mut done = vec![false; texts.zip.len()];
+    for k in 0..group_axes.len() {
+        let Some(its) = &items[k] else { continue };
+        match zip_of[k] {
+            None => dims.push(Dim {
+                axes: vec![k],
+                points: points(&Some(its.clone()), 0.0)
+                    .into_iter()
+                    .map(|v| vec![Some(v)])
+                    .collect(),
+            }),
+            Some(z) if !done[z] => {
+                done[z] = true;
+                let members: Vec<usize> = (0..group_axes.len()).filter(|&m| zip_of[m] == Some(z)).collect();
+                let cols: Vec<Vec<f64>> = members.iter().map(|&m| points(&items[m], 0.0)).collect();
+                let n = cols[0].len();
+                if let Some((m, c)) = members.iter().zip(&cols).find(|(_, c)| c.len() != n) {
+                    return Err(axis_err(
+                        "zip",
+                        &texts.zip[z].join(","),
+                        format!(
+                            "zipped axes need equal lengths: {} has {n} values, {} has {}",
+                            group_axes[members[0]].name(),
+                            group_axes[*m].name(),
+                            c.len()
+                        ),
+                    ));
+                }
+                dims.push(Dim {
+                    axes: members,
+                    points: (0..n).map(|i| cols.iter().map(|c| Some(c[i])).collect()).collect(),
+                });
+            }
+            Some(_) => {}
+        }
+    }
+    let _ = defaults;
+    Ok(dims)
 }
 
 fn fnv1a(s: &str) -> u64 {
@@ -412,45 +801,23 @@ fn fnv1a(s: &str) -> u64 {
     h
 }
 
-/// The row's id, derived from its parameters only (never from scheduling):
-/// `brake-RL-<hash>`, `none-<hash>` for a twin.
-pub fn run_id(task: &Task<'_>) -> String {
-    let p = task.point;
-    let key = format!(
-        "{}|{}|{:?}|{:?}|{:?}|{:?}|{:?}",
-        task.fault.map_or("none", |f| f.kind.as_str()),
-        task.fault.map_or(String::new(), |f| f.wheels.to_string()),
-        task.fault.and_then(|f| f.torque_nm),
-        p.mu,
-        p.speed_m_s,
-        p.steer_deg,
-        p.fault_time_s
-    );
-    let h = fnv1a(&key);
-    match task.fault {
-        None => format!("none-{h:016x}"),
-        Some(f) => format!("{}-{}-{h:016x}", f.kind.as_str(), f.wheels),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn axes(f: &str, w: &str, mu: &str) -> AxisTexts {
-        AxisTexts {
-            fault: Some(f.into()),
-            wheels: Some(w.into()),
-            mu: Some(mu.into()),
-            ..AxisTexts::default()
-        }
+        let mut a = AxisTexts::default();
+        a.set("fault", f).unwrap();
+        a.set("wheels", w).unwrap();
+        a.set("mu", mu).unwrap();
+        a
     }
 
     #[test]
     fn grid_expansion_and_order() {
         let base = Scenario::default();
         let mut a = axes("brake,ripple", "RL,RR", "0.3..1.0");
-        a.torque = Some("100,255".into());
+        a.set("torque", "100,255").unwrap();
         let p = Plan::new(&base, &a, Sampling::Grid).unwrap();
         assert_eq!(p.groups.len(), 8);
         // brake x 2 wheels x 2 torques + ripple x 2 wheels (torque not crossed)
@@ -459,22 +826,92 @@ mod tests {
         assert!(p.task(0).fault.is_none() && p.task(7).fault.is_none());
         assert_eq!(p.task(8).fault.unwrap().kind, FaultKindName::Brake);
         assert_eq!(p.task(55).group, 7);
-        let ids: std::collections::BTreeSet<String> = (0..p.len()).map(|i| run_id(&p.task(i))).collect();
+        let ids: std::collections::BTreeSet<String> = (0..p.len()).map(|i| p.run_id(&p.task(i))).collect();
         assert_eq!(ids.len(), p.len(), "ids unique");
         let sh: usize = (0..3).map(|i| p.shard(i, 3).len()).sum();
         assert_eq!(sh, p.len());
     }
 
     #[test]
-    fn scenario_for_applies_the_point() {
+    fn specs_equal_the_resolved_row_scenarios() {
+        let base = Scenario::bundled("lane_change").unwrap();
+        let mut a = axes("brake,ripple,open", "RL,RR+FL", "0.5,1.0");
+        a.set("speed", "15,20").unwrap();
+        a.set("steer-deg", "10,25").unwrap();
+        a.set("fault-time", "0,0.5").unwrap();
+        a.set("vehicle.mass_kg", "1100,1300").unwrap();
+        let p = Plan::new(&base, &a, Sampling::Grid).unwrap();
+        assert_eq!(p.groups.len(), 2 * 2 * 2 * 2 * 2);
+        p.validate().unwrap();
+        for g in 0..p.groups.len() {
+            let twin = p.twin_spec(g).unwrap();
+            let t = p.task(p.group_start(g));
+            let mut expect = p.row_scenario(&t).unwrap().resolve().unwrap();
+            expect.name.clone_from(&twin.name);
+            assert_eq!(twin, expect, "group {g}");
+            for (j, f) in p.groups[g].faults.iter().enumerate() {
+                let spec = p.fault_spec(&twin, g, f).unwrap();
+                let t = p.task(p.group_start(g) + 1 + j);
+                let mut expect = p.row_scenario(&t).unwrap().resolve().unwrap();
+                expect.name.clone_from(&spec.name);
+                assert_eq!(spec, expect, "group {g} fault {j}");
+            }
+        }
+    }
+
+    #[test]
+    fn zip_varies_axes_together() {
         let base = Scenario::default();
-        let p = Plan::new(&base, &axes("brake", "RL+RR", "0.5"), Sampling::Grid).unwrap();
-        let s = scenario_for(&base, &p.task(1));
-        assert_eq!(s.road.mu, 0.5);
-        let r = s.resolve().unwrap();
-        let f = r.fault.unwrap();
-        assert!(f.wheels.contains(evdyn_core::Wheel::Rl) && f.wheels.contains(evdyn_core::Wheel::Rr));
-        assert!(scenario_for(&base, &p.task(0)).fault.is_none());
+        let mut a = axes("brake", "RL", "0.4,0.6,0.8");
+        a.set("speed", "10,12,14").unwrap();
+        a.set("steer-deg", "60,70").unwrap();
+        a.add_zip("mu,speed").unwrap();
+        let p = Plan::new(&base, &a, Sampling::Grid).unwrap();
+        assert_eq!(p.groups.len(), 3 * 2);
+        let pairs: Vec<(f64, f64, f64)> = (0..p.groups.len())
+            .map(|g| {
+                let t = p.task(p.group_start(g));
+                (p.value(&t, 0), p.value(&t, 1), p.value(&t, 2))
+            })
+            .collect();
+        assert_eq!(pairs[0], (0.4, 10.0, 60.0));
+        assert_eq!(pairs[1], (0.4, 10.0, 70.0));
+        assert_eq!(pairs[5], (0.8, 14.0, 70.0));
+        let mut bad = a.clone();
+        bad.set("speed", "10,12").unwrap();
+        assert!(Plan::new(&base, &bad, Sampling::Grid)
+            .unwrap_err()
+            .to_string()
+            .contains("equal lengths"));
+        let mut bad = a.clone();
+        bad.zip = vec![vec!["mu".into(), "torque".into()]];
+        assert!(Plan::new(&base, &bad, Sampling::Grid)
+            .unwrap_err()
+            .to_string()
+            .contains("only group axes"));
+    }
+
+    #[test]
+    fn parameter_axes_are_checked_by_the_scenario_rules() {
+        let base = Scenario::default();
+        let mut a = AxisTexts::default();
+        a.set("vehicle.mass_kg", "-5,1200").unwrap();
+        let e = Plan::new(&base, &a, Sampling::Grid).unwrap_err().to_string();
+        assert!(e.contains("vehicle.mass_kg") && e.contains("-5"), "{e}");
+        let mut a = AxisTexts::default();
+        a.set("vehicle.mass_kgg", "1200").unwrap();
+        let e = Plan::new(&base, &a, Sampling::Grid).unwrap_err().to_string();
+        assert!(e.contains("unknown field"), "{e}");
+        for (path, flag) in [
+            ("road.mu", "--mu"),
+            ("fault.onset_s", "--fault-time"),
+            ("maneuver.steer.angle_deg", "--steer-deg"),
+        ] {
+            let mut a = AxisTexts::default();
+            a.set(path, "0.5").unwrap();
+            let e = Plan::new(&base, &a, Sampling::Grid).unwrap_err().to_string();
+            assert!(e.contains(flag), "{e}");
+        }
     }
 
     #[test]
@@ -488,7 +925,7 @@ mod tests {
         let mut strata: Vec<usize> = p1
             .groups
             .iter()
-            .map(|g| ((g.point.mu.unwrap() - 0.2) / 0.08) as usize)
+            .map(|g| ((g.values[0].unwrap() - 0.2) / 0.08) as usize)
             .collect();
         strata.sort_unstable();
         assert_eq!(strata, (0..10).collect::<Vec<_>>());
@@ -500,21 +937,21 @@ mod tests {
         assert!(Plan::new(&base, &axes("brake", "RL", "0..1"), Sampling::Grid).is_err());
         assert!(Plan::new(&base, &axes("brake", "XL", "0.5"), Sampling::Grid).is_err());
         assert!(Plan::new(&base, &axes("boom", "RL", "0.5"), Sampling::Grid).is_err());
-        let a = AxisTexts {
-            speed: Some("-5..10".into()),
-            ..AxisTexts::default()
-        };
+        let mut a = AxisTexts::default();
+        a.set("speed", "-5..10").unwrap();
         assert!(Plan::new(&base, &a, Sampling::Grid)
             .unwrap_err()
             .to_string()
             .contains("speed"));
-        let a = AxisTexts {
-            fault: Some("brake".into()),
-            ..AxisTexts::default()
-        };
+        let mut a = AxisTexts::default();
+        a.set("fault", "brake").unwrap();
         assert!(Plan::new(&base, &a, Sampling::Grid)
             .unwrap_err()
             .to_string()
             .contains("--wheels"));
+        let mut a = axes("brake", "RL", "0.5");
+        a.set("fault-time", "0.0005").unwrap();
+        let e = Plan::new(&base, &a, Sampling::Grid).unwrap_err().to_string();
+        assert!(e.contains("RK4 grid"), "{e}");
     }
 }

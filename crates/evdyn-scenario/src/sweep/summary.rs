@@ -1,36 +1,69 @@
-//! The summary table: one row per run in plan order, every swept parameter then every metric
-//! (MODEL.md 10.3 names, units in the header names).
+//! The summary table: one row per run in plan order, the parameters, then every metric
+//! (MODEL.md 10.3 names, units in the header names). The column list is derived from the
+//! axis table: the fixed columns, one per built-in axis, then one per parameter axis (its
+//! dotted path), then the metrics.
 
+use super::axis::{AxisKind, AXES};
+use super::plan::{Plan, Task};
+use super::row::Row;
 use crate::metrics::Metrics;
 
-use super::plan::{run_id, Task};
+/// The type of a summary column (for typed sinks and readers).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColumnType {
+    /// Text (ids, status, error, fault kind, wheels).
+    Text,
+    /// A number, always present.
+    Number,
+    /// A number or empty (a metric of a failed row, a twin's torque, `lane_exit_s`).
+    OptNumber,
+    /// `true`/`false` or empty.
+    OptBool,
+}
 
-/// Parameter columns, before the metrics.
-pub const PARAM_COLUMNS: [&str; 10] = [
-    "run_id",
-    "status",
-    "error",
-    "fault",
-    "wheels",
-    "torque_nm",
-    "mu",
-    "speed_m_s",
-    "steer_deg",
-    "fault_time_s",
-];
+/// Columns before the axes'.
+pub const LEAD_COLUMNS: [&str; 3] = ["run_id", "status", "error"];
+
+/// Every column of `plan`'s summary with its type, in order.
+pub fn columns(plan: &Plan) -> Vec<(String, ColumnType)> {
+    let mut out: Vec<(String, ColumnType)> = LEAD_COLUMNS
+        .iter()
+        .map(|c| ((*c).to_string(), ColumnType::Text))
+        .collect();
+    for d in AXES {
+        let t = match d.kind {
+            AxisKind::FaultKinds | AxisKind::Wheels => ColumnType::Text,
+            AxisKind::Torque => ColumnType::OptNumber,
+            AxisKind::Group(_) => ColumnType::Number,
+        };
+        out.push((d.column.to_string(), t));
+    }
+    for (_, p) in plan.param_axes() {
+        out.push((p.to_string(), ColumnType::Number));
+    }
+    for n in Metrics::NAMES {
+        let t = if n == "unstable" {
+            ColumnType::OptBool
+        } else {
+            ColumnType::OptNumber
+        };
+        out.push((n.to_string(), t));
+    }
+    out
+}
 
 /// The header line (no newline).
-pub fn header() -> String {
-    let mut cols: Vec<&str> = PARAM_COLUMNS.to_vec();
-    cols.extend(Metrics::NAMES);
-    cols.join(",")
+pub fn header(plan: &Plan) -> String {
+    columns(plan).into_iter().map(|c| c.0).collect::<Vec<_>>().join(",")
 }
 
 fn num(v: f64) -> String {
     format!("{v:?}")
 }
 
-fn quote(s: &str) -> String {
+/// A CSV cell: quoted when it holds a comma, quote or newline (RFC 4180; newlines become
+/// spaces so that every row is one line).
+pub fn quote(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
         format!("\"{}\"", s.replace('"', "\"\"").replace('\n', " "))
     } else {
@@ -38,25 +71,47 @@ fn quote(s: &str) -> String {
     }
 }
 
-/// One summary row (no newline): a finished run's metrics, or a failed run's error with
-/// empty metric cells.
-pub fn row(task: &Task<'_>, result: &Result<Metrics, String>, base_mu: f64) -> String {
-    let p = task.point;
+/// The parameter cells of a row, in column order after the lead columns, as text.
+pub fn param_cells(plan: &Plan, task: &Task<'_>) -> Vec<String> {
+    let mut cells = Vec::with_capacity(AXES.len() + 2);
+    let mut k = 0;
+    for d in AXES {
+        cells.push(match d.kind {
+            AxisKind::FaultKinds => task.fault.map_or("none".into(), |f| f.kind.as_str().to_string()),
+            AxisKind::Wheels => task.fault.map_or(String::new(), |f| f.wheels.to_string()),
+            AxisKind::Torque => task.fault.and_then(|f| f.torque_nm).map_or(String::new(), num),
+            AxisKind::Group(_) => {
+                let v = plan.value(task, k);
+                k += 1;
+                num(v)
+            }
+        });
+    }
+    for (k, _) in plan.param_axes() {
+        cells.push(num(plan.value(task, k)));
+    }
+    cells
+}
+
+/// A row's cells in column order, unquoted (metrics of a row that is not ok are empty).
+pub fn cells(plan: &Plan, row: &Row) -> Vec<String> {
+    let task = plan.task(row.index);
     let mut cells = vec![
-        run_id(task),
-        if result.is_ok() { "ok".into() } else { "failed".into() },
-        quote(result.as_ref().err().map_or("", String::as_str)),
-        task.fault.map_or("none".into(), |f| f.kind.as_str().to_string()),
-        task.fault.map_or(String::new(), |f| f.wheels.to_string()),
-        task.fault.and_then(|f| f.torque_nm).map_or(String::new(), num),
-        num(p.mu.unwrap_or(base_mu)),
-        num(p.speed_m_s),
-        num(p.steer_deg),
-        num(p.fault_time_s),
+        row.run_id.clone(),
+        row.status().as_str().to_string(),
+        row.outcome.as_ref().err().map_or(String::new(), ToString::to_string),
     ];
-    match result {
+    cells.extend(param_cells(plan, &task));
+    match &row.outcome {
         Ok(m) => cells.extend(m.cells()),
         Err(_) => cells.extend(std::iter::repeat_n(String::new(), Metrics::NAMES.len())),
     }
-    cells.join(",")
+    cells
+}
+
+/// One summary line (no newline).
+pub fn line(plan: &Plan, row: &Row) -> String {
+    let mut c = cells(plan, row);
+    c[2] = quote(&c[2]);
+    c.join(",")
 }

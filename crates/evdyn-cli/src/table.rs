@@ -1,0 +1,215 @@
+//! The terminal summary of a sweep, built from the result rows as they pass (never from
+//! re-reading the summary file): the first faulty rows with the axes that vary and the key
+//! metrics at 4 significant digits with units in the header, the worst lateral deviation,
+//! and the rows that are not ok.
+
+use std::io::{self, Write};
+
+use evdyn_scenario::sweep::axis::{AxisKind, AXES};
+use evdyn_scenario::sweep::plan::GroupAxisRef;
+use evdyn_scenario::sweep::{Plan, Row, Sink, Status};
+
+/// Rows shown.
+const SHOWN: usize = 20;
+
+/// A number as people read it: 4 significant digits (scientific outside 1e-3..1e6).
+pub fn sig4(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if !(-3..6).contains(&mag) {
+        return format!("{v:.3e}");
+    }
+    let decimals = (3 - mag).max(0) as usize;
+    format!("{v:.decimals$}")
+}
+
+/// Distinct values per axis of a plan, in table order (for `--dry-run`).
+pub fn axis_counts(plan: &Plan) -> Vec<(String, usize)> {
+    let mut out = Vec::new();
+    let distinct = |vals: &mut Vec<String>| {
+        vals.sort();
+        vals.dedup();
+        vals.len()
+    };
+    let faults: Vec<_> = plan.groups.iter().flat_map(|g| g.faults.iter().copied()).collect();
+    let mut g_k = 0;
+    for d in AXES {
+        let mut vals: Vec<String> = match d.kind {
+            AxisKind::FaultKinds => faults.iter().map(|f| f.kind.as_str().to_string()).collect(),
+            AxisKind::Wheels => faults.iter().map(|f| f.wheels.to_string()).collect(),
+            AxisKind::Torque => faults
+                .iter()
+                .filter_map(|f| f.torque_nm)
+                .map(|t| format!("{t:?}"))
+                .collect(),
+            AxisKind::Group(_) => {
+                let k = g_k;
+                g_k += 1;
+                plan.groups.iter().map(|g| format!("{:?}", g.values[k])).collect()
+            }
+        };
+        let flag = format!("--{}", d.name);
+        out.push((flag, distinct(&mut vals)));
+    }
+    for (k, p) in plan.param_axes() {
+        let mut vals: Vec<String> = plan.groups.iter().map(|g| format!("{:?}", g.values[k])).collect();
+        out.push((format!("--vary {p}"), distinct(&mut vals)));
+    }
+    out
+}
+
+/// Collects what the terminal summary prints.
+#[derive(Default)]
+pub struct TableSink {
+    header: Vec<String>,
+    /// Group-axis positions shown (those that vary), with torque first when it varies.
+    shown_axes: Vec<usize>,
+    torque: bool,
+    rows: Vec<Vec<String>>,
+    worst: Option<(f64, String)>,
+    not_ok: Vec<(String, Status, String)>,
+    faulty: usize,
+}
+
+impl Sink for TableSink {
+    fn begin(&mut self, plan: &Plan, _resumed: usize) -> io::Result<()> {
+        let counts = axis_counts(plan);
+        self.header = vec!["fault".into(), "wheels".into()];
+        self.torque = counts.iter().any(|(n, c)| n == "--torque" && *c > 1);
+        if self.torque {
+            self.header.push("torque [N m]".into());
+        }
+        for (k, a) in plan.group_axes.iter().enumerate() {
+            let n_values = {
+                let mut v: Vec<String> = plan.groups.iter().map(|g| format!("{:?}", g.values[k])).collect();
+                v.sort();
+                v.dedup();
+                v.len()
+            };
+            if n_values > 1 {
+                self.shown_axes.push(k);
+                self.header.push(match a {
+                    GroupAxisRef::Builtin(i) if !AXES[*i].unit.is_empty() => {
+                        format!("{} [{}]", AXES[*i].name, AXES[*i].unit)
+                    }
+                    _ => a.name().to_string(),
+                });
+            }
+        }
+        for h in ["dyaw_rate_1s [deg/s]", "lat_dev_1s [m]", "lat_dev_max [m]", "status"] {
+            self.header.push(h.into());
+        }
+        Ok(())
+    }
+
+    fn row(&mut self, plan: &Plan, row: &Row) -> io::Result<()> {
+        let task = plan.task(row.index);
+        if let Err(e) = &row.outcome {
+            self.not_ok.push((row.run_id.clone(), e.status, e.to_string()));
+        }
+        let Some(f) = task.fault else { return Ok(()) };
+        self.faulty += 1;
+        if let Ok(m) = &row.outcome {
+            if self.worst.as_ref().is_none_or(|(v, _)| m.lat_dev_max_m.abs() > v.abs()) {
+                self.worst = Some((m.lat_dev_max_m, row.run_id.clone()));
+            }
+        }
+        if self.rows.len() >= SHOWN {
+            return Ok(());
+        }
+        let mut cells = vec![f.kind.as_str().to_string(), f.wheels.to_string()];
+        if self.torque {
+            cells.push(f.torque_nm.map_or(String::new(), sig4));
+        }
+        for &k in &self.shown_axes {
+            cells.push(sig4(plan.value(&task, k)));
+        }
+        match &row.outcome {
+            Ok(m) => {
+                cells.push(sig4(m.dyaw_rate_1s_deg_s));
+                cells.push(sig4(m.lat_dev_1s_m));
+                cells.push(sig4(m.lat_dev_max_m));
+            }
+            Err(_) => cells.extend(["-".to_string(), "-".to_string(), "-".to_string()]),
+        }
+        cells.push(row.status().as_str().into());
+        self.rows.push(cells);
+        Ok(())
+    }
+
+    fn commit(&mut self, _plan: &Plan) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+impl TableSink {
+    /// Prints the table.
+    ///
+    /// # Errors
+    /// I/O.
+    pub fn print(&self, w: &mut impl Write) -> io::Result<()> {
+        if !self.rows.is_empty() {
+            let widths: Vec<usize> = (0..self.header.len())
+                .map(|c| {
+                    self.rows
+                        .iter()
+                        .map(|r| r[c].len())
+                        .chain([self.header[c].len()])
+                        .max()
+                        .unwrap_or(0)
+                })
+                .collect();
+            let line = |cells: &[String]| -> String {
+                cells
+                    .iter()
+                    .zip(&widths)
+                    .enumerate()
+                    .map(|(i, (c, w))| if i < 2 { format!("{c:<w$}") } else { format!("{c:>w$}") })
+                    .collect::<Vec<_>>()
+                    .join("  ")
+            };
+            writeln!(w, "{}", line(&self.header))?;
+            for r in &self.rows {
+                writeln!(w, "{}", line(r))?;
+            }
+            if self.faulty > self.rows.len() {
+                writeln!(
+                    w,
+                    "... {} more faulty rows in summary.csv",
+                    self.faulty - self.rows.len()
+                )?;
+            }
+        }
+        if let Some((d, id)) = &self.worst {
+            writeln!(w, "largest |lat_dev_max_m|: {} m ({id})", sig4(*d))?;
+        }
+        for status in [Status::Failed, Status::Infeasible] {
+            let rows: Vec<_> = self.not_ok.iter().filter(|r| r.1 == status).collect();
+            if let Some((id, _, why)) = rows.first() {
+                writeln!(w, "{} {} row(s), e.g. {id}: {why}", rows.len(), status.as_str())?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sig4;
+
+    #[test]
+    fn four_significant_digits() {
+        assert_eq!(sig4(0.123456), "0.1235");
+        assert_eq!(sig4(-1.23456), "-1.235");
+        assert_eq!(sig4(255.0), "255.0");
+        assert_eq!(sig4(13.9), "13.90");
+        assert_eq!(sig4(12345.6), "12346");
+        assert_eq!(sig4(1.5e-5), "1.500e-5");
+        assert_eq!(sig4(0.0), "0");
+    }
+}

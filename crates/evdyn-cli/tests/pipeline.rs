@@ -1,0 +1,336 @@
+//! The sweep pipeline: pinned summaries from before the axis table and group scheduling
+//! (byte for byte), parameter axes, zipped axes, exit status of infeasible rows, and
+//! determinism when large groups are cut across workers.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+const PINNED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/pinned");
+
+fn evdyn() -> Command {
+    let mut c = Command::cargo_bin("evdyn").unwrap();
+    c.current_dir(ROOT);
+    c
+}
+
+fn sweep(out: &Path, args: &[&str]) -> String {
+    evdyn().arg("sweep").args(args).arg("--out").arg(out).assert().success();
+    std::fs::read_to_string(out.join("summary.csv")).unwrap()
+}
+
+/// The summaries these commands wrote before the pipeline redesign (commit bd39f93), kept
+/// in `tests/fixtures/pinned/`.
+const PINS: &[(&str, &[&str])] = &[
+    (
+        "a",
+        &[
+            "--fault",
+            "brake,ripple,open",
+            "--wheels",
+            "RL,RR+RL",
+            "--torque",
+            "100,255",
+            "--mu",
+            "0.5,1.0",
+            "--speed",
+            "12,13.9",
+            "--steer-deg",
+            "60,74",
+            "--fault-time",
+            "0,0.5",
+            "--record",
+            "summary",
+            "--jobs",
+            "2",
+        ],
+    ),
+    (
+        "b",
+        &[
+            "--fault",
+            "brake,stuck",
+            "--wheels",
+            "RL,FR",
+            "--mu",
+            "0.4..1.0",
+            "--speed",
+            "10..20",
+            "--samples",
+            "12",
+            "--seed",
+            "3",
+            "--record",
+            "summary",
+        ],
+    ),
+    (
+        "c",
+        &[
+            "scenarios/lane_change.yaml",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL,RR",
+            "--mu",
+            "0.6,1.0",
+            "--record",
+            "summary",
+        ],
+    ),
+    (
+        "d",
+        &[
+            "--fault", "brake", "--wheels", "RL,RR", "--mu", "0.2,0.3", "--speed", "20,24", "--record", "summary",
+        ],
+    ),
+    (
+        "e",
+        &[
+            "scenarios/braking_split_mu.yaml",
+            "--fault",
+            "brake",
+            "--wheels",
+            "FL",
+            "--speed",
+            "20,25",
+            "--record",
+            "summary",
+        ],
+    ),
+];
+
+#[test]
+fn summaries_are_byte_identical_to_before_the_redesign() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, args) in PINS {
+        let got = sweep(&dir.path().join(name), args);
+        let mut want = std::fs::read_to_string(Path::new(PINNED).join(format!("{name}.csv"))).unwrap();
+        if *name == "d" {
+            // the one intended change: no steady state is `infeasible`, not `failed`
+            assert!(want.contains(",failed,no steady state"));
+            want = want.replace(",failed,no steady state", ",infeasible,no steady state");
+        }
+        assert!(got == want, "pinned sweep {name} differs");
+    }
+}
+
+#[test]
+fn infeasible_rows_exit_0_and_strict_exits_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "--fault", "brake", "--wheels", "RL", "--mu", "0.2,1.0", "--speed", "24", "--record", "summary",
+    ];
+    let out = evdyn()
+        .arg("sweep")
+        .args(args)
+        .arg("--out")
+        .arg(dir.path().join("a"))
+        .assert()
+        .code(0)
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8(out).unwrap();
+    assert!(text.contains("infeasible row(s), e.g. none-"), "{text}");
+    evdyn()
+        .arg("sweep")
+        .args(args)
+        .arg("--strict")
+        .arg("--out")
+        .arg(dir.path().join("b"))
+        .assert()
+        .code(1);
+}
+
+fn cell<'a>(summary: &'a str, row: usize, col: &str) -> &'a str {
+    let mut lines = summary.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == col)
+        .unwrap_or_else(|| panic!("no column {col}"));
+    lines.nth(row).unwrap().split(',').nth(k).unwrap()
+}
+
+#[test]
+fn parameter_axes_equal_single_runs_of_the_changed_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = sweep(
+        &dir.path().join("v"),
+        &[
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--vary",
+            "vehicle.mass_kg=1100,1300",
+            "--vary",
+            "vehicle.cg_height_m=0.5",
+            "--record",
+            "summary",
+        ],
+    );
+    let header = s.lines().next().unwrap();
+    assert!(
+        header.contains(",fault_time_s,vehicle.cg_height_m,vehicle.mass_kg,yaw_rate_1s_deg_s,"),
+        "{header}"
+    );
+    assert_eq!(s.lines().count(), 1 + 2 * 2);
+    assert_eq!(cell(&s, 2, "vehicle.mass_kg"), "1300.0");
+    // row 3 (mass 1300, faulty) equals `evdyn run` of the scenario with that mass
+    let sc = dir.path().join("m.yaml");
+    std::fs::write(
+        &sc,
+        "name: m\nvehicle: {mass_kg: 1300, cg_height_m: 0.5}\nfault: {kind: brake, wheels: [RL], onset_s: 0.0, torque_nm: 255}\nrecord: {rate_hz: 1000}\n",
+    )
+    .unwrap();
+    let out = evdyn()
+        .arg("run")
+        .arg(&sc)
+        .arg("--json")
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let json: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    for m in ["yaw_rate_1s_deg_s", "lat_dev_max_m", "beta_peak_deg"] {
+        assert_eq!(
+            json["metrics"][m].as_f64().unwrap().to_string(),
+            cell(&s, 3, m).parse::<f64>().unwrap().to_string(),
+            "{m}"
+        );
+    }
+    // bad paths and values are refused before any run, naming the path
+    for (arg, why) in [
+        ("vehicle.mass_kgg=1", "unknown field"),
+        ("vehicle.mass_kg=-1", "vehicle.mass_kg"),
+        ("road.mu=0.5", "--mu"),
+        ("vehicle.mass_kg", "PATH=VALUES"),
+    ] {
+        let o = evdyn()
+            .args(["sweep", "--vary", arg, "--out"])
+            .arg(dir.path().join("bad"))
+            .assert()
+            .code(2)
+            .get_output()
+            .stderr
+            .clone();
+        let e = String::from_utf8(o).unwrap();
+        assert!(e.contains(why), "{arg}: {e}");
+    }
+    assert!(!dir.path().join("bad").exists());
+}
+
+#[test]
+fn zipped_axes_follow_a_list_of_operating_points_in_flags_and_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = sweep(
+        &dir.path().join("a"),
+        &[
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--mu",
+            "0.5,0.7,0.9",
+            "--speed",
+            "10,12,14",
+            "--zip",
+            "mu,speed",
+            "--record",
+            "summary",
+        ],
+    );
+    assert_eq!(a.lines().count(), 1 + 3 * 2);
+    let pairs: Vec<(&str, &str)> = (0..6)
+        .step_by(2)
+        .map(|r| (cell(&a, r, "mu"), cell(&a, r, "speed_m_s")))
+        .collect();
+    assert_eq!(pairs, [("0.5", "10.0"), ("0.7", "12.0"), ("0.9", "14.0")]);
+    let file = dir.path().join("study.yaml");
+    std::fs::write(
+        &file,
+        "base: paper/cornering\naxes: {fault: brake, wheels: RL, mu: [0.5, 0.7, 0.9], speed: 10..14/3}\nzip: [mu, speed]\n",
+    )
+    .unwrap();
+    let b = sweep(&dir.path().join("b"), &[file.to_str().unwrap(), "--record", "summary"]);
+    assert_eq!(a, b);
+    let file = dir.path().join("vary.yaml");
+    std::fs::write(
+        &file,
+        "base: paper/cornering\naxes: {fault: brake, wheels: RL}\nvary: {vehicle.cg_height_m: 0.5..0.6/3}\n",
+    )
+    .unwrap();
+    let c = sweep(&dir.path().join("c"), &[file.to_str().unwrap(), "--record", "summary"]);
+    assert_eq!(c.lines().count(), 1 + 3 * 2);
+    assert_eq!(cell(&c, 4, "vehicle.cg_height_m"), "0.6");
+}
+
+#[test]
+fn a_scenario_rate_is_kept_unless_the_flag_is_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("rate.yaml");
+    std::fs::write(
+        &file,
+        "base: {name: r, record: {rate_hz: 50}}\naxes: {fault: brake, wheels: RL}\n",
+    )
+    .unwrap();
+    let count = |out: &Path| -> usize {
+        let runs: Vec<_> = std::fs::read_dir(out.join("runs"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        let bytes = std::fs::read(&runs[0]).unwrap();
+        mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .filter(|m| m.as_ref().unwrap().channel.topic == "/vehicle/state")
+            .count()
+    };
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    evdyn().arg("sweep").arg(&file).arg("--out").arg(&a).assert().success();
+    assert_eq!(count(&a), 4 * 50 + 1);
+    evdyn()
+        .arg("sweep")
+        .arg(&file)
+        .args(["--rate", "10", "--out"])
+        .arg(&b)
+        .assert()
+        .success();
+    assert_eq!(count(&b), 4 * 10 + 1);
+}
+
+#[test]
+fn one_large_group_cut_across_workers_is_deterministic_and_resumes_mid_group() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "--fault",
+        "brake",
+        "--wheels",
+        "RL",
+        "--torque",
+        "50..300:2.5",
+        "--record",
+        "summary",
+    ];
+    let one = sweep(&dir.path().join("one"), &[&args[..], &["--jobs", "1"]].concat());
+    let two = sweep(&dir.path().join("two"), &[&args[..], &["--jobs", "2"]].concat());
+    assert_eq!(one.lines().count(), 1 + 1 + 101);
+    assert!(one == two, "jobs 1 and 2 differ");
+    // an interrupted sweep: the journal holds a prefix that ends inside the group
+    let cut = dir.path().join("cut");
+    std::fs::create_dir_all(&cut).unwrap();
+    std::fs::copy(dir.path().join("two/manifest.yaml"), cut.join("manifest.yaml")).unwrap();
+    let prefix: String = two.lines().take(1 + 37).map(|l| format!("{l}\n")).collect();
+    std::fs::write(cut.join("summary.csv.partial"), prefix).unwrap();
+    evdyn()
+        .arg("sweep")
+        .args(args)
+        .args(["--jobs", "2", "--resume", "--out"])
+        .arg(&cut)
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(cut.join("summary.csv")).unwrap() == two);
+}

@@ -1,0 +1,90 @@
+//! One group of a sweep, the unit of work: its twin's spec, one initial steady state, one
+//! faultless twin run (split at the fault onset), then each faulty run from the twin's state
+//! at the onset against the twin's track.
+
+use evdyn_core::{Record, State};
+
+use super::plan::Plan;
+use super::row::RowError;
+use crate::error::RunError;
+use crate::metrics::{Metrics, TwinTrack};
+use crate::run::{self, InitInfo, SeriesSink};
+use crate::schema::RunSpec;
+
+/// What a group's faulty runs start from.
+pub struct Ready {
+    /// The twin's resolved spec (the faulty specs are built from it).
+    pub spec: RunSpec,
+    /// The initial steady state x(t0).
+    pub x0: State,
+    /// How it was found.
+    pub init: InitInfo,
+    /// The twin's track (and its pre-fault part).
+    pub track: TwinTrack,
+}
+
+/// A group after its trim and twin run.
+pub struct Prepared {
+    /// The twin row's outcome.
+    pub twin_row: Result<Metrics, RowError>,
+    /// What the faulty rows need, or the reason every faulty row reports.
+    pub ready: Result<Ready, RowError>,
+    /// The twin's records, when its run file is written.
+    pub twin_records: Vec<Record>,
+}
+
+/// Trims group `g` and runs its twin (recording its series when `record`).
+pub fn prepare(plan: &Plan, g: usize, record: bool) -> Prepared {
+    let fail = |e: RunError| {
+        let e = RowError::of(e, false);
+        Prepared {
+            twin_row: Err(e.clone()),
+            ready: Err(e),
+            twin_records: Vec::new(),
+        }
+    };
+    let spec = match plan.twin_spec(g) {
+        Ok(s) => s,
+        Err(e) => return fail(RunError::Scenario(e)),
+    };
+    let (x0, init) = match run::initial_state(&spec) {
+        Ok(s) => s,
+        Err(e) => return fail(e),
+    };
+    let mut twin_records = Vec::new();
+    let mut push = |r: &Record| twin_records.push(*r);
+    let sink: Option<SeriesSink<'_>> = if record { Some(&mut push) } else { None };
+    let share = !plan.groups[g].faults.is_empty();
+    match run::run_twin(&spec, &x0, init.clone(), share, sink) {
+        Ok((out, track)) => Prepared {
+            twin_row: Ok(out.metrics),
+            ready: Ok(Ready { spec, x0, init, track }),
+            twin_records,
+        },
+        Err(e) => Prepared {
+            twin_row: Err(RowError::of(e.clone(), false)),
+            ready: Err(RowError::of(e, true)),
+            twin_records,
+        },
+    }
+}
+
+/// Runs faulty run `j` of group `g` (records to `series`).
+///
+/// # Errors
+/// The run's failure, or the group's.
+pub fn fault_row(
+    plan: &Plan,
+    g: usize,
+    j: usize,
+    prepared: &Prepared,
+    series: Option<SeriesSink<'_>>,
+) -> Result<Metrics, RowError> {
+    let ready = prepared.ready.as_ref().map_err(Clone::clone)?;
+    let spec = plan
+        .fault_spec(&ready.spec, g, &plan.groups[g].faults[j])
+        .map_err(|e| RowError::of(RunError::Scenario(e), false))?;
+    run::run_against(&spec, &ready.x0, ready.init.clone(), Some(&ready.track), series)
+        .map(|o| o.metrics)
+        .map_err(|e| RowError::of(e, false))
+}

@@ -1,0 +1,118 @@
+//! Where result rows go. The sweep's single writer hands every row, in plan order, to each
+//! sink; a sink that writes files does so atomically at `commit`.
+//!
+//! The CSV journal ([`CsvJournal`]) is always there: `summary.csv.partial` grows as rows
+//! arrive (flushed, always a prefix of the final file), is the source of truth for resume
+//! (a torn last line is dropped), and becomes `summary.csv` by rename at commit. Other
+//! sinks (Parquet, the CLI's terminal table, Python's frames) follow it.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufRead, BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use super::plan::Plan;
+use super::row::Row;
+use super::summary;
+
+/// A consumer of result rows.
+pub trait Sink {
+    /// Called once before any row; `resumed` rows of the plan are already done (from the
+    /// journal of an earlier invocation) and will not be passed to [`Sink::row`].
+    ///
+    /// # Errors
+    /// I/O.
+    fn begin(&mut self, plan: &Plan, resumed: usize) -> io::Result<()>;
+    /// One finished row, in plan order.
+    ///
+    /// # Errors
+    /// I/O.
+    fn row(&mut self, plan: &Plan, row: &Row) -> io::Result<()>;
+    /// A batch of rows has been handed over (the journal makes them durable to the OS here).
+    ///
+    /// # Errors
+    /// I/O.
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+    /// Every row is done: make the output final.
+    ///
+    /// # Errors
+    /// I/O.
+    fn commit(&mut self, plan: &Plan) -> io::Result<()>;
+}
+
+/// Name of the growing summary.
+pub const PARTIAL: &str = "summary.csv.partial";
+/// Name of the final summary.
+pub const SUMMARY: &str = "summary.csv";
+
+/// The CSV summary and resume journal.
+pub struct CsvJournal {
+    dir: PathBuf,
+    out: Option<BufWriter<File>>,
+}
+
+impl CsvJournal {
+    /// The journal of `dir`.
+    pub fn new(dir: &Path) -> CsvJournal {
+        CsvJournal {
+            dir: dir.to_path_buf(),
+            out: None,
+        }
+    }
+
+    /// Rows already in the journal of `dir` (complete lines after the header). A torn last
+    /// line is truncated away.
+    ///
+    /// # Errors
+    /// I/O, or a header that is not this plan's.
+    pub fn rows_done(dir: &Path, plan: &Plan) -> io::Result<usize> {
+        let path = dir.join(PARTIAL);
+        if !path.exists() {
+            return Ok(0);
+        }
+        let text = fs::read(&path)?;
+        let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        if keep < text.len() {
+            OpenOptions::new().write(true).open(&path)?.set_len(keep as u64)?;
+        }
+        let mut lines = BufReader::new(&text[..keep]).lines();
+        match lines.next().transpose()? {
+            Some(h) if h == summary::header(plan) => {}
+            Some(_) => return Err(io::Error::other(format!("{} has another header", path.display()))),
+            None => return Ok(0),
+        }
+        Ok(lines.count())
+    }
+}
+
+impl Sink for CsvJournal {
+    fn begin(&mut self, plan: &Plan, resumed: usize) -> io::Result<()> {
+        fs::create_dir_all(&self.dir)?;
+        let partial = self.dir.join(PARTIAL);
+        let mut out = BufWriter::new(OpenOptions::new().create(true).append(true).open(&partial)?);
+        if resumed == 0 && fs::metadata(&partial)?.len() == 0 {
+            writeln!(out, "{}", summary::header(plan))?;
+            out.flush()?;
+        }
+        self.out = Some(out);
+        Ok(())
+    }
+
+    fn row(&mut self, plan: &Plan, row: &Row) -> io::Result<()> {
+        let out = self.out.as_mut().ok_or_else(|| io::Error::other("journal not begun"))?;
+        writeln!(out, "{}", summary::line(plan, row))
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.as_mut().map_or(Ok(()), Write::flush)
+    }
+
+    fn commit(&mut self, _plan: &Plan) -> io::Result<()> {
+        if let Some(mut out) = self.out.take() {
+            out.flush()?;
+            out.get_ref().sync_all()?;
+        }
+        fs::rename(self.dir.join(PARTIAL), self.dir.join(SUMMARY))
+    }
+}
