@@ -1,0 +1,113 @@
+//! Output bytes pinned: one short run's time-series CSV, MCAP file (both encodings) and
+//! summary header and metric cells. A refactoring of the writers must leave these hashes
+//! unchanged; a deliberate format change updates them in the same commit.
+
+use evdyn_scenario::mcap_out::{mcap_bytes, read_run_mcap, Encoding, FaultEvent, RunFile};
+use evdyn_scenario::timeseries::{columns, CsvSeries};
+use evdyn_scenario::{run, Scenario};
+
+/// FNV-1a, 64 bit: enough to notice any changed byte, no dependency.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+struct Outputs {
+    csv: Vec<u8>,
+    cdr: Vec<u8>,
+    json: Vec<u8>,
+    summary: String,
+}
+
+/// The bundled ripple scenario, shortened to -0.1..0.3 s at 100 Hz (41 rows).
+fn outputs() -> Outputs {
+    let mut sc = Scenario::bundled("paper/ripple_rl").unwrap();
+    sc.time.start_s = -0.1;
+    sc.time.end_s = 0.3;
+    sc.record.rate_hz = 100.0;
+    let spec = sc.resolve().unwrap();
+    let mut csv = CsvSeries::default();
+    let mut records = Vec::new();
+    let out = run(
+        &spec,
+        Some(&mut |r| {
+            csv.push(r);
+            records.push(*r);
+        }),
+        None,
+    )
+    .unwrap();
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = dir.join(format!("golden-{}-{n}.csv", std::process::id()));
+    csv.write(&path).unwrap();
+    let csv = std::fs::read(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    let yaml = sc.to_yaml();
+    let file = RunFile {
+        records: &records,
+        t0_s: spec.t0_s,
+        fault: Some(FaultEvent {
+            t_s: 0.0,
+            kind: "ripple".into(),
+            wheels: "RL".into(),
+            description: "ripple fault on RL".into(),
+        }),
+        metrics: Some(&out.metrics),
+        status: ("ok", ""),
+        scenario_yaml: &yaml,
+    };
+    let summary = format!(
+        "{}\n{}\n",
+        evdyn_scenario::Metrics::NAMES.join(","),
+        out.metrics.cells().join(",")
+    );
+    Outputs {
+        csv,
+        cdr: mcap_bytes(&file, Encoding::Cdr).unwrap(),
+        json: mcap_bytes(&file, Encoding::Json).unwrap(),
+        summary,
+    }
+}
+
+#[test]
+fn output_bytes_are_pinned() {
+    let o = outputs();
+    let got = [
+        ("csv", o.csv.len(), fnv1a(&o.csv)),
+        ("mcap cdr", o.cdr.len(), fnv1a(&o.cdr)),
+        ("mcap json", o.json.len(), fnv1a(&o.json)),
+        ("summary", o.summary.len(), fnv1a(o.summary.as_bytes())),
+    ];
+    let want = [
+        ("csv", 31239, 6258004796908895950),
+        ("mcap cdr", 17641, 14395532940227896207),
+        ("mcap json", 31043, 13916556970340507349),
+        ("summary", 665, 15297005994144185225),
+    ];
+    assert_eq!(got, want);
+}
+
+#[test]
+fn mcap_reads_back_as_the_csv_table() {
+    let o = outputs();
+    let text = String::from_utf8(o.csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), columns().join(","));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    for bytes in [&o.cdr, &o.json] {
+        let t = read_run_mcap(bytes).unwrap();
+        assert_eq!(t.columns, columns());
+        for (j, col) in t.data.iter().enumerate() {
+            let csv_col: Vec<f64> = rows.iter().map(|r| r[j]).collect();
+            assert_eq!(col, &csv_col, "column {}", t.columns[j]);
+        }
+        let names: Vec<&str> = t.metrics.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, evdyn_scenario::Metrics::NAMES);
+        assert_eq!(t.status, ("ok".to_string(), String::new()));
+    }
+}
