@@ -86,9 +86,12 @@ pub enum SimError {
         /// Why it is invalid.
         reason: &'static str,
     },
-    /// A breakpoint (fault onset, switch time, ramp corner) is not on the RK4 step grid.
-    #[error("breakpoint t = {t_s} s is not on the RK4 grid t0 + k*dt (dt = {dt_s} s)")]
+    /// A breakpoint (fault onset, switch time, ramp corner) is not on the RK4 step grid
+    /// (the rule: [`crate::integrate::rk4_step_index`]).
+    #[error("{field}: breakpoint t = {t_s} s is not on the RK4 grid t0 + k*dt (dt = {dt_s} s)")]
     OffGrid {
+        /// The input field that sets the breakpoint (see [`crate::maneuver::Switch`]).
+        field: &'static str,
         /// The breakpoint \[s\].
         t_s: f64,
         /// The RK4 step \[s\].

@@ -62,8 +62,8 @@ pub mod vehicle;
 
 pub use error::{IntegrateError, ParamError, SimError};
 pub use fault::{Fault, FaultKind, RippleMin};
-pub use integrate::{OdeSystem, Rk4, Rk45, StepStats, Tolerances};
-pub use maneuver::{BrakeRamp, Maneuver, Phase, Steering};
+pub use integrate::{rk4_step_index, OdeSystem, Rk4, Rk45, StepStats, Tolerances};
+pub use maneuver::{check_rk4_grid, BrakeRamp, Maneuver, Phase, Steering};
 pub use params::{VehicleParams, GRAVITY_M_S2};
 pub use record::{Observer, Record, WheelRecord};
 pub use simulate::{simulate, simulate_rk4_range, Method, RunConfig, RunStats};

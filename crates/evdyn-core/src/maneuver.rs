@@ -7,8 +7,9 @@
 //! the segment's start *breakpoint value*, never a computed stage time, so a grid time such as
 //! `0.5000000000000001` can never switch a model one step late (MODEL.md 7.4, 11.3).
 
-use crate::error::ParamError;
+use crate::error::{ParamError, SimError};
 use crate::fault::Fault;
+use crate::integrate::rk4_step_index;
 use crate::math;
 use crate::params::{check, non_negative, positive};
 use crate::state::PerWheel;
@@ -170,8 +171,82 @@ pub struct Phase {
     pub stuck_torque_nm: PerWheel<f64>,
 }
 
-/// At most this many breakpoints per run.
-pub const MAX_BREAKPOINTS: usize = 6;
+/// Switch times a fault contributes: its onset.
+pub const FAULT_SWITCHES: usize = 1;
+/// Switch times the speed controller contributes: its switch-off.
+pub const SPEED_CONTROL_SWITCHES: usize = 1;
+/// Switch times a brake ramp contributes: its start and its end.
+pub const BRAKE_SWITCHES: usize = 2;
+/// Switch times a sine steer contributes: its start and its end.
+pub const STEER_SWITCHES: usize = 2;
+
+/// At most this many breakpoints per run: the sum over the sources (fault, speed control,
+/// brake, steering). [`switch_times`] builds an array of exactly this length from one
+/// fixed-size array per source, so a source with more switch times, or a new source, does
+/// not compile until this sum counts it: a run can never hold more breakpoints than fit.
+pub const MAX_BREAKPOINTS: usize = FAULT_SWITCHES + SPEED_CONTROL_SWITCHES + BRAKE_SWITCHES + STEER_SWITCHES;
+
+/// One switch time \[s\] and the input field that sets it (a scenario file's dotted path:
+/// the ramp's end is named by `maneuver.brake.ramp_s`, the sine's end by
+/// `maneuver.steer.period_s`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Switch {
+    /// The field to change to move this time.
+    pub field: &'static str,
+    /// The switch time \[s\].
+    pub t_s: f64,
+}
+
+/// Every switch time of `maneuver` and `fault` (MODEL.md 11.3) in source order (fault onset,
+/// PI switch-off, brake start and end, sine start and end), `None` for absent inputs.
+/// Duplicates are kept.
+pub fn switch_times(maneuver: &Maneuver, fault: Option<&Fault>) -> [Option<Switch>; MAX_BREAKPOINTS] {
+    let at = |field: &'static str, t_s: f64| Some(Switch { field, t_s });
+    let [onset]: [Option<Switch>; FAULT_SWITCHES] = [fault.and_then(|f| at("fault.onset_s", f.onset_s))];
+    let [pi_off]: [Option<Switch>; SPEED_CONTROL_SWITCHES] = [maneuver
+        .speed_control_off_s
+        .and_then(|t| at("maneuver.speed_control_off_s", t))];
+    let [brake_on, brake_full]: [Option<Switch>; BRAKE_SWITCHES] = match maneuver.brake {
+        Some(r) => [
+            at("maneuver.brake.start_s", r.start_s),
+            at("maneuver.brake.ramp_s", r.start_s + r.ramp_s),
+        ],
+        None => [None; BRAKE_SWITCHES],
+    };
+    let [steer_on, steer_off]: [Option<Switch>; STEER_SWITCHES] = match maneuver.steering {
+        Steering::Sine { start_s, period_s, .. } => [
+            at("maneuver.steer.start_s", start_s),
+            at("maneuver.steer.period_s", start_s + period_s),
+        ],
+        Steering::Constant { .. } => [None; STEER_SWITCHES],
+    };
+    [onset, pi_off, brake_on, brake_full, steer_on, steer_off]
+}
+
+/// The RK4 grid rule of a run (see [`rk4_step_index`]): every switch time strictly inside
+/// `(t0_s, t1_s)` \[s\] must lie on the grid `t0_s + k dt_s` (`dt_s` \[s\]).
+///
+/// # Errors
+/// [`SimError::OffGrid`] for the first switch time off the grid, in [`switch_times`] order,
+/// naming its field.
+pub fn check_rk4_grid(
+    maneuver: &Maneuver,
+    fault: Option<&Fault>,
+    t0_s: f64,
+    t1_s: f64,
+    dt_s: f64,
+) -> Result<(), SimError> {
+    for sw in switch_times(maneuver, fault).into_iter().flatten() {
+        if sw.t_s > t0_s && sw.t_s < t1_s && rk4_step_index(sw.t_s, t0_s, dt_s).is_none() {
+            return Err(SimError::OffGrid {
+                field: sw.field,
+                t_s: sw.t_s,
+                dt_s,
+            });
+        }
+    }
+    Ok(())
+}
 
 /// The sorted, de-duplicated breakpoints of a run (no allocation).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -187,29 +262,18 @@ impl Breakpoints {
             times: [0.0; MAX_BREAKPOINTS],
             len: 0,
         };
-        if let Some(f) = fault {
-            b.push(f.onset_s);
-        }
-        if let Some(t) = maneuver.speed_control_off_s {
-            b.push(t);
-        }
-        if let Some(r) = maneuver.brake {
-            b.push(r.start_s);
-            b.push(r.start_s + r.ramp_s);
-        }
-        if let Steering::Sine { start_s, period_s, .. } = maneuver.steering {
-            b.push(start_s);
-            b.push(start_s + period_s);
+        // at most one entry per switch time, and there are MAX_BREAKPOINTS of them: every
+        // slot below exists (`get_mut` keeps even the impossible case free of a panic)
+        for t in switch_times(maneuver, fault).into_iter().flatten().map(|s| s.t_s) {
+            if !b.as_slice().contains(&t) {
+                if let Some(slot) = b.times.get_mut(b.len) {
+                    *slot = t;
+                    b.len += 1;
+                }
+            }
         }
         b.times[..b.len].sort_unstable_by(f64::total_cmp);
         b
-    }
-
-    fn push(&mut self, t: f64) {
-        if !self.times[..self.len].contains(&t) {
-            self.times[self.len] = t;
-            self.len += 1;
-        }
     }
 
     /// The breakpoints in increasing order.
@@ -332,6 +396,65 @@ mod tests {
         assert_eq!(m.steering_wheel_angle_rad(2.6, &p), 0.0);
         let pre = Phase::preroll(&m, 1.0);
         assert!(pre.speed_control_active && !pre.fault_active);
+    }
+
+    /// Every source at once, all switch times distinct.
+    fn all_sources() -> (Maneuver, Fault) {
+        let m = Maneuver {
+            steering: Steering::Sine {
+                amplitude_rad: 0.3,
+                start_s: 0.1,
+                period_s: 2.5,
+            },
+            speed_control_off_s: Some(1.0),
+            brake: Some(BrakeRamp {
+                torque_nm: PerWheel::splat(100.0),
+                start_s: 1.5,
+                ramp_s: 0.2,
+            }),
+            ..Maneuver::default()
+        };
+        let f = Fault {
+            kind: FaultKind::Open,
+            wheels: WheelSet::single(Wheel::Rl),
+            onset_s: 0.5,
+        };
+        (m, f)
+    }
+
+    #[test]
+    fn every_source_fits_the_breakpoint_capacity() {
+        let (m, f) = all_sources();
+        let b = Breakpoints::new(&m, Some(&f));
+        assert_eq!(b.as_slice().len(), MAX_BREAKPOINTS);
+        assert_eq!(b.as_slice(), &[0.1, 0.5, 1.0, 1.5, 1.7, 2.6]);
+        assert_eq!(switch_times(&m, Some(&f)).iter().flatten().count(), MAX_BREAKPOINTS);
+        assert!(Breakpoints::new(&Maneuver::default(), None).as_slice().is_empty());
+    }
+
+    #[test]
+    fn off_grid_switches_name_their_field_in_source_order() {
+        let (m, f) = all_sources();
+        check_rk4_grid(&m, Some(&f), -1.0, 3.0, 1e-3).unwrap();
+        // outside the run, the grid does not matter
+        check_rk4_grid(&m, Some(&f), 2.7, 3.0, 0.7).unwrap();
+        let off = |m: &Maneuver, f: &Fault| match check_rk4_grid(m, Some(f), -1.0, 3.0, 1e-3) {
+            Err(SimError::OffGrid { field, .. }) => field,
+            r => panic!("{r:?}"),
+        };
+        let late = Fault { onset_s: 0.5005, ..f };
+        assert_eq!(off(&m, &late), "fault.onset_s");
+        let mut m2 = m;
+        m2.brake = m.brake.map(|b| BrakeRamp { ramp_s: 0.2004, ..b });
+        assert_eq!(off(&m2, &f), "maneuver.brake.ramp_s");
+        assert_eq!(off(&m2, &late), "fault.onset_s");
+        m2.steering = Steering::Sine {
+            amplitude_rad: 0.3,
+            start_s: 0.1,
+            period_s: 2.5004,
+        };
+        m2.brake = m.brake;
+        assert_eq!(off(&m2, &f), "maneuver.steer.period_s");
     }
 
     #[test]

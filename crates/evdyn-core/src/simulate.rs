@@ -8,8 +8,8 @@
 //!
 //! Decisions where MODEL.md leaves a choice:
 //! - RK4: every breakpoint inside (t0, t1) must lie on the step grid `t0 + k dt` (within
-//!   1e-6 of a step); otherwise the run is rejected with [`SimError::OffGrid`] rather than
-//!   silently shifted. The output grid spacing must be a multiple of dt; a spacing smaller
+//!   1e-6 of a step, [`crate::integrate::rk4_step_index`]); otherwise the run is rejected
+//!   with [`SimError::OffGrid`], naming the input field, rather than silently shifted. The output grid spacing must be a multiple of dt; a spacing smaller
 //!   than dt is raised to dt.
 //! - The stop condition (`stop_below_speed_m_s`, MODEL.md 8.3) is checked at every RK4 step
 //!   point, and at every output grid point for RK45. The point where the run stops is always
@@ -21,8 +21,8 @@ use core::ops::ControlFlow;
 
 use crate::error::{IntegrateError, SimError};
 use crate::fault::FaultKind;
-use crate::integrate::{Rk4, Rk45, StepStats, Tolerances};
-use crate::maneuver::{Breakpoints, Phase, MAX_BREAKPOINTS};
+use crate::integrate::{rk4_step_index, Rk4, Rk45, StepStats, Tolerances};
+use crate::maneuver::{check_rk4_grid, Breakpoints, Phase, MAX_BREAKPOINTS};
 use crate::math;
 use crate::record::{Observer, Record};
 use crate::state::{self, State, N_STATES};
@@ -243,15 +243,16 @@ fn run_rk4<T: TireModel, O: Observer>(
         }
         m as u64
     };
-    // step index where each segment starts
+    // every switch on the grid (the error names the first field that is not), then the step
+    // index where each segment starts
+    check_rk4_grid(veh.maneuver(), veh.fault(), t0, cfg.t1_s, dt)?;
     let mut seg_k = [0u64; MAX_BREAKPOINTS + 1];
     for (j, &b) in segs.starts[..segs.len].iter().enumerate().skip(1) {
-        let kf = (b - t0) / dt;
-        let k = math::round(kf);
-        if math::abs(kf - k) > 1e-6 {
-            return Err(SimError::OffGrid { t_s: b, dt_s: dt });
-        }
-        seg_k[j] = k as u64;
+        seg_k[j] = rk4_step_index(b, t0, dt).ok_or(SimError::OffGrid {
+            field: "breakpoint",
+            t_s: b,
+            dt_s: dt,
+        })?;
     }
     let wants = obs.wants_records();
     let mut rec = Record::default();

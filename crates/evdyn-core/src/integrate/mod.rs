@@ -3,10 +3,12 @@
 //! vehicles. Breakpoints are handled by the run driver, which never asks a stepper to step
 //! past a stop time.
 
+mod grid;
 pub mod rk4;
 pub mod rk45;
 pub mod tableau;
 
+pub use grid::{rk4_step_index, RK4_GRID_TOLERANCE_STEPS};
 pub use rk4::Rk4;
 pub use rk45::{Rk45, Tolerances};
 
