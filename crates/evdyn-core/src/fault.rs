@@ -62,23 +62,57 @@ pub enum FaultKind {
     Stuck,
 }
 
+impl RippleMin {
+    /// MODEL.md's alternative reading of the ripple minimum [-]: -10 % of the instantaneous
+    /// torque limit (the default of [`RippleMin::FractionOfLimit`]).
+    pub const MODEL_LIMIT_FRACTION: f64 = -0.1;
+    /// A ripple minimum equal to the demand [-]: zero depth, the faultless run (the default
+    /// of [`RippleMin::FractionOfDemand`]).
+    pub const ZERO_DEPTH_DEMAND_FRACTION: f64 = 1.0;
+}
+
 impl FaultKind {
     /// The paper's brake fault: 255 N m at the wheel.
     pub const PAPER_BRAKE_WHEEL_TORQUE_NM: f64 = 255.0;
+    /// The paper's ripple period P \[s\] (MODEL.md 7.4: 0.05 s).
+    pub const PAPER_RIPPLE_PERIOD_S: f64 = 0.05;
+    /// The paper's ripple minimum T_min [N m] (MODEL.md 7.4: -2 N m motor torque).
+    pub const PAPER_RIPPLE_MIN_TORQUE_NM: f64 = -2.0;
 
     /// A brake fault given as a positive braking torque magnitude at the wheel [N m]:
     /// `T_f = -T_wheel / (i_g * eta_g)`. `T_wheel = 0` equals [`FaultKind::Open`], not "no fault".
+    /// See [`FaultKind::checked_brake_at_wheel`] for the checked version.
     pub fn brake_at_wheel(wheel_torque_nm: f64, gear_ratio: f64, gear_efficiency: f64) -> Self {
         FaultKind::Brake {
             motor_torque_nm: -wheel_torque_nm / (gear_ratio * gear_efficiency),
         }
     }
 
+    /// [`FaultKind::brake_at_wheel`] after checking the wheel torque [N m] (finite, >= 0).
+    ///
+    /// # Errors
+    /// `fault.torque_nm` out of range or not finite.
+    pub fn checked_brake_at_wheel(
+        wheel_torque_nm: f64,
+        gear_ratio: f64,
+        gear_efficiency: f64,
+    ) -> Result<Self, ParamError> {
+        check(
+            "fault.torque_nm",
+            wheel_torque_nm,
+            wheel_torque_nm >= 0.0,
+            "a braking torque magnitude at the wheel must be >= 0",
+        )?;
+        Ok(FaultKind::brake_at_wheel(wheel_torque_nm, gear_ratio, gear_efficiency))
+    }
+
     /// The paper's ripple: P = 0.05 s, T_min = -2 N m.
     pub const fn paper_ripple() -> Self {
         FaultKind::Ripple {
-            period_s: 0.05,
-            min: RippleMin::Absolute { torque_nm: -2.0 },
+            period_s: FaultKind::PAPER_RIPPLE_PERIOD_S,
+            min: RippleMin::Absolute {
+                torque_nm: FaultKind::PAPER_RIPPLE_MIN_TORQUE_NM,
+            },
         }
     }
 

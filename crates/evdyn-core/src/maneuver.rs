@@ -62,38 +62,54 @@ pub struct Maneuver {
 }
 
 impl Default for Maneuver {
-    /// The paper's steady cornering: 74 deg steering wheel at 13.9 m/s on dry road.
+    /// The paper's steady cornering (MODEL.md 8.1): [`Maneuver::PAPER_STEERING_WHEEL_DEG`]
+    /// at [`Maneuver::PAPER_SPEED_M_S`] on dry road ([`Maneuver::DRY_ROAD_FRICTION`]).
     fn default() -> Self {
         Maneuver {
-            speed_ref_m_s: 13.9,
+            speed_ref_m_s: Maneuver::PAPER_SPEED_M_S,
             steering: Steering::Constant {
-                angle_rad: math::deg_to_rad(74.0),
+                angle_rad: math::deg_to_rad(Maneuver::PAPER_STEERING_WHEEL_DEG),
             },
             speed_control_off_s: None,
             open_loop_torque_nm: PerWheel::splat(0.0),
             brake: None,
-            road_friction: PerWheel::splat(1.0),
+            road_friction: PerWheel::splat(Maneuver::DRY_ROAD_FRICTION),
         }
     }
 }
 
-const MU_FIELDS: [&str; 4] = ["road.mu_FL", "road.mu_FR", "road.mu_RL", "road.mu_RR"];
+/// Field names of the per-wheel road friction, in [`crate::Wheel`] order (`road.mu_FL` ..).
+pub const ROAD_FRICTION_FIELDS: [&str; 4] = ["road.mu_FL", "road.mu_FR", "road.mu_RL", "road.mu_RR"];
+
+/// Largest road friction coefficient accepted [-]: 1.5, above any tire on any road (dry
+/// asphalt is about 1.0); the valid range is `(0, MAX_ROAD_FRICTION]`.
+pub const MAX_ROAD_FRICTION: f64 = 1.5;
 
 impl Maneuver {
-    /// Checks the inputs.
+    /// Speed command of the paper's manoeuvres [m/s] (MODEL.md 8.1: 13.9 m/s = 50 km/h).
+    pub const PAPER_SPEED_M_S: f64 = 13.9;
+    /// Steering-wheel angle of the paper's steady cornering \[deg\] (MODEL.md 8.1: 74 deg).
+    pub const PAPER_STEERING_WHEEL_DEG: f64 = 74.0;
+    /// Road friction coefficient of a dry road [-] (MODEL.md 8.1: 1.0).
+    pub const DRY_ROAD_FRICTION: f64 = 1.0;
+
+    /// Checks the inputs. Field names are the scenario file's dotted paths, except the
+    /// angles (`maneuver.steer.angle_rad`, `maneuver.steer.amplitude_rad`, in radians here)
+    /// and the road friction ([`ROAD_FRICTION_FIELDS`]).
     ///
     /// # Errors
-    /// The first invalid field by name (speed < 0, mu <= 0, non-finite values, ramp or period <= 0).
+    /// The first invalid field by name: speed < 0, mu outside `(0, MAX_ROAD_FRICTION]`,
+    /// a non-finite value, brake torque < 0, ramp or period <= 0.
     pub fn validate(&self) -> Result<(), ParamError> {
         non_negative("maneuver.speed_m_s", self.speed_ref_m_s)?;
         match self.steering {
-            Steering::Constant { angle_rad } => check("maneuver.steer", angle_rad, true, "")?,
+            Steering::Constant { angle_rad } => check("maneuver.steer.angle_rad", angle_rad, true, "")?,
             Steering::Sine {
                 amplitude_rad,
                 start_s,
                 period_s,
             } => {
-                check("maneuver.steer.amplitude", amplitude_rad, true, "")?;
+                check("maneuver.steer.amplitude_rad", amplitude_rad, true, "")?;
                 check("maneuver.steer.start_s", start_s, true, "")?;
                 positive("maneuver.steer.period_s", period_s)?;
             }
@@ -112,7 +128,12 @@ impl Maneuver {
             positive("maneuver.brake.ramp_s", b.ramp_s)?;
         }
         for (w, mu) in self.road_friction.iter() {
-            positive(MU_FIELDS[w.index()], mu)?;
+            check(
+                ROAD_FRICTION_FIELDS[w.index()],
+                mu,
+                mu > 0.0 && mu <= MAX_ROAD_FRICTION,
+                "must be in (0, 1.5]",
+            )?;
         }
         Ok(())
     }
@@ -466,6 +487,16 @@ mod tests {
             m.validate(),
             Err(ParamError::OutOfRange {
                 field: "road.mu_RR",
+                ..
+            })
+        ));
+        m.road_friction[Wheel::Rr] = MAX_ROAD_FRICTION;
+        m.validate().unwrap();
+        m.road_friction[Wheel::Fl] = 1.6;
+        assert!(matches!(
+            m.validate(),
+            Err(ParamError::OutOfRange {
+                field: "road.mu_FL",
                 ..
             })
         ));

@@ -43,11 +43,17 @@ pub enum Initial {
     },
 }
 
+/// Length of the normative pre-roll T_pre \[s\] (MODEL.md 8.0: 20 s).
+pub const PREROLL_DURATION_S: f64 = 20.0;
+
+/// Step of the normative pre-roll dt_pre \[s\] (MODEL.md 8.0: 1 ms).
+pub const PREROLL_DT_S: f64 = 1e-3;
+
 impl Initial {
-    /// The normative pre-roll: 20 s at 1 ms.
+    /// The normative pre-roll: [`PREROLL_DURATION_S`] at [`PREROLL_DT_S`] (20 s at 1 ms).
     pub const DEFAULT_PREROLL: Initial = Initial::PreRoll {
-        duration_s: 20.0,
-        dt_s: 1e-3,
+        duration_s: PREROLL_DURATION_S,
+        dt_s: PREROLL_DT_S,
     };
 }
 
@@ -270,7 +276,7 @@ pub fn trim<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> Result<SteadyState, Si
 /// `NoSteadyState` when neither trim nor a 120 s pre-roll settles.
 pub fn initial_state<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, method: Initial) -> Result<SteadyState, SimError> {
     match method {
-        Initial::Trim => trim(veh, t0_s).or_else(|_| preroll(veh, t0_s, 20.0, 1e-3)),
+        Initial::Trim => trim(veh, t0_s).or_else(|_| preroll(veh, t0_s, PREROLL_DURATION_S, PREROLL_DT_S)),
         Initial::PreRoll { duration_s, dt_s } => preroll(veh, t0_s, duration_s, dt_s),
     }
 }

@@ -11,13 +11,13 @@
 
 use crate::control::speed_pi;
 use crate::drive::torque_limit_nm;
-use crate::error::SimError;
+use crate::error::{ParamError, SimError};
 use crate::fault::Fault;
 use crate::integrate::OdeSystem;
 use crate::lanes::{self, F64x2, Lanes};
 use crate::maneuver::{Maneuver, Phase};
 use crate::math;
-use crate::params::VehicleParams;
+use crate::params::{positive, VehicleParams};
 use crate::record::{Record, WheelRecord};
 use crate::state::{self, PerWheel, State, Wheel, N_STATES};
 use crate::tire::{relaxation::relaxed_slip_rate, Axle, Hsri, TireInput, TireModel};
@@ -39,6 +39,17 @@ impl Default for SlipParams {
             relaxation_length_m: 0.25,
             slip_speed_floor_m_s: 1.0,
         }
+    }
+}
+
+impl SlipParams {
+    /// Checks both fields are finite and > 0.
+    ///
+    /// # Errors
+    /// The first invalid field by name (`relaxation_length_m`, `slip_speed_floor_m_s`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("relaxation_length_m", self.relaxation_length_m)?;
+        positive("slip_speed_floor_m_s", self.slip_speed_floor_m_s)
     }
 }
 
@@ -137,8 +148,7 @@ impl<T: TireModel> Vehicle<T> {
         fault: Option<Fault>,
     ) -> Result<Self, SimError> {
         params.validate()?;
-        crate::params::positive("relaxation_length_m", slip.relaxation_length_m)?;
-        crate::params::positive("slip_speed_floor_m_s", slip.slip_speed_floor_m_s)?;
+        slip.validate()?;
         maneuver.validate()?;
         if let Some(f) = &fault {
             f.validate()?;

@@ -13,8 +13,10 @@
 
 use std::path::Path;
 
+use evdyn_core::maneuver::ROAD_FRICTION_FIELDS;
+use evdyn_core::steady::{self, Initial};
 use evdyn_core::{
-    math, steady::Initial, BrakeRamp, Fault, FaultKind, HsriParams, Maneuver, Method, ParamError, PerWheel, RippleMin,
+    math, BrakeRamp, Fault, FaultKind, HsriParams, Maneuver, Method, ParamError, PerWheel, RippleMin, SimError,
     SlipParams, Steering, Tolerances, VehicleParams, Wheel, WheelSet,
 };
 use serde::{Deserialize, Serialize};
@@ -89,7 +91,7 @@ pub struct Road {
 impl Default for Road {
     fn default() -> Self {
         Road {
-            mu: 1.0,
+            mu: Maneuver::DRY_ROAD_FRICTION,
             mu_per_wheel: None,
         }
     }
@@ -171,8 +173,10 @@ pub struct ManeuverSpec {
 impl Default for ManeuverSpec {
     fn default() -> Self {
         ManeuverSpec {
-            speed_m_s: 13.9,
-            steer: SteerSpec::Constant { angle_deg: 74.0 },
+            speed_m_s: Maneuver::PAPER_SPEED_M_S,
+            steer: SteerSpec::Constant {
+                angle_deg: Maneuver::PAPER_STEERING_WHEEL_DEG,
+            },
             speed_control_off_s: None,
             open_loop_torque_nm: None,
             brake: None,
@@ -375,8 +379,8 @@ impl Default for InitialSpec {
     fn default() -> Self {
         InitialSpec {
             method: InitialMethodName::Trim,
-            duration_s: 20.0,
-            dt: 1e-3,
+            duration_s: steady::PREROLL_DURATION_S,
+            dt: steady::PREROLL_DT_S,
         }
     }
 }
@@ -457,36 +461,16 @@ pub struct RunSpec {
 pub const METRIC_DT_S: f64 = 1e-3;
 
 /// Decision (MODEL.md 11.3 leaves it open): with RK4, every switch time inside the run must
-/// lie on the step grid `t0 + k dt`; one that does not is rejected here, naming its field,
-/// rather than moved.
+/// lie on the step grid `t0 + k dt` ([`evdyn_core::integrate::rk4_step_index`]); one that
+/// does not is rejected here, naming its field, rather than moved.
 fn check_rk4_grid(m: &Maneuver, fault: Option<&Fault>, t0: f64, t1: f64, dt: f64) -> Result<(), ScenarioError> {
-    let mut times: Vec<(&str, f64)> = Vec::new();
-    if let Some(f) = fault {
-        times.push(("fault.onset_s", f.onset_s));
-    }
-    if let Some(t) = m.speed_control_off_s {
-        times.push(("maneuver.speed_control_off_s", t));
-    }
-    if let Some(b) = m.brake {
-        times.push(("maneuver.brake.start_s", b.start_s));
-        times.push(("maneuver.brake.ramp_s", b.start_s + b.ramp_s));
-    }
-    if let Steering::Sine { start_s, period_s, .. } = m.steering {
-        times.push(("maneuver.steer.start_s", start_s));
-        times.push(("maneuver.steer.period_s", start_s + period_s));
-    }
-    for (field, t) in times {
-        if t > t0 && t < t1 {
-            let k = (t - t0) / dt;
-            if (k - k.round()).abs() > 1e-6 {
-                return Err(ScenarioError::new(
-                    field,
-                    format!("switch time {t} s is not on the RK4 grid t0 + k*dt (t0 = {t0} s, dt = {dt} s); move it or use integrator rk45"),
-                ));
-            }
-        }
-    }
-    Ok(())
+    evdyn_core::check_rk4_grid(m, fault, t0, t1, dt).map_err(|e| match e {
+        SimError::OffGrid { field, t_s, .. } => ScenarioError::new(
+            field,
+            format!("switch time {t_s} s is not on the RK4 grid t0 + k*dt (t0 = {t0} s, dt = {dt} s); move it or use integrator rk45"),
+        ),
+        other => ScenarioError::new("", other.to_string()),
+    })
 }
 
 /// Converts a core parameter error into a scenario error on a dotted path.
@@ -579,60 +563,25 @@ impl Scenario {
     pub fn resolve(&self) -> Result<RunSpec, ScenarioError> {
         prefixed("vehicle", self.vehicle.validate())?;
         prefixed("tire", self.tire.validate())?;
-        for (f, v) in [
-            ("slip.relaxation_length_m", self.slip.relaxation_length_m),
-            ("slip.slip_speed_floor_m_s", self.slip.slip_speed_floor_m_s),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ScenarioError::new(f, format!("{v} is out of range: must be > 0")));
-            }
-        }
+        prefixed("slip", self.slip.validate())?;
         let mu = match self.road.mu_per_wheel {
             Some(a) => PerWheel(a),
             None => PerWheel::splat(self.road.mu),
         };
-        for (w, v) in mu.iter() {
-            let field = if self.road.mu_per_wheel.is_some() {
-                format!("road.mu_per_wheel.{}", w.name())
-            } else {
-                "road.mu".into()
-            };
-            if !(v.is_finite() && v > 0.0 && v <= 1.5) {
-                return Err(ScenarioError::new(
-                    field,
-                    format!("{v} is out of range: must be in (0, 1.5]"),
-                ));
-            }
-        }
         let m = &self.maneuver;
-        let speed = finite("maneuver.speed_m_s", m.speed_m_s)?;
-        if speed < 0.0 {
-            return Err(ScenarioError::new(
-                "maneuver.speed_m_s",
-                format!("{speed} is out of range: must be >= 0"),
-            ));
-        }
         let steering = match m.steer {
             SteerSpec::Constant { angle_deg } => Steering::Constant {
-                angle_rad: math::deg_to_rad(finite("maneuver.steer.angle_deg", angle_deg)?),
+                angle_rad: math::deg_to_rad(angle_deg),
             },
             SteerSpec::Sine {
                 amplitude_deg,
                 start_s,
                 period_s,
-            } => {
-                if !(period_s.is_finite() && period_s > 0.0) {
-                    return Err(ScenarioError::new(
-                        "maneuver.steer.period_s",
-                        format!("{period_s} is out of range: must be > 0"),
-                    ));
-                }
-                Steering::Sine {
-                    amplitude_rad: math::deg_to_rad(finite("maneuver.steer.amplitude_deg", amplitude_deg)?),
-                    start_s: finite("maneuver.steer.start_s", start_s)?,
-                    period_s,
-                }
-            }
+            } => Steering::Sine {
+                amplitude_rad: math::deg_to_rad(amplitude_deg),
+                start_s,
+                period_s,
+            },
         };
         let brake = m.brake.as_ref().map(|b| BrakeRamp {
             torque_nm: b.torque_nm.per_wheel(),
@@ -640,7 +589,7 @@ impl Scenario {
             ramp_s: b.ramp_s,
         });
         let maneuver = Maneuver {
-            speed_ref_m_s: speed,
+            speed_ref_m_s: m.speed_m_s,
             steering,
             speed_control_off_s: m.speed_control_off_s,
             open_loop_torque_nm: m
@@ -650,7 +599,7 @@ impl Scenario {
             brake,
             road_friction: mu,
         };
-        prefixed("maneuver", maneuver.validate())?;
+        maneuver.validate().map_err(|e| self.maneuver_error(e))?;
         let fault = match &self.fault {
             None => None,
             Some(f) => Some(self.resolve_fault(f)?),
@@ -757,6 +706,28 @@ impl Scenario {
         })
     }
 
+    /// A core [`Maneuver::validate`] error on this file's dotted path: the angles are given in
+    /// degrees here (only finiteness is checked, which the conversion keeps), and the road
+    /// friction is `road.mu` or `road.mu_per_wheel.<wheel>`.
+    fn maneuver_error(&self, e: ParamError) -> ScenarioError {
+        let mut s = param_error(e);
+        let field = match s.field.as_str() {
+            "maneuver.steer.angle_rad" => Some("maneuver.steer.angle_deg".to_string()),
+            "maneuver.steer.amplitude_rad" => Some("maneuver.steer.amplitude_deg".to_string()),
+            f => ROAD_FRICTION_FIELDS
+                .iter()
+                .position(|&m| m == f)
+                .map(|i| match self.road.mu_per_wheel {
+                    Some(_) => format!("road.mu_per_wheel.{}", Wheel::ALL[i].name()),
+                    None => "road.mu".to_string(),
+                }),
+        };
+        if let Some(field) = field {
+            s.field = field;
+        }
+        s
+    }
+
     fn resolve_fault(&self, f: &FaultSpec) -> Result<Fault, ScenarioError> {
         let wheels = f.wheels.to_set().map_err(|e| ScenarioError::new("fault.wheels", e))?;
         let onset_s = finite("fault.onset_s", f.onset_s)?;
@@ -772,26 +743,21 @@ impl Scenario {
                 unused("period_s", &f.period_s)?;
                 unused("min_torque_nm", &f.min_torque_nm)?;
                 let t = f.torque_nm.unwrap_or(FaultKind::PAPER_BRAKE_WHEEL_TORQUE_NM);
-                if !(t.is_finite() && t >= 0.0) {
-                    return Err(ScenarioError::new(
-                        "fault.torque_nm",
-                        format!("{t} is out of range: a braking torque magnitude at the wheel must be >= 0"),
-                    ));
-                }
-                FaultKind::brake_at_wheel(t, self.vehicle.gear_ratio, self.vehicle.gear_efficiency)
+                FaultKind::checked_brake_at_wheel(t, self.vehicle.gear_ratio, self.vehicle.gear_efficiency)
+                    .map_err(param_error)?
             }
             FaultKindName::Ripple => {
                 unused("torque_nm", &f.torque_nm)?;
-                let period_s = f.period_s.unwrap_or(0.05);
+                let period_s = f.period_s.unwrap_or(FaultKind::PAPER_RIPPLE_PERIOD_S);
                 let min = match f.min_mode {
                     RippleMinMode::Absolute => RippleMin::Absolute {
-                        torque_nm: f.min_torque_nm.unwrap_or(-2.0),
+                        torque_nm: f.min_torque_nm.unwrap_or(FaultKind::PAPER_RIPPLE_MIN_TORQUE_NM),
                     },
                     RippleMinMode::FractionOfLimit => RippleMin::FractionOfLimit {
-                        fraction: f.min_fraction.unwrap_or(-0.1),
+                        fraction: f.min_fraction.unwrap_or(RippleMin::MODEL_LIMIT_FRACTION),
                     },
                     RippleMinMode::FractionOfDemand => RippleMin::FractionOfDemand {
-                        fraction: f.min_fraction.unwrap_or(1.0),
+                        fraction: f.min_fraction.unwrap_or(RippleMin::ZERO_DEPTH_DEMAND_FRACTION),
                     },
                 };
                 FaultKind::Ripple { period_s, min }
@@ -874,5 +840,78 @@ mod tests {
         .unwrap();
         let e = Scenario::from_yaml_str("name: [\n", None).unwrap_err();
         assert!(e.line.is_some());
+    }
+
+    #[test]
+    fn core_range_errors_keep_the_file_paths() {
+        let err = |y: &str| {
+            let e = Scenario::from_yaml_str(y, None).unwrap_err();
+            (e.field, e.reason)
+        };
+        let field = |y: &str| err(y).0;
+        assert_eq!(
+            err("road: {mu: 1.6}\n"),
+            ("road.mu".into(), "1.6 is out of range: must be in (0, 1.5]".into())
+        );
+        assert_eq!(
+            field("road: {mu_per_wheel: [1.0, 0.5, 1.0, 0]}\n"),
+            "road.mu_per_wheel.RR"
+        );
+        assert_eq!(
+            err("maneuver: {speed_m_s: -1}\n"),
+            ("maneuver.speed_m_s".into(), "-1 is out of range: must be >= 0".into())
+        );
+        assert_eq!(
+            err("maneuver: {steer: {kind: sine, amplitude_deg: 10, start_s: 0, period_s: 0}}\n"),
+            (
+                "maneuver.steer.period_s".into(),
+                "0 is out of range: must be > 0".into()
+            )
+        );
+        assert_eq!(
+            err("maneuver: {steer: {kind: constant, angle_deg: .nan}}\n"),
+            ("maneuver.steer.angle_deg".into(), "NaN is not finite".into())
+        );
+        assert_eq!(
+            field("maneuver: {steer: {kind: sine, amplitude_deg: .inf, start_s: 0, period_s: 1}}\n"),
+            "maneuver.steer.amplitude_deg"
+        );
+        assert_eq!(
+            err("slip: {relaxation_length_m: 0}\n"),
+            (
+                "slip.relaxation_length_m".into(),
+                "0 is out of range: must be > 0".into()
+            )
+        );
+        assert_eq!(field("slip: {slip_speed_floor_m_s: -1}\n"), "slip.slip_speed_floor_m_s");
+        assert_eq!(
+            err("fault: {kind: brake, wheels: [RL], torque_nm: -1}\n"),
+            (
+                "fault.torque_nm".into(),
+                "-1 is out of range: a braking torque magnitude at the wheel must be >= 0".into()
+            )
+        );
+        let e = Scenario::from_yaml_str(
+            "maneuver: {brake: {torque_nm: 100, start_s: 0.5, ramp_s: 0.2004}}\n",
+            None,
+        )
+        .unwrap_err();
+        assert_eq!(e.field, "maneuver.brake.ramp_s");
+        assert!(
+            e.reason
+                .starts_with("switch time 0.7004 s is not on the RK4 grid t0 + k*dt (t0 = -1 s, dt = 0.001 s)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn defaults_are_the_core_constants() {
+        let r = Scenario::default().resolve().unwrap();
+        assert_eq!(r.maneuver, Maneuver::default());
+        assert_eq!(r.initial, Initial::Trim);
+        let s = Scenario::from_yaml_str("initial: {method: preroll}\n", None).unwrap();
+        assert_eq!(s.resolve().unwrap().initial, Initial::DEFAULT_PREROLL);
+        let s = Scenario::from_yaml_str("fault: {kind: ripple, wheels: [RL]}\n", None).unwrap();
+        assert_eq!(s.resolve().unwrap().fault.unwrap().kind, FaultKind::paper_ripple());
     }
 }
