@@ -16,8 +16,10 @@ use std::path::Path;
 use evdyn_core::{Record, Wheel};
 
 use crate::mcap_write::{Compression, McapWriter, Scratch, WriteError};
-use crate::metrics::Metrics;
-use crate::timeseries::{columns, values, AtomicFile};
+use crate::metrics::{MetricCell, MetricColumn, Metrics, METRIC_COLUMNS};
+use crate::timeseries::{
+    columns, values, wheel_columns, AtomicFile, N_VEHICLE_COLUMNS, N_WHEEL_COLUMNS, VEHICLE_COLUMNS, WHEEL_COLUMNS,
+};
 
 /// Message encoding of an MCAP file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -29,24 +31,22 @@ pub enum Encoding {
     Json,
 }
 
-/// The fields of `/vehicle/state` (file units) and their record columns.
-const STATE_FIELDS: [&str; 13] = [
-    "t",
-    "yaw_rate_deg_s",
-    "ay",
-    "beta_deg",
-    "x",
-    "y",
-    "psi_deg",
-    "v",
-    "ax",
-    "delta_deg",
-    "delta_h_deg",
-    "roll_deg",
-    "pitch_deg",
-];
-/// The fields of `/wheel/*`.
-const WHEEL_FIELDS: [&str; 8] = ["t", "alpha_deg", "kappa", "fz", "fx", "fy", "omega", "tm"];
+/// The fields of `/vehicle/state` (file units): the vehicle columns of the time series.
+fn state_fields() -> [&'static str; N_VEHICLE_COLUMNS] {
+    VEHICLE_COLUMNS.map(|c| c.field)
+}
+
+/// Fields of a `/wheel/*` message: the time, then the wheel's time-series columns.
+const N_WHEEL_FIELDS: usize = 1 + N_WHEEL_COLUMNS;
+
+/// The fields of `/wheel/*`: `t` (the first vehicle column), then the wheel columns.
+fn wheel_fields() -> [&'static str; N_WHEEL_FIELDS] {
+    let mut f = [VEHICLE_COLUMNS[0].field; N_WHEEL_FIELDS];
+    for (x, c) in f[1..].iter_mut().zip(&WHEEL_COLUMNS) {
+        *x = c.field;
+    }
+    f
+}
 
 fn ros2_schema(fields: &[&str]) -> String {
     fields.iter().map(|f| format!("float64 {f}\n")).collect()
@@ -193,15 +193,16 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         Encoding::Cdr => format!("{}{extra_ros}", ros2_schema(fields)),
         Encoding::Json => json_schema(fields, extra_json),
     };
+    let (state_fields, wheel_fields) = (state_fields(), wheel_fields());
     let s_state = m.add_schema(
         "evdyn_msgs/msg/VehicleState",
         schema_enc,
-        schema(&STATE_FIELDS, "", "").as_bytes(),
+        schema(&state_fields, "", "").as_bytes(),
     );
     let s_wheel = m.add_schema(
         "evdyn_msgs/msg/WheelState",
         schema_enc,
-        schema(&WHEEL_FIELDS, "", "").as_bytes(),
+        schema(&wheel_fields, "", "").as_bytes(),
     );
     let s_fault = m.add_schema(
         "evdyn_msgs/msg/FaultEvent",
@@ -213,15 +214,21 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         )
         .as_bytes(),
     );
-    let metric_fields = metric_fields();
-    let metric_refs: Vec<&str> = metric_fields.iter().map(String::as_str).collect();
+    let metric_fields = MetricFields::new();
+    let metric_refs: Vec<&str> = metric_fields.numbers.iter().map(String::as_str).collect();
+    let ros_flags: String = metric_fields.flags.iter().map(|f| format!("bool {f}\n")).collect();
+    let json_flags: String = metric_fields
+        .flags
+        .iter()
+        .map(|f| format!(",\"{f}\":{{\"type\":\"boolean\"}}"))
+        .collect();
     let s_metrics = m.add_schema(
         "evdyn_msgs/msg/RunMetrics",
         schema_enc,
         schema(
             &metric_refs,
-            "bool unstable\nstring status\nstring error\n",
-            ",\"unstable\":{\"type\":\"boolean\"},\"status\":{\"type\":\"string\"},\"error\":{\"type\":\"string\"}",
+            &format!("{ros_flags}string status\nstring error\n"),
+            &format!("{json_flags},\"status\":{{\"type\":\"string\"}},\"error\":{{\"type\":\"string\"}}"),
         )
         .as_bytes(),
     );
@@ -242,18 +249,18 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
                 }
             }
         }
-        let state = &v[..13];
+        let state = &v[..N_VEHICLE_COLUMNS];
         let t_ns = ns(rec.t_s, t0);
         match enc {
             Encoding::Cdr => m.message_f64s(c_state, t_ns, t_ns, &CDR_HEADER, state)?,
-            Encoding::Json => m.message(c_state, t_ns, t_ns, json_obj(&STATE_FIELDS, state).as_bytes())?,
+            Encoding::Json => m.message(c_state, t_ns, t_ns, json_obj(&state_fields, state).as_bytes())?,
         }
         for (i, ch) in c_wheels.iter().enumerate() {
-            let mut wv = [rec.t_s; 8];
-            wv[1..].copy_from_slice(&v[13 + 7 * i..20 + 7 * i]);
+            let mut wv = [rec.t_s; N_WHEEL_FIELDS];
+            wv[1..].copy_from_slice(&v[wheel_columns(i)]);
             match enc {
                 Encoding::Cdr => m.message_f64s(*ch, t_ns, t_ns, &CDR_HEADER, &wv)?,
-                Encoding::Json => m.message(*ch, t_ns, t_ns, json_obj(&WHEEL_FIELDS, &wv).as_bytes())?,
+                Encoding::Json => m.message(*ch, t_ns, t_ns, json_obj(&wheel_fields, &wv).as_bytes())?,
             }
         }
     }
@@ -261,24 +268,27 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
     }
     let t_end = file.records.last().map_or(t0, |r| r.t_s);
-    let vals: Vec<f64> = match file.metrics {
-        Some(mt) => metric_values(mt),
-        None => vec![f64::NAN; 20],
-    };
-    let unstable = file.metrics.is_some_and(|mt| mt.unstable);
+    // a failed run: NaN numbers, false flags
+    let (vals, flags) = metric_values(file.metrics);
     let data = match enc {
         Encoding::Cdr => {
             let mut c = Cdr::new();
             vals.iter().for_each(|x| c.f64(*x));
-            c.bool(unstable);
+            flags.iter().for_each(|b| c.bool(*b));
             c.string(file.status.0);
             c.string(file.status.1);
             c.0
         }
         Encoding::Json => {
             let base = json_obj(&metric_refs, &vals);
+            let flag_text: String = metric_fields
+                .flags
+                .iter()
+                .zip(&flags)
+                .map(|(f, b)| format!(",\"{f}\":{b}"))
+                .collect();
             format!(
-                "{},\"unstable\":{unstable},\"status\":{},\"error\":{}}}",
+                "{}{flag_text},\"status\":{},\"error\":{}}}",
                 &base[..base.len() - 1],
                 serde_json::to_string(file.status.0).unwrap_or_default(),
                 serde_json::to_string(file.status.1).unwrap_or_default()
@@ -318,36 +328,45 @@ fn fault_msg(f: &FaultEvent, enc: Encoding) -> Vec<u8> {
     }
 }
 
-/// The `/metrics` field names: the 20 numeric [`Metrics::NAMES`], lower case (ROS 2 field
-/// names).
-fn metric_fields() -> Vec<String> {
-    Metrics::NAMES[..20].iter().map(|s| s.to_ascii_lowercase()).collect()
+/// The `/metrics` field names from [`METRIC_COLUMNS`], lower case (ROS 2 field names):
+/// the numbers (`float64`, NaN when absent) first, then the flags (`bool`).
+struct MetricFields {
+    numbers: Vec<String>,
+    flags: Vec<String>,
 }
 
-/// The 20 numeric metrics in [`Metrics::NAMES`] order (NaN for an empty cell).
-fn metric_values(m: &Metrics) -> Vec<f64> {
-    vec![
-        m.yaw_rate_1s_deg_s,
-        m.ay_1s_m_s2,
-        m.beta_1s_deg,
-        m.v_1s_m_s,
-        m.alpha_fl_1s_deg,
-        m.alpha_fr_1s_deg,
-        m.alpha_rl_1s_deg,
-        m.alpha_rr_1s_deg,
-        m.alpha_front_1s_deg,
-        m.alpha_rear_1s_deg,
-        m.dyaw_rate_1s_deg_s,
-        m.lat_dev_1s_m,
-        m.lat_dev_2s_m.unwrap_or(f64::NAN),
-        m.lat_dev_max_m,
-        m.off_lat_1s_m,
-        m.off_lon_1s_m,
-        m.beta_peak_deg,
-        m.ay_peak_m_s2,
-        m.dyaw_rate_peak_deg_s,
-        m.lane_exit_s.unwrap_or(f64::NAN),
-    ]
+impl MetricFields {
+    fn new() -> Self {
+        let lower = |c: &MetricColumn| c.name.to_ascii_lowercase();
+        MetricFields {
+            numbers: METRIC_COLUMNS
+                .iter()
+                .filter(|c| !matches!(c.cell, MetricCell::Flag(_)))
+                .map(lower)
+                .collect(),
+            flags: METRIC_COLUMNS
+                .iter()
+                .filter(|c| matches!(c.cell, MetricCell::Flag(_)))
+                .map(lower)
+                .collect(),
+        }
+    }
+}
+
+/// The numeric metrics and the flags in [`METRIC_COLUMNS`] order (NaN for an empty cell);
+/// without metrics (a failed run) NaN and false.
+fn metric_values(m: Option<&Metrics>) -> (Vec<f64>, Vec<bool>) {
+    let mut numbers = Vec::new();
+    let mut flags = Vec::new();
+    for c in &METRIC_COLUMNS {
+        match (c.cell, m) {
+            (MetricCell::Number(get), Some(m)) => numbers.push(get(m)),
+            (MetricCell::Optional(get), Some(m)) => numbers.push(get(m).unwrap_or(f64::NAN)),
+            (MetricCell::Number(_) | MetricCell::Optional(_), None) => numbers.push(f64::NAN),
+            (MetricCell::Flag(get), m) => flags.push(m.is_some_and(get)),
+        }
+    }
+    (numbers, flags)
 }
 
 /// A run file read back: one wide table (the CSV time-series columns) plus metadata.
@@ -375,11 +394,11 @@ fn cdr_f64s(data: &[u8], n: usize) -> Option<Vec<f64>> {
         .collect()
 }
 
-fn cdr_tail(data: &[u8], n_f64: usize) -> Option<(bool, String, String)> {
+fn cdr_tail(data: &[u8], n_f64: usize, n_bool: usize) -> Option<(Vec<bool>, String, String)> {
     let body = data.get(4..)?;
     let mut pos = 8 * n_f64;
-    let unstable = *body.get(pos)? != 0;
-    pos += 1;
+    let flags = body.get(pos..pos + n_bool)?.iter().map(|b| *b != 0).collect();
+    pos += n_bool;
     let string = |pos: &mut usize| -> Option<String> {
         *pos = pos.div_ceil(4) * 4;
         let len = u32::from_le_bytes(body.get(*pos..*pos + 4)?.try_into().ok()?) as usize;
@@ -389,7 +408,7 @@ fn cdr_tail(data: &[u8], n_f64: usize) -> Option<(bool, String, String)> {
     };
     let status = string(&mut pos)?;
     let error = string(&mut pos)?;
-    Some((unstable, status, error))
+    Some((flags, status, error))
 }
 
 /// Reads a run file written by [`write_run_mcap`] (either encoding).
@@ -404,6 +423,8 @@ pub fn read_run_mcap(bytes: &[u8]) -> Result<RunTable, String> {
         ..RunTable::default()
     };
     let bad = |what: &str| format!("unexpected {what} message layout");
+    let (state_fields, wheel_fields) = (state_fields(), wheel_fields());
+    let metric_fields = MetricFields::new();
     for m in mcap::MessageStream::new(bytes).map_err(|e| e.to_string())? {
         let m = m.map_err(|e| e.to_string())?;
         let json = m.channel.message_encoding == "json";
@@ -417,34 +438,46 @@ pub fn read_run_mcap(bytes: &[u8]) -> Result<RunTable, String> {
         };
         match m.channel.topic.as_str() {
             "/vehicle/state" => {
-                for (i, v) in decode(&STATE_FIELDS)?.into_iter().enumerate() {
+                for (i, v) in decode(&state_fields)?.into_iter().enumerate() {
                     table.data[i].push(v);
                 }
             }
             t if t.starts_with("/wheel/") => {
                 let w = Wheel::parse(&t[7..]).ok_or_else(|| bad(t))?;
-                let v = decode(&WHEEL_FIELDS)?;
-                for (j, x) in v.into_iter().skip(1).enumerate() {
-                    table.data[13 + 7 * w.index() + j].push(x);
+                let v = decode(&wheel_fields)?;
+                for (col, x) in wheel_columns(w.index()).zip(v.into_iter().skip(1)) {
+                    table.data[col].push(x);
                 }
             }
             "/metrics" => {
-                let names: Vec<String> = Metrics::NAMES[..20].iter().map(|s| s.to_string()).collect();
-                let lower = metric_fields();
-                let refs: Vec<&str> = lower.iter().map(String::as_str).collect();
+                let refs: Vec<&str> = metric_fields.numbers.iter().map(String::as_str).collect();
                 let vals = decode(&refs)?;
-                let (unstable, status, error) = if json {
+                let n_flags = metric_fields.flags.len();
+                let (flags, status, error) = if json {
                     let v: serde_json::Value = serde_json::from_slice(&m.data).map_err(|e| e.to_string())?;
                     (
-                        v["unstable"].as_bool().unwrap_or(false),
+                        metric_fields
+                            .flags
+                            .iter()
+                            .map(|f| v[f].as_bool().unwrap_or(false))
+                            .collect(),
                         v["status"].as_str().unwrap_or("").to_string(),
                         v["error"].as_str().unwrap_or("").to_string(),
                     )
                 } else {
-                    cdr_tail(&m.data, 20).ok_or_else(|| bad("/metrics"))?
+                    cdr_tail(&m.data, refs.len(), n_flags).ok_or_else(|| bad("/metrics"))?
                 };
-                table.metrics = names.into_iter().zip(vals).collect();
-                table.metrics.push(("unstable".into(), f64::from(u8::from(unstable))));
+                // original-case names, numbers then flags (as 0/1)
+                let (numbers, flag_names): (Vec<&MetricColumn>, Vec<&MetricColumn>) = METRIC_COLUMNS
+                    .iter()
+                    .partition(|c| !matches!(c.cell, MetricCell::Flag(_)));
+                table.metrics = numbers.iter().map(|c| c.name.to_string()).zip(vals).collect();
+                table.metrics.extend(
+                    flag_names
+                        .iter()
+                        .zip(flags)
+                        .map(|(c, b)| (c.name.to_string(), f64::from(u8::from(b)))),
+                );
                 table.status = (status, error);
             }
             _ => {}

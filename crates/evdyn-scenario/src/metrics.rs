@@ -161,60 +161,94 @@ pub struct Metrics {
     pub unstable: bool,
 }
 
+/// How one metric is stored, with its accessor: the kind decides the cell text and the
+/// field type in MCAP messages.
+#[derive(Clone, Copy, Debug)]
+pub enum MetricCell {
+    /// A number (shortest round-trip text; `float64`).
+    Number(fn(&Metrics) -> f64),
+    /// A number that may be absent (empty cell; `float64`, NaN when absent).
+    Optional(fn(&Metrics) -> Option<f64>),
+    /// A yes/no flag (`true`/`false`; `bool`, after the numbers in MCAP messages).
+    Flag(fn(&Metrics) -> bool),
+}
+
+/// One metric of MODEL.md 10.3: its contract name and its value.
+#[derive(Clone, Copy, Debug)]
+pub struct MetricColumn {
+    /// The contract name (summary column; lower-cased as an MCAP field).
+    pub name: &'static str,
+    /// Kind and accessor.
+    pub cell: MetricCell,
+}
+
+const fn num(name: &'static str, get: fn(&Metrics) -> f64) -> MetricColumn {
+    MetricColumn {
+        name,
+        cell: MetricCell::Number(get),
+    }
+}
+
+/// The metrics in contract order (the summary's column order): the one table the summary
+/// cells, the MCAP `/metrics` schema and messages and their read-back derive from.
+pub const METRIC_COLUMNS: [MetricColumn; 21] = [
+    num("yaw_rate_1s_deg_s", |m| m.yaw_rate_1s_deg_s),
+    num("ay_1s_m_s2", |m| m.ay_1s_m_s2),
+    num("beta_1s_deg", |m| m.beta_1s_deg),
+    num("v_1s_m_s", |m| m.v_1s_m_s),
+    num("alpha_FL_1s_deg", |m| m.alpha_fl_1s_deg),
+    num("alpha_FR_1s_deg", |m| m.alpha_fr_1s_deg),
+    num("alpha_RL_1s_deg", |m| m.alpha_rl_1s_deg),
+    num("alpha_RR_1s_deg", |m| m.alpha_rr_1s_deg),
+    num("alpha_front_1s_deg", |m| m.alpha_front_1s_deg),
+    num("alpha_rear_1s_deg", |m| m.alpha_rear_1s_deg),
+    num("dyaw_rate_1s_deg_s", |m| m.dyaw_rate_1s_deg_s),
+    num("lat_dev_1s_m", |m| m.lat_dev_1s_m),
+    MetricColumn {
+        name: "lat_dev_2s_m",
+        cell: MetricCell::Optional(|m| m.lat_dev_2s_m),
+    },
+    num("lat_dev_max_m", |m| m.lat_dev_max_m),
+    num("off_lat_1s_m", |m| m.off_lat_1s_m),
+    num("off_lon_1s_m", |m| m.off_lon_1s_m),
+    num("beta_peak_deg", |m| m.beta_peak_deg),
+    num("ay_peak_m_s2", |m| m.ay_peak_m_s2),
+    num("dyaw_rate_peak_deg_s", |m| m.dyaw_rate_peak_deg_s),
+    MetricColumn {
+        name: "lane_exit_s",
+        cell: MetricCell::Optional(|m| m.lane_exit_s),
+    },
+    MetricColumn {
+        name: "unstable",
+        cell: MetricCell::Flag(|m| m.unstable),
+    },
+];
+
+const fn metric_names<const N: usize>(cols: &[MetricColumn; N]) -> [&'static str; N] {
+    let mut names = [""; N];
+    let mut i = 0;
+    while i < N {
+        names[i] = cols[i].name;
+        i += 1;
+    }
+    names
+}
+
 impl Metrics {
-    /// The metric names in contract order (the summary's column order).
-    pub const NAMES: [&'static str; 21] = [
-        "yaw_rate_1s_deg_s",
-        "ay_1s_m_s2",
-        "beta_1s_deg",
-        "v_1s_m_s",
-        "alpha_FL_1s_deg",
-        "alpha_FR_1s_deg",
-        "alpha_RL_1s_deg",
-        "alpha_RR_1s_deg",
-        "alpha_front_1s_deg",
-        "alpha_rear_1s_deg",
-        "dyaw_rate_1s_deg_s",
-        "lat_dev_1s_m",
-        "lat_dev_2s_m",
-        "lat_dev_max_m",
-        "off_lat_1s_m",
-        "off_lon_1s_m",
-        "beta_peak_deg",
-        "ay_peak_m_s2",
-        "dyaw_rate_peak_deg_s",
-        "lane_exit_s",
-        "unstable",
-    ];
+    /// The metric names in contract order (the summary's column order), from [`METRIC_COLUMNS`].
+    pub const NAMES: [&'static str; METRIC_COLUMNS.len()] = metric_names(&METRIC_COLUMNS);
 
     /// Values in [`Metrics::NAMES`] order as text (`""` for an empty cell), shortest
     /// round-trip formatting so files are exact.
     pub fn cells(&self) -> Vec<String> {
-        let f = |v: f64| format!("{v:?}");
-        let o = |v: Option<f64>| v.map_or(String::new(), f);
-        vec![
-            f(self.yaw_rate_1s_deg_s),
-            f(self.ay_1s_m_s2),
-            f(self.beta_1s_deg),
-            f(self.v_1s_m_s),
-            f(self.alpha_fl_1s_deg),
-            f(self.alpha_fr_1s_deg),
-            f(self.alpha_rl_1s_deg),
-            f(self.alpha_rr_1s_deg),
-            f(self.alpha_front_1s_deg),
-            f(self.alpha_rear_1s_deg),
-            f(self.dyaw_rate_1s_deg_s),
-            f(self.lat_dev_1s_m),
-            o(self.lat_dev_2s_m),
-            f(self.lat_dev_max_m),
-            f(self.off_lat_1s_m),
-            f(self.off_lon_1s_m),
-            f(self.beta_peak_deg),
-            f(self.ay_peak_m_s2),
-            f(self.dyaw_rate_peak_deg_s),
-            o(self.lane_exit_s),
-            self.unstable.to_string(),
-        ]
+        METRIC_COLUMNS
+            .iter()
+            .map(|c| match c.cell {
+                MetricCell::Number(get) => format!("{:?}", get(self)),
+                MetricCell::Optional(get) => get(self).map_or(String::new(), |v| format!("{v:?}")),
+                MetricCell::Flag(get) => get(self).to_string(),
+            })
+            .collect()
     }
 }
 

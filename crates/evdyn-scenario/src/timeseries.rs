@@ -5,76 +5,184 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use evdyn_core::{math::rad_to_deg, Record, Wheel};
+use evdyn_core::{math::rad_to_deg, Record, Wheel, WheelRecord};
+
+/// One vehicle quantity of the time series: its CSV header name, its field name in MCAP
+/// messages (ROS 2 field names are lower case) and its value in file units.
+#[derive(Clone, Copy, Debug)]
+pub struct Column {
+    /// CSV header name (MODEL.md 10.1).
+    pub csv: &'static str,
+    /// Field name in `/vehicle/state` messages.
+    pub field: &'static str,
+    /// The value of a record, in file units (degrees where the name says so).
+    pub value: fn(&Record) -> f64,
+}
+
+/// One per-wheel quantity: CSV name `{stem}_{wheel}{suffix}` (e.g. `alpha_FL_deg`), its
+/// field in `/wheel/<wheel>` messages and its value in file units.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelColumn {
+    /// CSV name before the wheel, e.g. `alpha`.
+    pub stem: &'static str,
+    /// CSV name after the wheel, e.g. `_deg` (or empty).
+    pub suffix: &'static str,
+    /// Field name in `/wheel/*` messages.
+    pub field: &'static str,
+    /// The value of a wheel's record, in file units.
+    pub value: fn(&WheelRecord) -> f64,
+}
+
+/// The vehicle columns in the normative order; the first is the time t \[s\].
+pub const VEHICLE_COLUMNS: [Column; 13] = [
+    Column {
+        csv: "t",
+        field: "t",
+        value: |r| r.t_s,
+    },
+    Column {
+        csv: "yaw_rate_deg_s",
+        field: "yaw_rate_deg_s",
+        value: |r| rad_to_deg(r.yaw_rate_rad_s),
+    },
+    Column {
+        csv: "ay",
+        field: "ay",
+        value: |r| r.ay_m_s2,
+    },
+    Column {
+        csv: "beta_deg",
+        field: "beta_deg",
+        value: |r| rad_to_deg(r.beta_rad),
+    },
+    Column {
+        csv: "X",
+        field: "x",
+        value: |r| r.x_m,
+    },
+    Column {
+        csv: "Y",
+        field: "y",
+        value: |r| r.y_m,
+    },
+    Column {
+        csv: "psi_deg",
+        field: "psi_deg",
+        value: |r| rad_to_deg(r.psi_rad),
+    },
+    Column {
+        csv: "v",
+        field: "v",
+        value: |r| r.v_m_s,
+    },
+    Column {
+        csv: "ax",
+        field: "ax",
+        value: |r| r.ax_m_s2,
+    },
+    Column {
+        csv: "delta_deg",
+        field: "delta_deg",
+        value: |r| rad_to_deg(r.delta_rad),
+    },
+    Column {
+        csv: "delta_H_deg",
+        field: "delta_h_deg",
+        value: |r| rad_to_deg(r.delta_h_rad),
+    },
+    Column {
+        csv: "roll_deg",
+        field: "roll_deg",
+        value: |r| rad_to_deg(r.roll_rad),
+    },
+    Column {
+        csv: "pitch_deg",
+        field: "pitch_deg",
+        value: |r| rad_to_deg(r.pitch_rad),
+    },
+];
+
+/// The per-wheel columns, repeated for FL, FR, RL, RR after the vehicle columns.
+pub const WHEEL_COLUMNS: [WheelColumn; 7] = [
+    WheelColumn {
+        stem: "alpha",
+        suffix: "_deg",
+        field: "alpha_deg",
+        value: |w| rad_to_deg(w.alpha_relaxed_rad),
+    },
+    WheelColumn {
+        stem: "kappa",
+        suffix: "",
+        field: "kappa",
+        value: |w| w.kappa,
+    },
+    WheelColumn {
+        stem: "Fz",
+        suffix: "",
+        field: "fz",
+        value: |w| w.fz_n,
+    },
+    WheelColumn {
+        stem: "Fx",
+        suffix: "",
+        field: "fx",
+        value: |w| w.fx_n,
+    },
+    WheelColumn {
+        stem: "Fy",
+        suffix: "",
+        field: "fy",
+        value: |w| w.fy_n,
+    },
+    WheelColumn {
+        stem: "omega",
+        suffix: "",
+        field: "omega",
+        value: |w| w.omega_rad_s,
+    },
+    WheelColumn {
+        stem: "Tm",
+        suffix: "",
+        field: "tm",
+        value: |w| w.motor_torque_nm,
+    },
+];
+
+/// Number of vehicle columns.
+pub const N_VEHICLE_COLUMNS: usize = VEHICLE_COLUMNS.len();
+
+/// Number of columns per wheel.
+pub const N_WHEEL_COLUMNS: usize = WHEEL_COLUMNS.len();
+
+/// Number of time-series columns: the vehicle columns and those of each of the four wheels.
+pub const N_COLUMNS: usize = N_VEHICLE_COLUMNS + 4 * N_WHEEL_COLUMNS;
+
+/// The positions of wheel `wheel`'s columns ([`Wheel::index`] order) in [`columns`].
+pub const fn wheel_columns(wheel: usize) -> core::ops::Range<usize> {
+    let start = N_VEHICLE_COLUMNS + N_WHEEL_COLUMNS * wheel;
+    start..start + N_WHEEL_COLUMNS
+}
 
 /// Column names, in the normative order.
 pub fn columns() -> Vec<String> {
-    let mut c: Vec<String> = [
-        "t",
-        "yaw_rate_deg_s",
-        "ay",
-        "beta_deg",
-        "X",
-        "Y",
-        "psi_deg",
-        "v",
-        "ax",
-        "delta_deg",
-        "delta_H_deg",
-        "roll_deg",
-        "pitch_deg",
-    ]
-    .iter()
-    .map(|s| (*s).to_string())
-    .collect();
+    let mut c: Vec<String> = VEHICLE_COLUMNS.iter().map(|col| col.csv.to_string()).collect();
     for w in Wheel::ALL {
         let n = w.name();
-        for q in [
-            "alpha_{}_deg",
-            "kappa_{}",
-            "Fz_{}",
-            "Fx_{}",
-            "Fy_{}",
-            "omega_{}",
-            "Tm_{}",
-        ] {
-            c.push(q.replace("{}", n));
-        }
+        c.extend(WHEEL_COLUMNS.iter().map(|q| format!("{}_{n}{}", q.stem, q.suffix)));
     }
     c
 }
 
-/// Number of time-series columns: 13 vehicle columns and 7 per wheel.
-pub const N_COLUMNS: usize = 13 + 4 * 7;
-
 /// A record's values in [`columns`] order.
 pub fn values(r: &Record) -> [f64; N_COLUMNS] {
     let mut v = [0.0; N_COLUMNS];
-    v[..13].copy_from_slice(&[
-        r.t_s,
-        rad_to_deg(r.yaw_rate_rad_s),
-        r.ay_m_s2,
-        rad_to_deg(r.beta_rad),
-        r.x_m,
-        r.y_m,
-        rad_to_deg(r.psi_rad),
-        r.v_m_s,
-        r.ax_m_s2,
-        rad_to_deg(r.delta_rad),
-        rad_to_deg(r.delta_h_rad),
-        rad_to_deg(r.roll_rad),
-        rad_to_deg(r.pitch_rad),
-    ]);
+    for (x, col) in v.iter_mut().zip(&VEHICLE_COLUMNS) {
+        *x = (col.value)(r);
+    }
     for (i, w) in r.wheels.0.iter().enumerate() {
-        v[13 + 7 * i..20 + 7 * i].copy_from_slice(&[
-            rad_to_deg(w.alpha_relaxed_rad),
-            w.kappa,
-            w.fz_n,
-            w.fx_n,
-            w.fy_n,
-            w.omega_rad_s,
-            w.motor_torque_nm,
-        ]);
+        for (x, col) in v[wheel_columns(i)].iter_mut().zip(&WHEEL_COLUMNS) {
+            *x = (col.value)(w);
+        }
     }
     v
 }
@@ -202,5 +310,17 @@ mod tests {
         let v = values(&r);
         assert_eq!((v[0], v[N_COLUMNS - 1]), (1.5, 7.0));
         assert_eq!(columns()[N_COLUMNS - 1], "Tm_RR");
+        assert_eq!(columns()[wheel_columns(2).start], "alpha_RL_deg");
+    }
+
+    #[test]
+    fn message_fields_are_the_csv_names_in_lower_case() {
+        for c in VEHICLE_COLUMNS {
+            assert_eq!(c.field, c.csv.to_ascii_lowercase());
+        }
+        for c in WHEEL_COLUMNS {
+            assert_eq!(c.field, format!("{}{}", c.stem, c.suffix).to_ascii_lowercase());
+        }
+        assert_eq!(VEHICLE_COLUMNS[0].csv, "t");
     }
 }
