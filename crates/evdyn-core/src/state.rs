@@ -96,12 +96,6 @@ impl Wheel {
         Wheel::ALL.into_iter().find(|w| w.name().eq_ignore_ascii_case(s.trim()))
     }
 
-    /// True for the front axle.
-    #[inline(always)]
-    pub const fn is_front(self) -> bool {
-        matches!(self, Wheel::Fl | Wheel::Fr)
-    }
-
     /// The wheel on the other side of the same axle (mirror image).
     pub const fn mirrored(self) -> Wheel {
         match self {

@@ -499,12 +499,6 @@ impl<T: TireModel + Clone> Vehicle<T> {
             ..self.clone()
         }
     }
-
-    /// The same vehicle with another fault (or none).
-    #[must_use]
-    pub fn with_fault(&self, fault: Option<Fault>) -> Self {
-        Vehicle { fault, ..self.clone() }
-    }
 }
 
 /// `tanh(x)` per lane, returning exactly ±1 for |x| > 19.1 where tanh already rounds to ±1
