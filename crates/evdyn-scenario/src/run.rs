@@ -270,9 +270,7 @@ fn split_step(spec: &RunSpec) -> Option<u64> {
     if spec.stop_below_speed_m_s.is_some() || onset <= spec.t0_s || onset >= spec.t1_s {
         return None;
     }
-    let kf = (onset - spec.t0_s) / dt_s;
-    let k = kf.round();
-    ((kf - k).abs() <= 1e-6).then_some(k as u64)
+    evdyn_core::rk4_step_index(onset, spec.t0_s, dt_s)
 }
 
 /// Hands every record to two observers (the first one's `Break` wins).

@@ -89,7 +89,7 @@ pub struct AxisDef {
 }
 
 fn mu_check(v: f64) -> Result<(), &'static str> {
-    if v > 0.0 && v <= 1.5 {
+    if v > 0.0 && v <= evdyn_core::maneuver::MAX_ROAD_FRICTION {
         Ok(())
     } else {
         Err("mu must be in (0, 1.5]")
