@@ -31,7 +31,7 @@ if [ ! -x "$VENV/bin/python" ]; then
   python3 -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install -q --upgrade pip >/dev/null
-"$VENV/bin/python" -m pip install -q "maturin>=1.5,<2" pytest numpy pandas mcap mcap-ros2-support "dask[distributed]" matplotlib
+"$VENV/bin/python" -m pip install -q "maturin>=1.5,<2" pytest numpy pandas mcap mcap-ros2-support "dask[distributed,dataframe]" matplotlib pyarrow
 rm -rf target/wheels
 "$VENV/bin/maturin" build --release -q -m crates/evdyn-py/Cargo.toml -o target/wheels
 "$VENV/bin/python" -m pip install -q --force-reinstall --no-deps target/wheels/evdyn-*.whl

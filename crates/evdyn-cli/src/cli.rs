@@ -8,7 +8,9 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use evdyn_scenario::mcap_out::Encoding;
 use evdyn_scenario::schema::MethodName;
-use evdyn_scenario::sweep::{self, manifest, AxisTexts, ExecOptions, Plan, RecordMode, Sampling, SeriesFormat, AXES};
+use evdyn_scenario::sweep::{
+    self, manifest, AxisTexts, ExecOptions, Plan, RecordMode, Sampling, SeriesFormat, SummaryFormat, AXES,
+};
 use evdyn_scenario::timeseries::CsvSeries;
 use evdyn_scenario::{bundled, run, Metrics, Scenario};
 
@@ -89,6 +91,17 @@ pub enum FormatArg {
     Csv,
 }
 
+/// Summary files.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum SummaryArg {
+    /// summary.csv.
+    Csv,
+    /// summary.parquet (typed columns, zstd).
+    Parquet,
+    /// Both files.
+    Both,
+}
+
 /// MCAP message encoding.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum EncodingArg {
@@ -140,6 +153,9 @@ pub struct SweepArgs {
     /// MCAP message encoding.
     #[arg(long, value_enum, default_value = "cdr")]
     pub encoding: EncodingArg,
+    /// Summary file format(s).
+    #[arg(long, value_enum, default_value = "csv")]
+    pub summary: SummaryArg,
     /// Run only the i-th of n disjoint slices (i/n, 0-based).
     #[arg(long)]
     pub shard: Option<String>,
@@ -506,6 +522,11 @@ fn sweep(a: SweepArgs) -> Result<u8> {
             record,
             format,
             encoding,
+            summary: match a.summary {
+                SummaryArg::Csv => SummaryFormat::Csv,
+                SummaryArg::Parquet => SummaryFormat::Parquet,
+                SummaryArg::Both => SummaryFormat::Both,
+            },
         },
     };
     let plan = study.plan()?;
@@ -537,6 +558,15 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         return Ok(130);
     }
     let mut w = std::io::stdout().lock();
+    if report.resumed == report.total && report.finished == 0 {
+        writeln!(
+            w,
+            "nothing to do: {} already holds this complete sweep ({} rows)",
+            a.out.display(),
+            report.total
+        )?;
+        return Ok(0);
+    }
     table.print(&mut w)?;
     writeln!(
         w,
@@ -550,7 +580,9 @@ fn sweep(a: SweepArgs) -> Result<u8> {
             String::new()
         },
         report.finished as f64 / wall.max(1e-9),
-        a.out.join(sweep::sink::SUMMARY).display()
+        sweep::sink::final_summary(&a.out)
+            .unwrap_or_else(|| a.out.join(sweep::sink::SUMMARY))
+            .display()
     )?;
     let not_ok = report.failed + if a.strict { report.infeasible } else { 0 };
     Ok(u8::from(not_ok > 0))

@@ -334,3 +334,71 @@ fn one_large_group_cut_across_workers_is_deterministic_and_resumes_mid_group() {
         .success();
     assert!(std::fs::read_to_string(cut.join("summary.csv")).unwrap() == two);
 }
+
+#[test]
+fn parquet_summary_merges_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "--fault",
+        "brake,open",
+        "--wheels",
+        "RL,RR",
+        "--mu",
+        "0.2,0.6,1.0",
+        "--speed",
+        "13.9,24",
+        "--record",
+        "summary",
+    ];
+    let csv = sweep(&dir.path().join("csv"), &args);
+    // parquet only: no summary.csv; its cells read back equal the CSV's
+    let pq = dir.path().join("pq");
+    evdyn()
+        .arg("sweep")
+        .args(args)
+        .args(["--summary", "parquet", "--out"])
+        .arg(&pq)
+        .assert()
+        .success();
+    assert!(!pq.join("summary.csv").exists() && !pq.join("summary.csv.partial").exists());
+    let (names, rows) = evdyn_scenario::sweep::parquet_out::read_cells(&pq.join("summary.parquet")).unwrap();
+    let mut text = names.join(",") + "\n";
+    for mut r in rows {
+        r[2] = evdyn_scenario::sweep::summary::quote(&r[2]);
+        text += &(r.join(",") + "\n");
+    }
+    assert!(text == csv, "parquet cells differ from the CSV");
+    // resume of a complete sweep is a no-op that says so
+    let out = evdyn()
+        .arg("sweep")
+        .args(args)
+        .args(["--summary", "parquet", "--resume", "--out"])
+        .arg(&pq)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    assert!(String::from_utf8(out).unwrap().contains("nothing to do"));
+    // shards in parquet merge into the unsharded summary
+    let parts: Vec<_> = (0..2).map(|i| dir.path().join(format!("part{i}"))).collect();
+    for (i, p) in parts.iter().enumerate() {
+        evdyn()
+            .arg("sweep")
+            .args(args)
+            .args(["--summary", "both", "--shard", &format!("{i}/2"), "--out"])
+            .arg(p)
+            .assert()
+            .success();
+    }
+    let merged = dir.path().join("merged");
+    evdyn()
+        .arg("merge")
+        .args(&parts)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(merged.join("summary.csv")).unwrap() == csv);
+    assert!(merged.join("summary.parquet").exists());
+}

@@ -69,7 +69,15 @@ impl From<PyEvdynErr> for PyErr {
                 Ok(t) => PyErr::from_type(t, (s.to_string(), s.field.clone())),
                 Err(_) => PyValueError::new_err(s.to_string()),
             }),
-            PyEvdynErr::Run(r) => SimulationError::new_err(r.to_string()),
+            PyEvdynErr::Run(r) => {
+                let err = SimulationError::new_err(r.to_string());
+                Python::attach(|py| {
+                    let v = err.value(py);
+                    let _ = v.setattr("t_s", r.t_s());
+                    let _ = v.setattr("state", r.state_name());
+                });
+                err
+            }
             PyEvdynErr::Io(m) => pyo3::exceptions::PyOSError::new_err(m),
         }
     }

@@ -83,7 +83,7 @@ where
 /// as JSON. The GIL is released while Rust works; Ctrl-C (KeyboardInterrupt) stops it
 /// within ~50 ms, keeping finished rows (resume with `resume=True`).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, axes, *, out_dir, zip = Vec::new(), samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false))]
+#[pyo3(signature = (scenario_json, axes, *, out_dir, zip = Vec::new(), samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", summary_format = "csv", resume = false))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -98,6 +98,7 @@ fn sweep<'py>(
     record: &str,
     format: &str,
     encoding: &str,
+    summary_format: &str,
     resume: bool,
 ) -> PyResult<(String, Vec<String>, Vec<Bound<'py, PyAny>>)> {
     use evdyn_scenario::sweep::{self, ExecOptions, RecordMode, Sampling, SeriesFormat};
@@ -151,6 +152,12 @@ fn sweep<'py>(
             record,
             format,
             encoding,
+            summary: sweep::SummaryFormat::parse(summary_format).ok_or_else(|| {
+                PyEvdynErr::from(evdyn_scenario::ScenarioError::new(
+                    "summary_format",
+                    format!("{summary_format:?} is not one of csv, parquet, both"),
+                ))
+            })?,
         },
     };
     // bad input is reported before anything runs, on the calling thread

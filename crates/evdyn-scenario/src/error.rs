@@ -71,9 +71,36 @@ pub enum RunError {
         /// What was tried.
         detail: String,
     },
-    /// The simulation failed (non-finite state, step underflow).
+    /// The simulation failed (non-finite state, step underflow): the core's error as data.
     #[error("{0}")]
-    Simulation(String),
+    Simulation(Box<evdyn_core::SimError>),
+}
+
+impl RunError {
+    /// The model time of a simulation failure \[s\].
+    pub fn t_s(&self) -> Option<f64> {
+        use evdyn_core::{IntegrateError as I, SimError as S};
+        match self {
+            RunError::Simulation(e) => match **e {
+                S::Integrate(I::NonFinite { t_s, .. } | I::StepSizeTooSmall { t_s, .. }) => Some(t_s),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
+    /// The name of the first non-finite state of a divergence (MODEL.md 3 names).
+    pub fn state_name(&self) -> Option<&'static str> {
+        match self {
+            RunError::Simulation(e) => match **e {
+                evdyn_core::SimError::Integrate(evdyn_core::IntegrateError::NonFinite { index, .. }) => {
+                    evdyn_core::state::STATE_NAMES.get(index).copied()
+                }
+                _ => None,
+            },
+            _ => None,
+        }
+    }
 }
 
 impl From<evdyn_core::SimError> for RunError {
@@ -83,7 +110,7 @@ impl From<evdyn_core::SimError> for RunError {
                 detail: format!("residual {residual:.2e} after {method}"),
             },
             evdyn_core::SimError::Param(p) => RunError::Scenario(crate::schema::param_error(p)),
-            other => RunError::Simulation(other.to_string()),
+            other => RunError::Simulation(Box::new(other)),
         }
     }
 }

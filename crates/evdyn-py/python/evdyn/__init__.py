@@ -224,6 +224,7 @@ def sweep(
     encoding: str = "cdr",
     resume: bool = False,
     zip: Optional[list] = None,
+    summary_format: str = "csv",
 ):
     """Runs a sweep (the CLI's engine and grammar) and returns its summary as a DataFrame.
 
@@ -255,7 +256,7 @@ def sweep(
         report, names, columns = _evdyn.sweep(
             json.dumps(sc._data), ax, out_dir=out, zip=[list(z) for z in (zip or [])], samples=samples,
             seed=seed, shard=tuple(shard) if shard else None, jobs=jobs, record=record,
-            format=format, encoding=encoding, resume=resume,
+            format=format, encoding=encoding, summary_format=summary_format, resume=resume,
         )
         report = json.loads(report)
         if report["interrupted"]:
@@ -287,10 +288,19 @@ sweep.__doc__ = sweep.__doc__.replace(
 
 
 def read_sweep(path: Union[str, os.PathLike]):
-    """Loads a sweep directory the CLI wrote: its summary as a DataFrame, the manifest
-    (definition, version, command line) in ``df.attrs["manifest"]``."""
+    """Loads a sweep directory the CLI wrote: its summary as a DataFrame (from
+    ``summary.parquet`` when there is one, else ``summary.csv``; the same frame either way),
+    the manifest (definition, version, command line) in ``df.attrs["manifest"]``."""
     path = os.fspath(path)
-    df = _read_summary(os.path.join(path, "summary.csv"))
+    pq = os.path.join(path, "summary.parquet")
+    if os.path.exists(pq):
+        import pandas as pd
+
+        df = _typed(pd.read_parquet(pq))
+        df.attrs["summary_file"] = pq
+    else:
+        df = _read_summary(os.path.join(path, "summary.csv"))
+        df.attrs["summary_file"] = os.path.join(path, "summary.csv")
     df.attrs["manifest"] = json.loads(_evdyn.manifest_json(path))
     df.attrs["out_dir"] = path
     return df

@@ -51,6 +51,7 @@ def sweep(
     encoding: str = "cdr",
     resume: bool = False,
     zip: list[list[str]] | None = None,
+    summary_format: str = "csv",
 ) -> Any:
     """Runs a sweep (CLI grammar, rows and determinism); returns the summary DataFrame."""
 

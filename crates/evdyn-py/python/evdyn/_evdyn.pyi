@@ -33,6 +33,7 @@ def sweep(
     record: str = "summary",
     format: str = "mcap",
     encoding: str = "cdr",
+    summary_format: str = "csv",
     resume: bool = False,
 ) -> Tuple[str, List[str], List[Any]]: ...
 def axes() -> List[Tuple[str, List[str], str, str, str]]: ...

@@ -187,8 +187,23 @@ impl Sink for ColumnSink {
     fn begin(&mut self, plan: &Plan, resumed: usize) -> std::io::Result<()> {
         let mut t = Table::new(plan);
         if resumed > 0 {
-            t.push_csv(&self.dir.join(super::sink::PARTIAL), Some(resumed))
-                .map_err(std::io::Error::other)?;
+            // an interrupted sweep's journal, or the summary of a complete one
+            let journal = self.dir.join(super::sink::PARTIAL);
+            let src = if journal.exists() {
+                Some(journal)
+            } else {
+                super::sink::final_summary(&self.dir)
+            };
+            match src {
+                Some(p) if p.extension().is_some_and(|e| e == "parquet") => {
+                    let (_, rows) = super::parquet_out::read_cells(&p)?;
+                    for r in rows.iter().take(resumed) {
+                        t.push_cells(r).map_err(std::io::Error::other)?;
+                    }
+                }
+                Some(p) => t.push_csv(&p, Some(resumed)).map_err(std::io::Error::other)?,
+                None => return Err(std::io::Error::other("no summary to resume from")),
+            }
         }
         self.table = Some(t);
         Ok(())

@@ -24,6 +24,7 @@ use std::sync::{mpsc, Arc, OnceLock};
 use evdyn_core::Record;
 
 use super::group::{self, Prepared};
+use super::parquet_out::ParquetSink;
 use super::plan::{Plan, Task};
 use super::row::{Row, Status};
 use super::sink::{CsvJournal, Sink};
@@ -53,6 +54,41 @@ pub enum SeriesFormat {
     Csv,
 }
 
+/// Which summary files a sweep writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SummaryFormat {
+    /// `summary.csv` (the journal, renamed when complete).
+    #[default]
+    Csv,
+    /// `summary.parquet` only (the CSV journal is removed once the Parquet file is in place).
+    Parquet,
+    /// Both.
+    Both,
+}
+
+impl SummaryFormat {
+    /// The name used by the CLI, Python and the manifest.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SummaryFormat::Csv => "csv",
+            SummaryFormat::Parquet => "parquet",
+            SummaryFormat::Both => "both",
+        }
+    }
+
+    /// Parses `csv`, `parquet`, `both`.
+    pub fn parse(s: &str) -> Option<SummaryFormat> {
+        [SummaryFormat::Csv, SummaryFormat::Parquet, SummaryFormat::Both]
+            .into_iter()
+            .find(|f| f.as_str() == s)
+    }
+
+    /// True when a Parquet file is written.
+    pub fn parquet(self) -> bool {
+        self != SummaryFormat::Csv
+    }
+}
+
 /// How to execute a plan.
 #[derive(Clone, Debug)]
 pub struct ExecOptions {
@@ -66,6 +102,8 @@ pub struct ExecOptions {
     pub format: SeriesFormat,
     /// MCAP message encoding.
     pub encoding: Encoding,
+    /// Summary files.
+    pub summary: SummaryFormat,
 }
 
 /// What a sweep did.
@@ -287,6 +325,11 @@ pub fn execute(
     let resumed = CsvJournal::rows_done(&opts.out_dir, plan)?;
     let mut journal = CsvJournal::new(&opts.out_dir);
     journal.begin(plan, resumed)?;
+    let mut parquet = ParquetSink::new(&opts.out_dir);
+    let mut sinks: Vec<&mut dyn Sink> = sinks.iter_mut().map(|s| &mut **s).collect();
+    if opts.summary.parquet() {
+        sinks.insert(0, &mut parquet);
+    }
     for s in sinks.iter_mut() {
         s.begin(plan, resumed)?;
     }
@@ -382,9 +425,13 @@ pub fn execute(
     let done = resumed + report.finished;
     report.interrupted = done < total;
     if !report.interrupted {
-        journal.commit(plan)?;
         for s in sinks.iter_mut() {
             s.commit(plan)?;
+        }
+        if opts.summary == SummaryFormat::Parquet {
+            journal.discard()?;
+        } else {
+            journal.commit(plan)?;
         }
     }
     Ok(report)

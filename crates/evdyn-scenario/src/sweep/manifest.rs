@@ -33,6 +33,16 @@ pub struct SweepDef {
     pub format: String,
     /// `cdr` or `json`.
     pub encoding: String,
+    /// Summary files: `csv` (also when absent, as before this field), `parquet` or `both`.
+    #[serde(default = "csv_name", skip_serializing_if = "is_csv")]
+    pub summary: String,
+}
+
+fn csv_name() -> String {
+    "csv".into()
+}
+fn is_csv(s: &str) -> bool {
+    s == "csv"
 }
 
 impl SweepDef {
@@ -170,7 +180,7 @@ pub fn prepare(
             });
         }
         if !resume {
-            let state = if dir.join(SUMMARY).exists() {
+            let state = if super::sink::final_summary(dir).is_some() {
                 "complete"
             } else {
                 "interrupted"
@@ -214,7 +224,7 @@ pub fn merge(dirs: &[&Path], out: &Path, command_line: &[String]) -> Result<usiz
     let mut shards = Vec::new();
     for d in dirs {
         let m = read_manifest(d)?;
-        if !m.complete || !d.join(SUMMARY).exists() {
+        if !m.complete || super::sink::final_summary(d).is_none() {
             return Err(format!(
                 "{} is not a complete sweep (finish it with --resume)",
                 d.display()
@@ -249,8 +259,24 @@ pub fn merge(dirs: &[&Path], out: &Path, command_line: &[String]) -> Result<usiz
     let mut f = AtomicFile::create(&out.join(SUMMARY)).map_err(|e| e.to_string())?;
     let mut rows = 0;
     for (k, s) in shards.iter().enumerate() {
-        let text = fs::read_to_string(s.3.join(SUMMARY)).map_err(|e| e.to_string())?;
-        for (j, line) in text.lines().enumerate() {
+        let csv = s.3.join(SUMMARY);
+        let lines: Vec<String> = if csv.exists() {
+            fs::read_to_string(&csv)
+                .map_err(|e| e.to_string())?
+                .lines()
+                .map(str::to_string)
+                .collect()
+        } else {
+            let pq = s.3.join(super::parquet_out::PARQUET);
+            let (names, cells) = super::parquet_out::read_cells(&pq).map_err(|e| format!("{}: {e}", pq.display()))?;
+            std::iter::once(names.join(","))
+                .chain(cells.into_iter().map(|mut c| {
+                    c[2] = super::summary::quote(&c[2]);
+                    c.join(",")
+                }))
+                .collect()
+        };
+        for (j, line) in lines.iter().enumerate() {
             if j == 0 && k > 0 {
                 continue;
             }
@@ -266,6 +292,15 @@ pub fn merge(dirs: &[&Path], out: &Path, command_line: &[String]) -> Result<usiz
         }
     }
     f.commit_durable().map_err(|e| e.to_string())?;
+    if unsharded.summary != "csv" {
+        let header = fs::read_to_string(out.join(SUMMARY)).map_err(|e| e.to_string())?;
+        let cols = super::summary::columns_of_header(header.lines().next().unwrap_or_default());
+        super::parquet_out::from_csv(&out.join(SUMMARY), &cols, &out.join(super::parquet_out::PARQUET))
+            .map_err(|e| e.to_string())?;
+        if unsharded.summary == "parquet" {
+            fs::remove_file(out.join(SUMMARY)).map_err(|e| e.to_string())?;
+        }
+    }
     write(out, &unsharded, rows, true, command_line).map_err(|e| e.to_string())?;
     Ok(rows)
 }

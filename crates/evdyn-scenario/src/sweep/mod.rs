@@ -10,13 +10,14 @@ pub mod file;
 pub mod group;
 pub mod manifest;
 pub mod param;
+pub mod parquet_out;
 pub mod plan;
 pub mod row;
 pub mod sink;
 pub mod summary;
 
 pub use axis::{AxisDef, AxisTexts, AXES};
-pub use exec::{execute, ExecOptions, RecordMode, SeriesFormat, SweepReport};
+pub use exec::{execute, ExecOptions, RecordMode, SeriesFormat, SummaryFormat, SweepReport};
 pub use plan::{Plan, Sampling};
 pub use row::{Row, RowError, Status};
 pub use sink::Sink;
@@ -92,6 +93,7 @@ impl Study {
             record: manifest::record_name(self.exec.record).into(),
             format: manifest::format_name(self.exec.format).into(),
             encoding: manifest::encoding_name(self.exec.encoding).into(),
+            summary: self.exec.summary.as_str().into(),
         }
     }
 
@@ -111,7 +113,21 @@ impl Study {
     ) -> Result<(Plan, SweepReport), StudyError> {
         let plan = self.plan()?;
         let def = self.definition();
-        manifest::prepare(&self.exec.out_dir, &def, plan.len(), resume, command_line)?;
+        let dir = &self.exec.out_dir;
+        let complete = manifest::read_manifest(dir).is_ok_and(|m| m.complete && m.sweep_id == def.id());
+        if resume && complete && sink::final_summary(dir).is_some() {
+            // nothing to do: hand the finished rows to the sinks that want them
+            for s in sinks.iter_mut() {
+                s.begin(&plan, plan.len())?;
+            }
+            let report = SweepReport {
+                total: plan.len(),
+                resumed: plan.len(),
+                ..SweepReport::default()
+            };
+            return Ok((plan, report));
+        }
+        manifest::prepare(dir, &def, plan.len(), resume, command_line)?;
         let report = execute(&plan, &self.exec, sinks, cancel, progress)?;
         if !report.interrupted {
             manifest::write(&self.exec.out_dir, &def, plan.len(), true, command_line)?;

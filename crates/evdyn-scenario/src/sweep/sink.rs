@@ -86,6 +86,25 @@ impl CsvJournal {
     }
 }
 
+impl CsvJournal {
+    /// Removes the journal of a complete sweep whose summary is another file (Parquet only).
+    ///
+    /// # Errors
+    /// I/O.
+    pub fn discard(&mut self) -> io::Result<()> {
+        self.out.take();
+        fs::remove_file(self.dir.join(PARTIAL))
+    }
+}
+
+/// The complete summary of `dir` (CSV preferred, then Parquet), if there is one.
+pub fn final_summary(dir: &Path) -> Option<PathBuf> {
+    [SUMMARY, super::parquet_out::PARQUET]
+        .iter()
+        .map(|n| dir.join(n))
+        .find(|p| p.exists())
+}
+
 impl Sink for CsvJournal {
     fn begin(&mut self, plan: &Plan, resumed: usize) -> io::Result<()> {
         fs::create_dir_all(&self.dir)?;

@@ -52,6 +52,32 @@ pub fn columns(plan: &Plan) -> Vec<(String, ColumnType)> {
     out
 }
 
+/// The column types of a summary from its header (axis columns by the table, parameter
+/// columns as numbers, metrics by name).
+pub fn columns_of_header(header: &str) -> Vec<(String, ColumnType)> {
+    header
+        .split(',')
+        .map(|n| {
+            let t = if LEAD_COLUMNS.contains(&n) {
+                ColumnType::Text
+            } else if let Some(d) = AXES.iter().find(|d| d.column == n) {
+                match d.kind {
+                    AxisKind::FaultKinds | AxisKind::Wheels => ColumnType::Text,
+                    AxisKind::Torque => ColumnType::OptNumber,
+                    AxisKind::Group(_) => ColumnType::Number,
+                }
+            } else if n == "unstable" {
+                ColumnType::OptBool
+            } else if Metrics::NAMES.contains(&n) {
+                ColumnType::OptNumber
+            } else {
+                ColumnType::Number
+            };
+            (n.to_string(), t)
+        })
+        .collect()
+}
+
 /// The header line (no newline).
 pub fn header(plan: &Plan) -> String {
     columns(plan).into_iter().map(|c| c.0).collect::<Vec<_>>().join(",")
