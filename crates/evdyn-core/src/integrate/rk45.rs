@@ -218,6 +218,27 @@ impl<const N: usize> Rk45<N> {
         let c = &self.cont;
         c[0] + (c[1] + (c[2] + (c[3] + c[4] * s1) * s) * s1) * s
     }
+
+    /// The time derivative of component `i` of the dense output at `t_s` inside the last
+    /// accepted step \[state units / s\]: the derivative of the 4th-order polynomial of
+    /// [`Rk45::dense_output`] (one order lower; at both ends of the step it equals the
+    /// right-hand side up to the polynomial's error). Costs no right-hand side.
+    ///
+    /// # Panics
+    /// If `i >= N`.
+    pub fn dense_rate(&self, t_s: f64, i: usize) -> f64 {
+        let s = (t_s - self.t_old) / self.h_old;
+        let s1 = 1.0 - s;
+        let c = &self.cont;
+        let (c1, c2, c3, c4) = (c[1][i], c[2][i], c[3][i], c[4][i]);
+        // x(s) = c0 + s*q1, q1 = c1 + s1*q2, q2 = c2 + s*q3, q3 = c3 + s1*c4 (d s1/ds = -1)
+        let q3 = c3 + c4 * s1;
+        let q2 = c2 + q3 * s;
+        let q1 = c1 + q2 * s1;
+        let dq2 = q3 - c4 * s;
+        let dq1 = dq2 * s1 - q2;
+        (q1 + dq1 * s) / self.h_old
+    }
 }
 
 #[cfg(test)]
@@ -245,6 +266,28 @@ mod tests {
         assert!((x[0] - 10.0f64.cos()).abs() < 1e-8, "{}", x[0] - 10.0f64.cos());
         assert!(worst_dense < 1e-8, "dense {worst_dense}");
         assert!(rk.stats.rhs_calls < 6 * rk.stats.accepted + 6 * rk.stats.rejected + 10);
+    }
+
+    #[test]
+    fn dense_rate_matches_the_solution() {
+        let sys = Oscillator { omega: 2.0 };
+        let mut rk = Rk45::<2>::new(Tolerances {
+            rtol: 1e-10,
+            atol: 1e-12,
+        });
+        let (mut t, mut x) = (0.0, Vector::<2>::new(1.0, 0.0));
+        let mut worst: f64 = 0.0;
+        while t < 5.0 {
+            let t_prev = t;
+            rk.step(&sys, &mut t, &mut x, 5.0).unwrap();
+            for f in [0.0, 0.25, 0.5, 0.9, 1.0] {
+                let tm = t_prev + f * (t - t_prev);
+                // x0 = cos(2t), x1 = -sin(2t)
+                worst = worst.max((rk.dense_rate(tm, 0) + 2.0 * (2.0 * tm).sin()).abs());
+                worst = worst.max((rk.dense_rate(tm, 1) + 2.0 * (2.0 * tm).cos()).abs());
+            }
+        }
+        assert!(worst < 1e-7, "dense rate error {worst}");
     }
 
     #[test]
