@@ -65,7 +65,7 @@ pub use fault::{Fault, FaultKind, RippleMin};
 pub use integrate::{OdeSystem, Rk4, Rk45, StepStats, Tolerances};
 pub use maneuver::{BrakeRamp, Maneuver, Phase, Steering};
 pub use params::{VehicleParams, GRAVITY_M_S2};
-pub use record::{Observer, Record, WheelRecord};
+pub use record::{Observer, Record, RecordDetail, WheelRecord};
 pub use simulate::{simulate, simulate_rk4_range, Method, RunConfig, RunStats};
 pub use state::{PerWheel, State, Wheel, WheelSet, N_STATES};
 pub use tire::{Axle, Hsri, HsriParams, TireForces, TireInput, TireModel};

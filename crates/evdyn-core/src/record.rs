@@ -33,6 +33,24 @@ pub struct WheelRecord {
     pub brake_torque_nm: f64,
 }
 
+impl WheelRecord {
+    /// Every field NaN (the fields a [`RecordDetail::Body`] record does not fill).
+    pub const NAN: WheelRecord = WheelRecord {
+        alpha_relaxed_rad: f64::NAN,
+        alpha_kinematic_rad: f64::NAN,
+        kappa: f64::NAN,
+        omega_rad_s: f64::NAN,
+        fz_n: f64::NAN,
+        fx_n: f64::NAN,
+        fy_n: f64::NAN,
+        mu: f64::NAN,
+        composite_slip: f64::NAN,
+        motor_torque_nm: f64::NAN,
+        demand_torque_nm: f64::NAN,
+        brake_torque_nm: f64::NAN,
+    };
+}
+
 /// Everything MODEL.md 10.1 lists at one time, evaluated from the right-hand side at (t, x).
 /// SI units, angles in rad (files convert at the edge).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -75,11 +93,29 @@ pub struct Record {
     pub wheels: PerWheel<WheelRecord>,
 }
 
+/// How much of the next record an observer needs ([`Observer::next_record`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RecordDetail {
+    /// Every field, from a right-hand-side evaluation at the record's (t, x) (MODEL.md 10.1).
+    #[default]
+    Full,
+    /// The body fields only: everything that follows from the state and its time derivative
+    /// (t, steering, v, v_x, v_y, beta, r, X, Y, psi, F_W, z, roll, pitch; a_x and a_y from
+    /// the derivative; per wheel alpha' and omega). The other wheel fields are NaN. Where the
+    /// derivative is interpolated (RK45 dense output, MODEL.md 10.3) this costs no
+    /// right-hand side; drivers may still hand out a full record.
+    Body,
+}
+
 /// Receives output records from the run driver (ripgrep's `Sink`, rapier's hooks).
 pub trait Observer {
     /// Whether records are wanted. When false the driver skips computing them.
     fn wants_records(&self) -> bool {
         true
+    }
+    /// How much of the next record is needed (default: all of it). Asked before each record.
+    fn next_record(&self) -> RecordDetail {
+        RecordDetail::Full
     }
     /// One record on the output grid; `Break` ends the run after this record.
     fn on_record(&mut self, rec: &Record) -> ControlFlow<()>;
@@ -98,6 +134,9 @@ impl Observer for () {
 impl<O: Observer + ?Sized> Observer for &mut O {
     fn wants_records(&self) -> bool {
         (**self).wants_records()
+    }
+    fn next_record(&self) -> RecordDetail {
+        (**self).next_record()
     }
     fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
         (**self).on_record(rec)

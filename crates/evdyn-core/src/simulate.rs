@@ -4,7 +4,10 @@
 //! Records are computed by evaluating the right-hand side at the grid point in the phase of
 //! the step that starts there (MODEL.md 10.1, 7.4). With RK4 the grid points are step points
 //! (the record's evaluation doubles as the step's first stage, so recording is nearly free);
-//! with RK45 they come from dense output, so recording never perturbs the integration.
+//! with RK45 they come from dense output, so recording never perturbs the integration. An
+//! observer that needs only the body fields of a record ([`RecordDetail::Body`]) gets them
+//! at RK45's dense grid points from the dense-output state and its derivative, without a
+//! right-hand side (MODEL.md 10.3: a_y from the derivative of v_y).
 //!
 //! Decisions where MODEL.md leaves a choice:
 //! - RK4: every breakpoint inside (t0, t1) must lie on the step grid `t0 + k dt` (within
@@ -24,7 +27,7 @@ use crate::fault::FaultKind;
 use crate::integrate::{Rk4, Rk45, StepStats, Tolerances};
 use crate::maneuver::{Breakpoints, Phase, MAX_BREAKPOINTS};
 use crate::math;
-use crate::record::{Observer, Record};
+use crate::record::{Observer, Record, RecordDetail};
 use crate::state::{self, State, N_STATES};
 use crate::tire::TireModel;
 use crate::vehicle::{PhasedVehicle, Vehicle};
@@ -335,6 +338,8 @@ fn run_rk45<T: TireModel, O: Observer>(
     let grid = |k: u64| t0 + k as f64 * h_out;
     let eps = 1e-7 * h_out;
     let stop = cfg.stop_below_speed_m_s;
+    let wants = obs.wants_records();
+    let mut rec = Record::default();
     let mut rk = Rk45::<N_STATES>::new(tol);
     if h_max_s > 0.0 {
         rk.h_max_s = h_max_s;
@@ -379,8 +384,21 @@ fn run_rk45<T: TireModel, O: Observer>(
             IntegrateError::check_finite(t, &x)?;
             while next <= n_out && grid(next) < t - eps {
                 let tg = grid(next);
-                let xg = rk.dense_output(tg);
-                let flow = emit(veh, &phase, obs, &mut records, tg, &xg, stop);
+                let (xg, flow) = if wants && obs.next_record() == RecordDetail::Body {
+                    // MODEL.md 10.3: a_y (and a_x) from the dense-output derivative
+                    let xg = rk.dense_output(tg);
+                    let dv = [rk.dense_rate(tg, state::VX), rk.dense_rate(tg, state::VY)];
+                    veh.body_record_into(tg, &xg, dv, &phase, &mut rec);
+                    records += 1;
+                    let mut flow = Flow::Go;
+                    if obs.on_record(&rec) == ControlFlow::Break(()) || below(&xg, stop) {
+                        flow = Flow::Stop;
+                    }
+                    (xg, flow)
+                } else {
+                    let xg = rk.dense_output(tg);
+                    (xg, emit(veh, &phase, obs, &mut records, tg, &xg, stop))
+                };
                 next += 1;
                 if flow == Flow::Stop {
                     return Ok(done(&rk, tg, xg, records));

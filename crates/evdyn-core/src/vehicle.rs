@@ -226,15 +226,7 @@ impl<T: TireModel> Vehicle<T> {
         let z = x[state::Z];
 
         // steering (2)
-        let (delta_h, delta, sd, cd) = match d.const_steer {
-            Some(c) => c,
-            None => {
-                let delta_h = m.steering_wheel_angle_rad(t, phase);
-                let delta = delta_h * d.inv_steering_ratio;
-                let (sd, cd) = math::sin_cos(delta);
-                (delta_h, delta, sd, cd)
-            }
-        };
+        let (delta_h, delta, sd, cd) = self.steering(t, phase);
         let fast = self.math == math::MathMode::Fast;
 
         // drag (5.3) and loads (5.2)
@@ -329,30 +321,119 @@ impl<T: TireModel> Vehicle<T> {
         dx[state::AY_LT] = (a_y - ay_lt) * d.inv_lag;
         dx[state::Z] = dz;
         if REC {
-            rec.t_s = t;
-            rec.delta_rad = delta;
-            rec.delta_h_rad = delta_h;
-            rec.v_m_s = v;
-            rec.vx_m_s = vx;
-            rec.vy_m_s = vy;
-            rec.beta_rad = if fast {
-                math::atan2_pos_x(vy, vx)
-            } else {
-                math::atan2(vy, vx)
-            };
-            rec.yaw_rate_rad_s = r;
-            rec.ax_m_s2 = a_x;
-            rec.ay_m_s2 = a_y;
-            rec.x_m = x[state::X];
-            rec.y_m = x[state::Y];
-            rec.psi_rad = psi;
-            rec.drag_n = f_w;
-            rec.z_nm = z;
-            rec.roll_rad = p.mass_kg * ay_lt * p.cg_height_m * d.roll_k;
-            rec.pitch_rad = -(p.mass_kg * ax_lt * p.cg_height_m + f_w * p.drag_height_m) * d.pitch_k;
+            self.fill_body(
+                rec,
+                x,
+                Body {
+                    t,
+                    delta_h,
+                    delta,
+                    v,
+                    f_w,
+                    a_x,
+                    a_y,
+                },
+            );
         }
         dx
     }
+
+    /// The steering-wheel and road-wheel angles at `t` \[rad\], their sine and cosine.
+    #[inline(always)]
+    fn steering(&self, t: f64, phase: &Phase) -> (f64, f64, f64, f64) {
+        match self.d.const_steer {
+            Some(c) => c,
+            None => {
+                let delta_h = self.maneuver.steering_wheel_angle_rad(t, phase);
+                let delta = delta_h * self.d.inv_steering_ratio;
+                let (sd, cd) = math::sin_cos(delta);
+                (delta_h, delta, sd, cd)
+            }
+        }
+    }
+
+    /// The body fields of the output record from the state and the quantities of `b`, written
+    /// the same way whether they come from a right-hand side or from an interpolated
+    /// derivative.
+    #[inline(always)]
+    fn fill_body(&self, rec: &mut Record, x: &State, b: Body) {
+        let p = &self.params;
+        let d = &self.d;
+        let (vx, vy) = (x[state::VX], x[state::VY]);
+        let (ax_lt, ay_lt) = (x[state::AX_LT], x[state::AY_LT]);
+        rec.t_s = b.t;
+        rec.delta_rad = b.delta;
+        rec.delta_h_rad = b.delta_h;
+        rec.v_m_s = b.v;
+        rec.vx_m_s = vx;
+        rec.vy_m_s = vy;
+        rec.beta_rad = if self.math == math::MathMode::Fast {
+            math::atan2_pos_x(vy, vx)
+        } else {
+            math::atan2(vy, vx)
+        };
+        rec.yaw_rate_rad_s = x[state::R];
+        rec.ax_m_s2 = b.a_x;
+        rec.ay_m_s2 = b.a_y;
+        rec.x_m = x[state::X];
+        rec.y_m = x[state::Y];
+        rec.psi_rad = x[state::PSI];
+        rec.drag_n = b.f_w;
+        rec.z_nm = x[state::Z];
+        rec.roll_rad = p.mass_kg * ay_lt * p.cg_height_m * d.roll_k;
+        rec.pitch_rad = -(p.mass_kg * ax_lt * p.cg_height_m + b.f_w * p.drag_height_m) * d.pitch_k;
+    }
+
+    /// The body fields of the output record ([`RecordDetail::Body`]) at `(t_s, x)` in `phase`,
+    /// written in place, from the state and the rates `dv_dt` = (dv_x/dt, dv_y/dt) \[m/s^2\]
+    /// (e.g. from RK45 dense output; MODEL.md 10.3): a_x = dv_x/dt - r v_y,
+    /// a_y = dv_y/dt + r v_x (4.1). Every other field equals that of
+    /// [`Vehicle::derivatives_into`] at the same `(t_s, x)`; the wheel fields that need the
+    /// tire model are NaN. Evaluates no right-hand side.
+    ///
+    /// [`RecordDetail::Body`]: crate::RecordDetail::Body
+    pub fn body_record_into(&self, t_s: f64, x: &State, dv_dt: [f64; 2], phase: &Phase, rec: &mut Record) {
+        let (vx, vy, r) = (x[state::VX], x[state::VY], x[state::R]);
+        let (delta_h, delta, _, _) = self.steering(t_s, phase);
+        let v = if self.math == math::MathMode::Fast {
+            math::sqrt(vx * vx + vy * vy)
+        } else {
+            math::hypot(vx, vy)
+        };
+        let f_w = self.d.drag_k * vx * math::abs(vx);
+        self.fill_body(
+            rec,
+            x,
+            Body {
+                t: t_s,
+                delta_h,
+                delta,
+                v,
+                f_w,
+                a_x: dv_dt[0] - r * vy,
+                a_y: dv_dt[1] + r * vx,
+            },
+        );
+        for (i, w) in rec.wheels.0.iter_mut().enumerate() {
+            *w = WheelRecord {
+                alpha_relaxed_rad: x[state::ALPHA0 + i],
+                omega_rad_s: x[state::OMEGA0 + i],
+                ..WheelRecord::NAN
+            };
+        }
+    }
+}
+
+/// What the body fields of a record need besides the state.
+#[derive(Clone, Copy)]
+struct Body {
+    t: f64,
+    delta_h: f64,
+    delta: f64,
+    v: f64,
+    f_w: f64,
+    a_x: f64,
+    a_y: f64,
 }
 
 impl<T: TireModel> Vehicle<T> {
