@@ -8,5 +8,6 @@ mod faults;
 mod linear;
 mod math_mode;
 mod properties;
+mod rk45_metrics;
 mod scenarios;
 mod symmetry;

@@ -9,7 +9,7 @@
 
 use core::ops::ControlFlow;
 
-use evdyn_core::{math, Observer, Record};
+use evdyn_core::{math, Observer, Record, RecordDetail};
 use serde::{Deserialize, Serialize};
 
 /// The faultless twin's path on the metric grid.
@@ -294,6 +294,7 @@ pub type DecimatedSink<'b> = &'b mut dyn FnMut(&Record);
 /// Computes metrics and extras from the faulty run's records, against the twin's track.
 pub struct MetricObserver<'a, 'b> {
     twin: Option<&'a TwinTrack>,
+    t0: f64,
     dt: f64,
     t_fault: f64,
     k_e: usize,
@@ -339,6 +340,7 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
         let t2 = t_fault + 2.0;
         MetricObserver {
             twin,
+            t0,
             dt,
             t_fault,
             k_e: nearest_index(t0, dt, len, t_fault + 1.0),
@@ -395,6 +397,31 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
 }
 
 impl Observer for MetricObserver<'_, '_> {
+    /// Full records where a metric or the sink reads a wheel field or a_x (the snapshot at
+    /// t_fault, a_x at 1 s, every record due for the sink) and at t_e (so that `ay_1s_m_s2` is
+    /// a right-hand side's a_y); body records elsewhere: the peaks and d_lat need only the
+    /// state, and a_y may come from RK45's dense-output derivative (MODEL.md 10.3).
+    fn next_record(&self) -> RecordDetail {
+        let k = self.k;
+        // the driver's grid time of record k (a margin of 1.5 dt around the instants below)
+        let t = self.t0 + k as f64 * self.dt;
+        let margin = 1.5 * self.dt;
+        let sink_due = self
+            .sink
+            .as_ref()
+            .is_some_and(|(_, every)| self.may_end_early || (k as u64) % *every == 0 || k >= self.k_last);
+        let full = sink_due
+            || k == self.k_e
+            || k >= self.k_last
+            || (self.x.at_fault.is_none() && t >= self.t_fault - margin)
+            || (self.x.ax_1s_m_s2.is_none() && (t - 1.0).abs() <= margin);
+        if full {
+            RecordDetail::Full
+        } else {
+            RecordDetail::Body
+        }
+    }
+
     fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
         let k = self.k;
         self.k += 1;
