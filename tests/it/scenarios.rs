@@ -110,13 +110,23 @@ fn acceleration_respects_the_motor_map() {
 
 #[test]
 fn windowed_lateral_deviation_equals_the_full_search() {
-    for name in [
-        "paper/brake_rl",
-        "paper/brake_rr",
-        "paper/ripple_rr",
-        "lane_change_brake_rl",
+    let rk45 = evdyn_core::Method::Rk45 {
+        tol: evdyn_core::Tolerances { rtol: 1e-6, atol: 1e-9 },
+        h_max_s: 0.0,
+    };
+    for (name, method) in [
+        ("paper/brake_rl", None),
+        ("paper/brake_rr", None),
+        ("paper/ripple_rr", None),
+        ("lane_change_brake_rl", None),
+        ("paper/brake_rl", Some(rk45)),
+        ("paper/open_rl", Some(rk45)),
+        ("lane_change_brake_rl", Some(rk45)),
     ] {
-        let s = spec(name);
+        let mut s = spec(name);
+        if let Some(m) = method {
+            s.method = m;
+        }
         let veh = evdyn_scenario::run::vehicle(&s).unwrap();
         let (x0, _) = evdyn_scenario::run::initial_state(&s).unwrap();
         let cfg = evdyn_scenario::run::config(&s);

@@ -3,9 +3,9 @@
 //!
 //! Lateral deviation (10.2) is the signed distance from the faulty CG to the faultless twin's
 //! polyline. Searching all segments for every grid point is O(n^2); [`TwinTrack::lateral_deviation`]
-//! searches a window around a hint (the previous nearest segment, initially the same-time
-//! segment) and widens it until the minimum lies strictly inside, which a test shows equals
-//! the full search ([`TwinTrack::lateral_deviation_full`]) on the bundled scenarios.
+//! walks from a hint (the previous nearest segment, initially the same-time segment) to the
+//! nearest segment of its neighbourhood, which a test shows equals the full search
+//! ([`TwinTrack::lateral_deviation_full`]) on the bundled scenarios, with RK4 and RK45.
 
 use core::ops::ControlFlow;
 
@@ -101,15 +101,66 @@ impl TwinTrack {
         best
     }
 
-    /// Signed lateral deviation of `p`, searching a window around segment `hint` that widens
-    /// (x4) until the nearest segment lies strictly inside it; returns the deviation and the
-    /// nearest segment (the next call's hint).
+    /// Signed lateral deviation of `p`, searching around segment `hint`: a walk from `hint`
+    /// to the nearer neighbour while the distance falls (to the left also on a tie, as the
+    /// full search takes the first minimum), ending on a segment nearer than both of its
+    /// neighbours (or a polyline end). Where the walk meets a zero-length segment, a window
+    /// around `hint` that widens (x4) until the nearest segment lies strictly inside it.
+    /// Returns the deviation \[m\] and the nearest segment (the next call's hint).
     pub fn lateral_deviation(&self, p: [f64; 2], hint: usize) -> (f64, usize) {
         let n_seg = self.xy_m.len().saturating_sub(1);
         if n_seg == 0 {
             return (0.0, 0);
         }
         let hint = hint.min(n_seg - 1);
+        if let Some(found) = self.walk(p, hint, n_seg) {
+            return found;
+        }
+        self.widening_search(p, hint, n_seg)
+    }
+
+    /// Distance and side of `p` to segment `j`, `None` when zero-length.
+    #[inline(always)]
+    fn segment(&self, p: [f64; 2], j: usize) -> Option<(f64, f64)> {
+        segment_distance2(self.xy_m[j], self.xy_m[j + 1], self.inv_len2[j], p)
+    }
+
+    /// The walk of [`TwinTrack::lateral_deviation`]; `None` where it meets a zero-length
+    /// segment. Every segment is evaluated at most once. It ends: the distance never grows,
+    /// and it moves in one direction only.
+    fn walk(&self, p: [f64; 2], hint: usize, n_seg: usize) -> Option<(f64, usize)> {
+        let mut j = hint;
+        let mut best = self.segment(p, j)?;
+        let left = if j > 0 { Some(self.segment(p, j - 1)?) } else { None };
+        if left.is_some_and(|l| l.0 <= best.0) {
+            // walk left while not larger (first minimum)
+            best = left.expect("checked");
+            j -= 1;
+            while j > 0 {
+                let l = self.segment(p, j - 1)?;
+                if l.0 > best.0 {
+                    break;
+                }
+                best = l;
+                j -= 1;
+            }
+        } else {
+            // walk right while strictly smaller
+            while j + 1 < n_seg {
+                let r = self.segment(p, j + 1)?;
+                if r.0 >= best.0 {
+                    break;
+                }
+                best = r;
+                j += 1;
+            }
+        }
+        Some((math::copysign(math::sqrt(best.0), best.1), j))
+    }
+
+    /// Window search around `hint`, widened (x4) until the nearest segment lies strictly
+    /// inside the window.
+    fn widening_search(&self, p: [f64; 2], hint: usize, n_seg: usize) -> (f64, usize) {
         let mut w = 3usize;
         loop {
             let lo = hint.saturating_sub(w);
