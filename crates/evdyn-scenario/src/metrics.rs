@@ -3,13 +3,13 @@
 //!
 //! Lateral deviation (10.2) is the signed distance from the faulty CG to the faultless twin's
 //! polyline. Searching all segments for every grid point is O(n^2); [`TwinTrack::lateral_deviation`]
-//! searches a window around a hint (the previous nearest segment, initially the same-time
-//! segment) and widens it until the minimum lies strictly inside, which a test shows equals
-//! the full search ([`TwinTrack::lateral_deviation_full`]) on the bundled scenarios.
+//! walks from a hint (the previous nearest segment, initially the same-time segment) to the
+//! nearest segment of its neighbourhood, which a test shows equals the full search
+//! ([`TwinTrack::lateral_deviation_full`]) on the bundled scenarios, with RK4 and RK45.
 
 use core::ops::ControlFlow;
 
-use evdyn_core::{math, Observer, Record};
+use evdyn_core::{math, Observer, Record, RecordDetail};
 use serde::{Deserialize, Serialize};
 
 /// The faultless twin's path on the metric grid.
@@ -101,15 +101,66 @@ impl TwinTrack {
         best
     }
 
-    /// Signed lateral deviation of `p`, searching a window around segment `hint` that widens
-    /// (x4) until the nearest segment lies strictly inside it; returns the deviation and the
-    /// nearest segment (the next call's hint).
+    /// Signed lateral deviation of `p`, searching around segment `hint`: a walk from `hint`
+    /// to the nearer neighbour while the distance falls (to the left also on a tie, as the
+    /// full search takes the first minimum), ending on a segment nearer than both of its
+    /// neighbours (or a polyline end). Where the walk meets a zero-length segment, a window
+    /// around `hint` that widens (x4) until the nearest segment lies strictly inside it.
+    /// Returns the deviation \[m\] and the nearest segment (the next call's hint).
     pub fn lateral_deviation(&self, p: [f64; 2], hint: usize) -> (f64, usize) {
         let n_seg = self.xy_m.len().saturating_sub(1);
         if n_seg == 0 {
             return (0.0, 0);
         }
         let hint = hint.min(n_seg - 1);
+        if let Some(found) = self.walk(p, hint, n_seg) {
+            return found;
+        }
+        self.widening_search(p, hint, n_seg)
+    }
+
+    /// Distance and side of `p` to segment `j`, `None` when zero-length.
+    #[inline(always)]
+    fn segment(&self, p: [f64; 2], j: usize) -> Option<(f64, f64)> {
+        segment_distance2(self.xy_m[j], self.xy_m[j + 1], self.inv_len2[j], p)
+    }
+
+    /// The walk of [`TwinTrack::lateral_deviation`]; `None` where it meets a zero-length
+    /// segment. Every segment is evaluated at most once. It ends: the distance never grows,
+    /// and it moves in one direction only.
+    fn walk(&self, p: [f64; 2], hint: usize, n_seg: usize) -> Option<(f64, usize)> {
+        let mut j = hint;
+        let mut best = self.segment(p, j)?;
+        let left = if j > 0 { Some(self.segment(p, j - 1)?) } else { None };
+        if left.is_some_and(|l| l.0 <= best.0) {
+            // walk left while not larger (first minimum)
+            best = left.expect("checked");
+            j -= 1;
+            while j > 0 {
+                let l = self.segment(p, j - 1)?;
+                if l.0 > best.0 {
+                    break;
+                }
+                best = l;
+                j -= 1;
+            }
+        } else {
+            // walk right while strictly smaller
+            while j + 1 < n_seg {
+                let r = self.segment(p, j + 1)?;
+                if r.0 >= best.0 {
+                    break;
+                }
+                best = r;
+                j += 1;
+            }
+        }
+        Some((math::copysign(math::sqrt(best.0), best.1), j))
+    }
+
+    /// Window search around `hint`, widened (x4) until the nearest segment lies strictly
+    /// inside the window.
+    fn widening_search(&self, p: [f64; 2], hint: usize, n_seg: usize) -> (f64, usize) {
         let mut w = 3usize;
         loop {
             let lo = hint.saturating_sub(w);
@@ -328,6 +379,7 @@ pub type DecimatedSink<'b> = &'b mut dyn FnMut(&Record);
 /// Computes metrics and extras from the faulty run's records, against the twin's track.
 pub struct MetricObserver<'a, 'b> {
     twin: Option<&'a TwinTrack>,
+    t0: f64,
     dt: f64,
     t_fault: f64,
     k_e: usize,
@@ -373,6 +425,7 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
         let t2 = t_fault + 2.0;
         MetricObserver {
             twin,
+            t0,
             dt,
             t_fault,
             k_e: nearest_index(t0, dt, len, t_fault + 1.0),
@@ -429,6 +482,31 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
 }
 
 impl Observer for MetricObserver<'_, '_> {
+    /// Full records where a metric or the sink reads a wheel field or a_x (the snapshot at
+    /// t_fault, a_x at 1 s, every record due for the sink) and at t_e (so that `ay_1s_m_s2` is
+    /// a right-hand side's a_y); body records elsewhere: the peaks and d_lat need only the
+    /// state, and a_y may come from RK45's dense-output derivative (MODEL.md 10.3).
+    fn next_record(&self) -> RecordDetail {
+        let k = self.k;
+        // the driver's grid time of record k (a margin of 1.5 dt around the instants below)
+        let t = self.t0 + k as f64 * self.dt;
+        let margin = 1.5 * self.dt;
+        let sink_due = self
+            .sink
+            .as_ref()
+            .is_some_and(|(_, every)| self.may_end_early || (k as u64) % *every == 0 || k >= self.k_last);
+        let full = sink_due
+            || k == self.k_e
+            || k >= self.k_last
+            || (self.x.at_fault.is_none() && t >= self.t_fault - margin)
+            || (self.x.ax_1s_m_s2.is_none() && (t - 1.0).abs() <= margin);
+        if full {
+            RecordDetail::Full
+        } else {
+            RecordDetail::Body
+        }
+    }
+
     fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
         let k = self.k;
         self.k += 1;
