@@ -50,7 +50,7 @@ def test_parquet_summary_reads_like_the_csv(tmp_path):
     assert pq.attrs["summary_file"].endswith("summary.parquet")
     pd.testing.assert_frame_equal(pq, csv, check_exact=True)
     raw = pd.read_parquet(tmp_path / "b" / "summary.parquet")
-    assert raw["mu"].dtype == np.float64 and raw["run_id"].dtype == object
+    assert raw["mu"].dtype == np.float64 and pd.api.types.is_string_dtype(raw["run_id"])
     assert raw["yaw_rate_1s_deg_s"].isna().sum() == (raw["status"] != "ok").sum()
     import pyarrow.parquet as papq
 
@@ -67,8 +67,12 @@ def test_parquet_summary_reads_like_the_csv(tmp_path):
 
 
 def test_simulation_error_carries_time_and_state():
-    sc = evdyn.Scenario.bundled("paper/brake_rl").set("vehicle.wheel_inertia_kg_m2", 1e-9)
-    with pytest.raises(evdyn.SimulationError) as e:
+    # tolerances no step can meet: a step-size underflow at the first step, as data
+    sc = (evdyn.Scenario.bundled("paper/brake_rl").set("integrator.method", "rk45")
+          .set("integrator.rtol", 1e-17).set("integrator.atol", 1e-300))
+    with pytest.raises(evdyn.SimulationError, match="too small") as e:
         evdyn.run(sc)
-    assert isinstance(e.value.t_s, float) and e.value.t_s >= -1.0
-    assert isinstance(e.value.state, str) and e.value.state
+    assert e.value.t_s == -1.0 and e.value.state is None
+    with pytest.raises(evdyn.SimulationError, match="no steady state") as e:
+        evdyn.run(evdyn.Scenario.bundled("paper/cornering").set("road.mu", 0.1).set("maneuver.speed_m_s", 30.0))
+    assert e.value.t_s is None
