@@ -63,13 +63,25 @@ Examples:
   evdyn sweep scenarios/paper/cornering.yaml --fault brake,ripple --wheels RL,RR,FL,FR \\
       --torque 50..300:50 --mu 0.2..1.0:0.1 --speed 10..30:5 --steer-deg 40..120:20 --out big
   evdyn sweep --fault brake --wheels RL --mu 0.2..1.0 --speed 8..30 --samples 500 --seed 1 --out lhs
+  evdyn sweep --fault brake --wheels RL,RR --vary vehicle.mass_kg=1300..1600:100 --out mass
+  evdyn sweep --fault brake --wheels RL --mu 0.3,0.5,0.8 --speed 10,14,18 --zip mu,speed --out points
+  evdyn sweep ... --summary both                  # summary.csv and summary.parquet
   evdyn sweep study.yaml --out results --jobs 2 --record summary
   evdyn sweep ... --shard 0/4 --out part0        # then: evdyn merge part0 part1 part2 part3 --out all
   evdyn sweep ... --out results --resume          # finish an interrupted sweep
   evdyn sweep ... --dry-run                        # count runs, estimate time and size
 
+Any numeric scenario field is an axis by its dotted path: --vary vehicle.mass_kg=1300..1600:100
+(repeatable; summary column = the path). --zip mu,speed makes axes of equal length vary
+together (a list of operating points) instead of as a product.
+
 A sweep file is YAML: `base:` (a scenario path or an inline scenario), `axes:` with the flags'
-keys and values (`mu: 0.3..1.0`, `wheels: RL,RR`), and optionally `samples:` and `seed:`.";
+keys and values (`mu: 0.3..1.0`, `wheels: RL,RR`), `vary:` (dotted paths), `zip:`, and
+optionally `samples:` and `seed:`. Flags override the file; a flag not given changes nothing.
+
+Rows: status ok, infeasible (no steady state: the operating point does not exist) or failed
+(non-finite state, step underflow). Exit status: 0 completed (infeasible rows included), 1 some
+row failed (--strict: some row not ok), 2 bad input or I/O error, 130 interrupted.";
 
 /// What to record per run.
 #[derive(Clone, Copy, Debug, ValueEnum)]
