@@ -350,7 +350,7 @@ impl Plan {
 
         let groups = match sampling {
             Sampling::Grid => {
-                let dims = grid_dims(&group_axes, &items, &defaults, base, texts)?;
+                let dims = grid_dims(&group_axes, &items, texts)?;
                 let faults: Arc<[FaultPoint]> = faults_grid().into();
                 let n: usize = dims.iter().map(|d| d.points.len()).product();
                 let mut groups = Vec::with_capacity(n);
@@ -720,8 +720,6 @@ fn fault_spec_of(s: &Scenario, f: &FaultPoint, onset_s: f64) -> FaultSpec {
 fn grid_dims(
     group_axes: &[GroupAxisRef],
     items: &[Option<Vec<Item>>],
-    defaults: &[Option<f64>],
-    _base: &Scenario,
     texts: &AxisTexts,
 ) -> Result<Vec<Dim>, AxisError> {
     let pos_of = |name: &str| -> Option<usize> {
@@ -788,7 +786,6 @@ fn grid_dims(
             Some(_) => {}
         }
     }
-    let _ = defaults;
     Ok(dims)
 }
 

@@ -141,3 +141,23 @@ pub fn line(plan: &Plan, row: &Row) -> String {
     c[2] = quote(&c[2]);
     c.join(",")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::{AxisTexts, Plan, Sampling};
+    use crate::Scenario;
+
+    #[test]
+    fn column_types_follow_from_the_header() {
+        let mut a = AxisTexts::default();
+        a.set("fault", "brake").unwrap();
+        a.set("wheels", "RL").unwrap();
+        a.set("vehicle.mass_kg", "1200,1300").unwrap();
+        let p = Plan::new(&Scenario::default(), &a, Sampling::Grid).unwrap();
+        assert_eq!(columns_of_header(&header(&p)), columns(&p));
+        assert!(header(&p).starts_with(
+            "run_id,status,error,fault,wheels,torque_nm,mu,speed_m_s,steer_deg,fault_time_s,vehicle.mass_kg,yaw_rate_1s_deg_s,"
+        ));
+    }
+}
