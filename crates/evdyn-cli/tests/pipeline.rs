@@ -402,3 +402,164 @@ fn parquet_summary_merges_and_resumes() {
     assert!(std::fs::read_to_string(merged.join("summary.csv")).unwrap() == csv);
     assert!(merged.join("summary.parquet").exists());
 }
+
+#[test]
+fn a_locked_out_dir_is_refused_and_temporaries_go_away() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let args = [
+        "--fault", "brake", "--wheels", "RL", "--mu", "0.5,1.0", "--record", "all", "--rate", "10",
+    ];
+    sweep(&out, &args);
+    // a live lock (held here, as another process's sweep would) refuses both commands
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(out.join(".evdyn.lock"))
+        .unwrap();
+    f.try_lock().unwrap();
+    std::fs::write(out.join(".evdyn.lock"), "4242\n").unwrap();
+    for extra in [&[][..], &["--resume"][..]] {
+        let o = evdyn()
+            .arg("sweep")
+            .args(args)
+            .args(extra)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .code(2)
+            .get_output()
+            .stderr
+            .clone();
+        let e = String::from_utf8(o).unwrap();
+        assert!(e.contains("in use by another evdyn sweep (pid 4242)"), "{e}");
+        assert!(!e.contains("interrupted") && !e.contains("--resume"), "{e}");
+    }
+    drop(f);
+    // leftovers of a killed writer are removed by the next resume, which has nothing to do
+    std::fs::write(out.join("runs/x.mcap.tmp-999"), b"torn").unwrap();
+    std::fs::write(out.join("manifest.yaml.tmp-998"), b"torn").unwrap();
+    evdyn()
+        .arg("sweep")
+        .args(args)
+        .arg("--resume")
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(!out.join("runs/x.mcap.tmp-999").exists() && !out.join("manifest.yaml.tmp-998").exists());
+}
+
+#[test]
+fn resume_redoes_rows_whose_run_files_are_missing_or_torn() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "--fault",
+        "brake",
+        "--wheels",
+        "RL,RR",
+        "--mu",
+        "0.4..1.0/4",
+        "--record",
+        "all",
+        "--rate",
+        "10",
+    ];
+    let whole = dir.path().join("whole");
+    let want = sweep(&whole, &args);
+    let cut = dir.path().join("cut");
+    // an interrupted copy: 9 rows in the journal, the 4th row's file torn, the 7th missing
+    std::fs::create_dir_all(cut.join("runs")).unwrap();
+    std::fs::copy(whole.join("manifest.yaml"), cut.join("manifest.yaml")).unwrap();
+    let lines: Vec<&str> = want.lines().collect();
+    std::fs::write(cut.join("summary.csv.partial"), lines[..10].join("\n") + "\n").unwrap();
+    for (i, l) in lines[1..10].iter().enumerate() {
+        let id = l.split(',').next().unwrap();
+        let src = whole.join("runs").join(format!("{id}.mcap"));
+        let dst = cut.join("runs").join(format!("{id}.mcap"));
+        match i {
+            3 => std::fs::write(&dst, &std::fs::read(&src).unwrap()[..100]).unwrap(),
+            6 => {}
+            _ => drop(std::fs::copy(&src, &dst).unwrap()),
+        }
+    }
+    let o = evdyn()
+        .arg("sweep")
+        .args(args)
+        .args(["--resume", "--out"])
+        .arg(&cut)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    // redone from the torn 4th row: 12 - 3 rows run now
+    assert!(String::from_utf8(o)
+        .unwrap()
+        .contains("9 rows (0 failed, 0 infeasible; 3 done before)"));
+    assert!(std::fs::read_to_string(cut.join("summary.csv")).unwrap() == want);
+    for l in &lines[1..] {
+        let id = l.split(',').next().unwrap();
+        let f = format!("runs/{id}.mcap");
+        assert!(
+            std::fs::read(cut.join(&f)).unwrap() == std::fs::read(whole.join(&f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
+#[test]
+fn a_run_file_that_cannot_be_written_stops_the_sweep_naming_the_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let args = [
+        "--fault",
+        "brake",
+        "--wheels",
+        "RL",
+        "--mu",
+        "0.4..1.0/4",
+        "--record",
+        "all",
+        "--rate",
+        "10",
+        "--jobs",
+        "1",
+    ];
+    let want = sweep(&dir.path().join("ref"), &args);
+    // the 5th row's file name is taken by a directory: its rename fails
+    let id5 = want.lines().nth(5).unwrap().split(',').next().unwrap().to_string();
+    // (in a directory of this sweep: its manifest, nothing run yet)
+    std::fs::create_dir_all(out.join("runs").join(format!("{id5}.mcap"))).unwrap();
+    std::fs::copy(dir.path().join("ref/manifest.yaml"), out.join("manifest.yaml")).unwrap();
+    let o = evdyn()
+        .arg("sweep")
+        .args(args)
+        .arg("--resume")
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    let e = String::from_utf8(o).unwrap();
+    assert!(e.contains("cannot write") && e.contains(&id5), "{e}");
+    assert!(!out.join("summary.csv").exists());
+    let partial = std::fs::read_to_string(out.join("summary.csv.partial")).unwrap();
+    assert_eq!(partial.lines().count(), 1 + 4, "only the rows whose files were written");
+    assert!(!std::fs::read_dir(out.join("runs")).unwrap().any(|e| e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .contains(".tmp-")));
+    std::fs::remove_dir(out.join("runs").join(format!("{id5}.mcap"))).unwrap();
+    evdyn()
+        .arg("sweep")
+        .args(args)
+        .arg("--resume")
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(out.join("summary.csv")).unwrap() == want);
+}

@@ -494,7 +494,7 @@ impl Observer for MetricObserver<'_, '_> {
         let sink_due = self
             .sink
             .as_ref()
-            .is_some_and(|(_, every)| self.may_end_early || (k as u64) % *every == 0 || k >= self.k_last);
+            .is_some_and(|(_, every)| self.may_end_early || (k as u64).is_multiple_of(*every) || k >= self.k_last);
         let full = sink_due
             || k == self.k_e
             || k >= self.k_last
@@ -584,7 +584,7 @@ impl Observer for MetricObserver<'_, '_> {
             x.t_100kmh_s = Some(rec.t_s);
         }
         if let Some((sink, every)) = self.sink.as_mut() {
-            if (k as u64) % *every == 0 || k >= self.k_last {
+            if (k as u64).is_multiple_of(*every) || k >= self.k_last {
                 sink(rec);
                 self.unforwarded = None;
             } else if self.may_end_early {

@@ -224,9 +224,11 @@ impl AtomicFile {
     /// # Errors
     /// Any I/O error (the temporary file is removed).
     pub fn commit(mut self) -> std::io::Result<()> {
-        let out = self.out.take().expect("not committed");
-        out.into_inner().map_err(|e| e.into_error())?;
-        std::fs::rename(&self.tmp, &self.dest)
+        let out = self.out.as_mut().expect("not committed");
+        out.flush()?;
+        std::fs::rename(&self.tmp, &self.dest)?;
+        self.out = None;
+        Ok(())
     }
 
     /// Like [`AtomicFile::commit`], but syncs the data to disk before the rename (for the
@@ -235,10 +237,12 @@ impl AtomicFile {
     /// # Errors
     /// Any I/O error (the temporary file is removed).
     pub fn commit_durable(mut self) -> std::io::Result<()> {
-        let out = self.out.take().expect("not committed");
-        let file = out.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        std::fs::rename(&self.tmp, &self.dest)
+        let out = self.out.as_mut().expect("not committed");
+        out.flush()?;
+        out.get_ref().sync_all()?;
+        std::fs::rename(&self.tmp, &self.dest)?;
+        self.out = None;
+        Ok(())
     }
 }
 

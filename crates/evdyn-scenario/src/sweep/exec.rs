@@ -304,6 +304,53 @@ fn write_series(
     result.map_err(|e| std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display())))
 }
 
+/// The MCAP trailer magic: a file that does not end with it is torn.
+const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// The number of leading journal rows whose run files (as `opts.record` wants them) exist
+/// whole: size > 0 and, for MCAP, the trailing magic of a complete file. A resume redoes
+/// everything from the first row that fails the check.
+fn first_missing_file(opts: &ExecOptions, resumed: usize) -> std::io::Result<usize> {
+    use std::io::{Read, Seek, SeekFrom};
+    let journal = fs::read_to_string(opts.out_dir.join(super::sink::PARTIAL))?;
+    let ext = match opts.format {
+        SeriesFormat::Mcap => "mcap",
+        SeriesFormat::Csv => "csv",
+    };
+    for (i, line) in journal.lines().skip(1).take(resumed).enumerate() {
+        let mut cells = line.splitn(3, ',');
+        let (id, status) = (cells.next().unwrap_or_default(), cells.next().unwrap_or_default());
+        let wanted = match opts.record {
+            RecordMode::Summary => false,
+            RecordMode::All => true,
+            RecordMode::Failed => status != Status::Ok.as_str(),
+        };
+        if !wanted {
+            continue;
+        }
+        let path = opts.out_dir.join("runs").join(format!("{id}.{ext}"));
+        let whole = match fs::File::open(&path) {
+            Err(_) => false,
+            Ok(mut f) => {
+                let len = f.metadata()?.len();
+                if ext == "mcap" {
+                    let mut tail = [0u8; 8];
+                    len >= 16
+                        && f.seek(SeekFrom::End(-8)).is_ok()
+                        && f.read_exact(&mut tail).is_ok()
+                        && &tail == MCAP_MAGIC
+                } else {
+                    len > 0
+                }
+            }
+        };
+        if !whole {
+            return Ok(i);
+        }
+    }
+    Ok(resumed)
+}
+
 /// Executes `plan` into `opts.out_dir`, resuming after the rows already in the journal, and
 /// hands every row to the journal and then to `sinks`. `cancel` stops it cleanly;
 /// `progress(done, total)` is called by the writer as rows land.
@@ -322,7 +369,14 @@ pub fn execute(
         fs::create_dir_all(opts.out_dir.join("runs"))?;
     }
     let total = plan.len();
-    let resumed = CsvJournal::rows_done(&opts.out_dir, plan)?;
+    let mut resumed = CsvJournal::rows_done(&opts.out_dir, plan)?;
+    if resumed > 0 && opts.record != RecordMode::Summary {
+        let keep = first_missing_file(opts, resumed)?;
+        if keep < resumed {
+            CsvJournal::keep_rows(&opts.out_dir, keep)?;
+            resumed = keep;
+        }
+    }
     let mut journal = CsvJournal::new(&opts.out_dir);
     journal.begin(plan, resumed)?;
     let mut parquet = ParquetSink::new(&opts.out_dir);

@@ -126,6 +126,14 @@ pub enum OutDirError {
         /// The directory.
         dir: String,
     },
+    /// Another process holds the directory's lock.
+    #[error("{dir} is in use by another evdyn sweep (pid {pid}); wait for it to finish or choose another --out")]
+    InUse {
+        /// The directory.
+        dir: String,
+        /// The process that holds it (as it wrote it).
+        pid: String,
+    },
     /// `--resume` with nothing to resume.
     #[error("{dir} holds no sweep to resume")]
     NothingToResume {
@@ -189,11 +197,92 @@ pub fn prepare(
         }
     } else if resume {
         return Err(OutDirError::NothingToResume { dir: d });
-    } else if dir.exists() && fs::read_dir(dir).map_err(io)?.next().is_some() {
+    } else if dir.exists() && holds_anything_but_the_lock(dir).map_err(io)? {
         return Err(OutDirError::Foreign { dir: d });
     }
     fs::create_dir_all(dir).map_err(io)?;
     write(dir, def, rows, false, command_line).map_err(io)
+}
+
+/// The lock file of an out directory.
+pub const LOCK: &str = ".evdyn.lock";
+
+fn holds_anything_but_the_lock(dir: &Path) -> std::io::Result<bool> {
+    for e in fs::read_dir(dir)? {
+        if e?.file_name() != LOCK {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
+/// An exclusive advisory lock on an out directory, held for a sweep's whole life (released
+/// by the OS when the process ends, so a killed sweep never blocks its resume).
+#[derive(Debug)]
+pub struct DirLock {
+    _file: fs::File,
+}
+
+/// Locks `dir` for one sweep (creating it), refusing a foreign non-empty directory first (no
+/// file is added to it) and a directory another process is sweeping into. Temporary files
+/// of an earlier, killed process (`*.tmp-PID`) are removed once the lock is held.
+///
+/// # Errors
+/// See [`OutDirError`].
+pub fn lock(dir: &Path) -> Result<DirLock, OutDirError> {
+    let d = dir.display().to_string();
+    let io = |e: std::io::Error| OutDirError::Io {
+        dir: d.clone(),
+        reason: e.to_string(),
+    };
+    let ours = dir.join("manifest.yaml").exists() || dir.join(LOCK).exists();
+    if !ours && dir.exists() && holds_anything_but_the_lock(dir).map_err(io)? {
+        return Err(OutDirError::Foreign { dir: d });
+    }
+    fs::create_dir_all(dir).map_err(io)?;
+    let path = dir.join(LOCK);
+    let mut file = fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(io)?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(fs::TryLockError::WouldBlock) => {
+            let pid = fs::read_to_string(&path).unwrap_or_default().trim().to_string();
+            return Err(OutDirError::InUse {
+                dir: d,
+                pid: if pid.is_empty() { "unknown".into() } else { pid },
+            });
+        }
+        Err(fs::TryLockError::Error(e)) => return Err(io(e)),
+    }
+    file.set_len(0).map_err(io)?;
+    writeln!(file, "{}", std::process::id()).map_err(io)?;
+    remove_temporaries(dir).map_err(io)?;
+    Ok(DirLock { _file: file })
+}
+
+/// Removes `*.tmp-<pid>` files (of an atomic write a killed process never finished) from
+/// `dir` and `dir/runs`. Only called under the directory's lock.
+fn remove_temporaries(dir: &Path) -> std::io::Result<()> {
+    for d in [dir.to_path_buf(), dir.join("runs")] {
+        let Ok(entries) = fs::read_dir(&d) else { continue };
+        for e in entries {
+            let e = e?;
+            let name = e.file_name();
+            let name = name.to_string_lossy();
+            if name
+                .rsplit_once(".tmp-")
+                .is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+            {
+                fs::remove_file(e.path())?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Writes the manifest atomically.

@@ -114,6 +114,7 @@ impl Study {
         let plan = self.plan()?;
         let def = self.definition();
         let dir = &self.exec.out_dir;
+        let _lock = manifest::lock(dir)?;
         let complete = manifest::read_manifest(dir).is_ok_and(|m| m.complete && m.sweep_id == def.id());
         if resume && complete && sink::final_summary(dir).is_some() {
             // nothing to do: hand the finished rows to the sinks that want them

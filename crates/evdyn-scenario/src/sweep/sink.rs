@@ -87,6 +87,20 @@ impl CsvJournal {
 }
 
 impl CsvJournal {
+    /// Cuts the journal of `dir` back to its first `keep` rows (atomically).
+    ///
+    /// # Errors
+    /// I/O.
+    pub fn keep_rows(dir: &Path, keep: usize) -> io::Result<()> {
+        let path = dir.join(PARTIAL);
+        let text = fs::read_to_string(&path)?;
+        let mut f = crate::timeseries::AtomicFile::create(&path)?;
+        for line in text.lines().take(1 + keep) {
+            writeln!(f.writer(), "{line}")?;
+        }
+        f.commit_durable()
+    }
+
     /// Removes the journal of a complete sweep whose summary is another file (Parquet only).
     ///
     /// # Errors
