@@ -12,6 +12,30 @@
 //! trim does not converge, or converges to a state the pre-roll cannot reach (PI integral
 //! beyond its anti-windup limit), it falls back to the pre-roll, which is extended in 20 s
 //! chunks up to 120 s until steady. Neither reaching steadiness is `NoSteadyState`.
+//!
+//! # Why an infeasible point still costs the 120 s pre-roll (issue 8)
+//!
+//! An early `NoSteadyState` would need a proof that none of the six pre-roll checkpoints can
+//! meet the residual, i.e. (short of running them) that no steady state exists. The physical
+//! bounds do not give one on the rows issue 8 reports as infeasible:
+//!
+//! - Friction (6.4): `|F_i| <= mu_i F_z,i`, so a steady state needs `|r| v <= ~mu g` (4.1 with
+//!   dv/dt = 0). With delta fixed this only forces the limit-understeer branch (front slip
+//!   angle `~ delta - l r / v`, large, front axle saturated, r small); HSRI's friction
+//!   reduction `1 - A_s v_s` is ~1-2 % there, so the bound is met, not violated.
+//! - Drive (7.1, 7.2): a steady state of 8.0 need not have v = v_ref: with `z >= z_max` and
+//!   `e > 0` the integral is frozen, so wound-up states at any v < v_ref count too, and
+//!   `a_x,lt`, `a_y,lt` are not in the residual. A bound must exclude all of them; the power
+//!   balance cannot (a spinning wheel's slip power absorbs any surplus torque).
+//! - Measured (`benches/examples/steady_equilibria.rs`): at 74 deg, of the 22 infeasible
+//!   points of the sweep mu 0.3..1.0 x v 10..24, Newton from a pre-roll state finds an
+//!   equilibrium at 21, about 16 of them stable (largest eigenvalue real part -0.02 ..
+//!   -0.18 1/s): the pre-roll does settle there, after 150 s (mu 0.5, 20 m/s) or 300 s
+//!   (mu 0.3, 20 m/s), onto that state; it is the 120 s cap and the trim's starting guess
+//!   of 8.0 step 1 that make those rows infeasible (tests/it/steady_verdict.rs pins this).
+//!
+//! So the verdict there depends on how fast the pre-roll settles, which only the pre-roll
+//! decides; no certificate is applied and the normative procedure stands as written.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -195,6 +219,14 @@ const TRIM_STATES: [usize; N_TRIM] = [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 1
 /// # Errors
 /// `NoSteadyState` when Newton does not converge to a steady state the pre-roll would reach.
 pub fn trim<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> Result<SteadyState, SimError> {
+    trim_from(veh, t0_s, initial_guess(veh, t0_s))
+}
+
+/// Newton trim (as [`trim`]) from the guess `x0` instead of the guess of 8.0 step 1.
+///
+/// # Errors
+/// `NoSteadyState` when Newton does not converge to a steady state the pre-roll would reach.
+pub fn trim_from<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, x0: State) -> Result<SteadyState, SimError> {
     let sys = preroll_system(veh, t0_s);
     let v_ref = veh.maneuver().speed_ref_m_s;
     let mut calls = 0u64;
@@ -209,7 +241,7 @@ pub fn trim<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> Result<SteadyState, Si
         f
     };
     let norm = |f: &SVector<f64, N_TRIM>| f.iter().fold(0.0f64, |a, v| a.max(math::abs(*v)));
-    let mut x = initial_guess(veh, t0_s);
+    let mut x = reset_position(x0);
     let mut f = residual(&x);
     let mut f_norm = norm(&f);
     let mut iterations = 0;
