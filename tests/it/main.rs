@@ -10,4 +10,5 @@ mod math_mode;
 mod properties;
 mod rk45_metrics;
 mod scenarios;
+mod steady_verdict;
 mod symmetry;
