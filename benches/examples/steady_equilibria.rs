@@ -10,7 +10,7 @@ fn main() {
     let a: Vec<f64> = std::env::args().skip(1).map(|s| s.parse().unwrap()).collect();
     let t0 = -1.0;
     let degs: Vec<f64> = if a.len() > 2 { vec![a[2]] } else { vec![74.0] };
-    let mus: Vec<f64> = if a.len() > 0 {
+    let mus: Vec<f64> = if !a.is_empty() {
         vec![a[0]]
     } else {
         (2..=10).map(|k| k as f64 / 10.0).collect()
