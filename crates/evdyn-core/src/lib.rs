@@ -66,7 +66,10 @@ pub use integrate::{rk4_step_index, OdeSystem, Rk4, Rk45, StepStats, Tolerances}
 pub use maneuver::{check_rk4_grid, BrakeRamp, Maneuver, Phase, Steering};
 pub use params::{VehicleParams, GRAVITY_M_S2};
 pub use record::{Observer, Record, RecordDetail, WheelRecord};
-pub use simulate::{simulate, simulate_rk4_range, Method, RunConfig, RunStats};
+pub use simulate::{
+    rk45_tape_len, simulate, simulate_rk45_from, simulate_rk45_until, simulate_rk4_range, GridPoint, Method, Rk45Head,
+    Rk45Split, RunConfig, RunStats,
+};
 pub use state::{PerWheel, State, Wheel, WheelSet, N_STATES};
 pub use tire::{Axle, Hsri, HsriParams, TireForces, TireInput, TireModel};
 pub use vehicle::{PhasedVehicle, SlipParams, Vehicle};

@@ -176,7 +176,9 @@ pub fn simulate<T: TireModel, O: Observer>(
     let segs = Segments::new(&bp, t0, t1);
     match cfg.method {
         Method::Rk4 { dt_s } => run_rk4(veh, x0, (0, None), cfg, dt_s, &segs, obs),
-        Method::Rk45 { tol, h_max_s } => run_rk45(veh, x0, cfg, tol, h_max_s, &segs, obs),
+        Method::Rk45 { .. } => match run_rk45(veh, cfg, &segs, obs, Start::Fresh(x0), None)? {
+            End::Done(stats) | End::Split(Rk45Split { stats, .. }) => Ok(stats),
+        },
     }
 }
 
@@ -319,15 +321,280 @@ fn run_rk4<T: TireModel, O: Observer>(
     }
 }
 
-fn run_rk45<T: TireModel, O: Observer>(
+/// One point of an RK45 run's output grid before a split ([`simulate_rk45_until`]): what its
+/// record is made from. A run resumed from the split ([`simulate_rk45_from`]) makes its
+/// records for these points from them exactly as it would have during its own steps, at the
+/// detail its own observer asks for ([`RecordDetail`]), without integrating again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridPoint {
+    /// Grid time \[s\].
+    t_s: f64,
+    /// Integrator time \[s\] where a run stopped at this point ends (the step point, which
+    /// may differ from `t_s` by the landing margin).
+    t_run_s: f64,
+    /// State at `t_s` (dense output, or the step point's state).
+    x: State,
+    /// Dense-output rates (dv_x/dt, dv_y/dt) \[m/s^2\] at a dense point; `None` at a step or
+    /// segment start point, where the driver always hands out a full record.
+    dv_dt: Option<[f64; 2]>,
+    /// Index of the segment (between breakpoints) the point lies in.
+    seg: usize,
+}
+
+impl Default for GridPoint {
+    fn default() -> Self {
+        GridPoint {
+            t_s: f64::NAN,
+            t_run_s: f64::NAN,
+            x: State::zeros(),
+            dv_dt: None,
+            seg: 0,
+        }
+    }
+}
+
+impl GridPoint {
+    /// Grid time \[s\].
+    pub fn t_s(&self) -> f64 {
+        self.t_s
+    }
+}
+
+/// An RK45 run stopped just before the first step that a breakpoint at `split_s` would
+/// shape ([`simulate_rk45_until`]): its whole integrator state (state, step-size proposal,
+/// controller memory, FSAL stage, counters) and its place on the output grid. Up to here a
+/// run with an extra breakpoint at `split_s` (a fault onset) computes exactly the same as
+/// the run without it; [`simulate_rk45_from`] continues either run from here.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rk45Split {
+    cfg: RunConfig,
+    split_s: f64,
+    starts: [f64; MAX_BREAKPOINTS + 1],
+    seg: usize,
+    /// Segment `seg` has not begun yet (the run stopped at its start).
+    prologue: bool,
+    t_s: f64,
+    x: State,
+    rk: Rk45<N_STATES>,
+    next: u64,
+    stats: RunStats,
+}
+
+impl Rk45Split {
+    /// Time of the stop \[s\] (at or before `split_s`).
+    pub fn t_s(&self) -> f64 {
+        self.t_s
+    }
+    /// State at [`Rk45Split::t_s`].
+    pub fn x(&self) -> &State {
+        &self.x
+    }
+    /// The breakpoint the split was made for \[s\].
+    pub fn split_s(&self) -> f64 {
+        self.split_s
+    }
+    /// Output grid points handed out before the stop (the tape entries written).
+    pub fn grid_points(&self) -> usize {
+        self.next as usize
+    }
+    /// Work and records of the run up to the stop.
+    pub fn stats(&self) -> RunStats {
+        self.stats
+    }
+
+    /// Whether a run of `veh` with `cfg` can continue from this split
+    /// ([`simulate_rk45_from`]): the same configuration, the same breakpoints up to the
+    /// split's segment and none between its start and `split_s`. (That the right-hand side
+    /// before `split_s` is the same is the caller's promise.)
+    pub fn fits<T: TireModel>(&self, veh: &Vehicle<T>, cfg: &RunConfig) -> bool {
+        if *cfg != self.cfg {
+            return false;
+        }
+        let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+        let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
+        let j = self.seg;
+        j < segs.len
+            && segs.starts[..=j] == self.starts[..=j]
+            && (j + 1 >= segs.len || segs.starts[j + 1] >= self.split_s)
+    }
+}
+
+/// The outcome of [`simulate_rk45_until`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Rk45Head {
+    /// The run ended before the split (its observer or stop condition ended it).
+    Finished(RunStats),
+    /// The run stopped at the split.
+    Split(Rk45Split),
+}
+
+/// Length of the tape [`simulate_rk45_until`] needs for a split at `split_s` \[s\]: more than
+/// the output grid points up to `split_s` (0 for a `split_s` before t0).
+pub fn rk45_tape_len(cfg: &RunConfig, split_s: f64) -> usize {
+    let n = math::ceil((split_s - cfg.t0_s) / cfg.output_dt_s);
+    if n.is_finite() && n >= 0.0 {
+        n as usize + 2
+    } else {
+        0
+    }
+}
+
+/// Runs an RK45 `veh` from `x0` at `cfg.t0_s` like [`simulate`], and stops before the
+/// first step that a breakpoint at `split_s` \[s\] (inside `(t0, t1)`) would shape: the
+/// state where a run of the same vehicle with one more breakpoint there, e.g. its faulty
+/// twin with the fault onset at `split_s`, still computes exactly the same. Records go to
+/// `obs` as in [`simulate`]; every grid point handed out is also written to `tape` (in
+/// order, from index 0; [`rk45_tape_len`] entries suffice).
+///
+/// Continue with [`simulate_rk45_from`], for this vehicle or for another whose right-hand
+/// side and breakpoints before `split_s` are the same (a fault that starts at `split_s`).
+///
+/// # Errors
+/// As [`simulate`]; `Config` for a non-RK45 method, a `split_s` outside `(t0, t1)`, a stop
+/// condition, or a tape too short.
+pub fn simulate_rk45_until<T: TireModel, O: Observer>(
     veh: &Vehicle<T>,
     x0: &State,
     cfg: &RunConfig,
-    tol: Tolerances,
-    h_max_s: f64,
-    segs: &Segments,
+    split_s: f64,
+    obs: &mut O,
+    tape: &mut [GridPoint],
+) -> Result<Rk45Head, SimError> {
+    check_rk45_config(cfg)?;
+    if !(split_s > cfg.t0_s && split_s < cfg.t1_s) {
+        return Err(SimError::Config {
+            field: "split_s",
+            reason: "must lie inside the run",
+        });
+    }
+    IntegrateError::check_finite(cfg.t0_s, x0)?;
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+    let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
+    let head = Head { split_s, tape };
+    Ok(match run_rk45(veh, cfg, &segs, obs, Start::Fresh(x0), Some(head))? {
+        End::Done(stats) => Rk45Head::Finished(stats),
+        End::Split(split) => Rk45Head::Split(split),
+    })
+}
+
+/// Continues an RK45 run from `split` ([`simulate_rk45_until`]) to `cfg.t1_s` with `veh`,
+/// which may differ from the split's vehicle from `split.split_s()` on (e.g. a fault with
+/// that onset). With `replay` = the split's tape (its first [`Rk45Split::grid_points`]
+/// entries), `obs` first receives the records before the split, made as this run would
+/// have made them; with an empty `replay` it receives only the records after the split
+/// (the split's observer had the others). The arithmetic is that of one uninterrupted
+/// [`simulate`] of `veh` from `cfg.t0_s`, so the results are bit-identical. The returned
+/// work counts only the steps after the split; `records` the records of this call.
+///
+/// # Errors
+/// As [`simulate`]; `Config` when `cfg`, the breakpoints before the split or the replay
+/// length do not match the split.
+pub fn simulate_rk45_from<T: TireModel, O: Observer>(
+    veh: &Vehicle<T>,
+    split: &Rk45Split,
+    replay: &[GridPoint],
+    cfg: &RunConfig,
     obs: &mut O,
 ) -> Result<RunStats, SimError> {
+    let mismatch = |reason| Err(SimError::Config { field: "split", reason });
+    if *cfg != split.cfg {
+        return mismatch("the run configuration differs from the split's");
+    }
+    if !(replay.is_empty() || replay.len() == split.grid_points()) {
+        return mismatch("the replay is not the split's tape");
+    }
+    if !split.fits(veh, cfg) {
+        return mismatch("the breakpoints before the split differ");
+    }
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+    let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
+    match run_rk45(veh, cfg, &segs, obs, Start::Resume(split, replay), None)? {
+        End::Done(stats) | End::Split(Rk45Split { stats, .. }) => Ok(stats),
+    }
+}
+
+fn check_rk45_config(cfg: &RunConfig) -> Result<(), SimError> {
+    let Method::Rk45 { .. } = cfg.method else {
+        return Err(SimError::Config {
+            field: "method",
+            reason: "splits exist for RK45 only",
+        });
+    };
+    if !(cfg.t0_s.is_finite() && cfg.t1_s.is_finite() && cfg.t1_s > cfg.t0_s) {
+        return Err(SimError::Config {
+            field: "time",
+            reason: "end must be finite and after start",
+        });
+    }
+    if !(cfg.output_dt_s > 0.0 && cfg.output_dt_s.is_finite()) {
+        return Err(SimError::Config {
+            field: "output_dt_s",
+            reason: "must be > 0",
+        });
+    }
+    if cfg.stop_below_speed_m_s.is_some() {
+        return Err(SimError::Config {
+            field: "stop_below_speed_m_s",
+            reason: "a run that may stop early is not split",
+        });
+    }
+    Ok(())
+}
+
+/// Where an RK45 run starts: x(t0), or a split with the tape to replay (possibly empty).
+#[derive(Clone, Copy)]
+enum Start<'a> {
+    Fresh(&'a State),
+    Resume(&'a Rk45Split, &'a [GridPoint]),
+}
+
+/// The head of a split run: stops before the first step a breakpoint at `split_s` would
+/// shape, writing the grid points handed out to `tape`.
+struct Head<'t> {
+    split_s: f64,
+    tape: &'t mut [GridPoint],
+}
+
+impl Head<'_> {
+    fn put(&mut self, k: u64, p: GridPoint) -> Result<(), SimError> {
+        let slot = self.tape.get_mut(k as usize).ok_or(SimError::Config {
+            field: "tape",
+            reason: "shorter than the grid points before the split",
+        })?;
+        *slot = p;
+        Ok(())
+    }
+}
+
+enum End {
+    Done(RunStats),
+    Split(Rk45Split),
+}
+
+/// The phase of segment `j` as a run computes it at the segment's start, for a run whose
+/// fault is not active before that segment (`t_s`, `x` only feed a stuck latch).
+fn phase_of_segment<T: TireModel>(veh: &Vehicle<T>, segs: &Segments, j: usize, t_s: f64, x: &State) -> Phase {
+    let mut phase = phase_at(veh, segs.starts[0], t_s, x, None);
+    for &start in &segs.starts[1..=j] {
+        phase = phase_at(veh, start, t_s, x, Some(&phase));
+    }
+    phase
+}
+
+fn run_rk45<T: TireModel, O: Observer>(
+    veh: &Vehicle<T>,
+    cfg: &RunConfig,
+    segs: &Segments,
+    obs: &mut O,
+    start: Start<'_>,
+    mut head: Option<Head<'_>>,
+) -> Result<End, SimError> {
+    let Method::Rk45 { tol, h_max_s } = cfg.method else {
+        return Err(SimError::Config {
+            field: "method",
+            reason: "not RK45",
+        });
+    };
     if !(tol.rtol > 0.0 && tol.atol > 0.0 && tol.rtol.is_finite() && tol.atol.is_finite()) {
         return Err(SimError::Config {
             field: "rtol/atol",
@@ -341,41 +608,116 @@ fn run_rk45<T: TireModel, O: Observer>(
     let stop = cfg.stop_below_speed_m_s;
     let wants = obs.wants_records();
     let mut rec = Record::default();
-    let mut rk = Rk45::<N_STATES>::new(tol);
-    if h_max_s > 0.0 {
-        rk.h_max_s = h_max_s;
-    }
-    let mut x = *x0;
-    let mut t = t0;
     let mut records = 0;
-    let mut next = 0u64;
-    let mut phase = phase_at(veh, t0, t0, &x, None);
     let done = |rk: &Rk45<N_STATES>, t: f64, x: State, records: u64| RunStats {
         steps: rk.stats,
         t_end_s: t,
         x_end: x,
         records,
     };
-    for j in 0..segs.len {
+    let (mut rk, mut t, mut x, mut next, j0, prologue0, mut phase) = match start {
+        Start::Fresh(x0) => {
+            let mut rk = Rk45::<N_STATES>::new(tol);
+            if h_max_s > 0.0 {
+                rk.h_max_s = h_max_s;
+            }
+            (rk, t0, *x0, 0u64, 0usize, true, phase_at(veh, t0, t0, x0, None))
+        }
+        Start::Resume(s, tape) => {
+            let mut rk = s.rk;
+            rk.stats = StepStats::default();
+            // the records before the split, made as this run makes them (MODEL.md 10.3)
+            let mut seg = usize::MAX;
+            let mut phase = phase_at(veh, t0, t0, &s.x, None);
+            for p in tape {
+                if p.seg != seg {
+                    seg = p.seg;
+                    phase = phase_of_segment(veh, segs, seg, p.t_s, &p.x);
+                }
+                let flow = match p.dv_dt {
+                    Some(dv) if wants && obs.next_record() == RecordDetail::Body => {
+                        veh.body_record_into(p.t_s, &p.x, dv, &phase, &mut rec);
+                        records += 1;
+                        if obs.on_record(&rec) == ControlFlow::Break(()) || below(&p.x, stop) {
+                            Flow::Stop
+                        } else {
+                            Flow::Go
+                        }
+                    }
+                    _ => emit(veh, &phase, obs, &mut records, p.t_s, &p.x, stop),
+                };
+                if flow == Flow::Stop {
+                    return Ok(End::Done(done(&rk, p.t_run_s, p.x, records)));
+                }
+            }
+            // a pending segment start begins from the previous segment's phase
+            let j_phase = if s.prologue { s.seg.saturating_sub(1) } else { s.seg };
+            let phase = phase_of_segment(veh, segs, j_phase, s.t_s, &s.x);
+            (rk, s.t_s, s.x, s.next, s.seg, s.prologue, phase)
+        }
+    };
+    let split_here =
+        |rk: &Rk45<N_STATES>, h: &Head<'_>, j: usize, prologue: bool, t: f64, x: State, next: u64, records: u64| {
+            Rk45Split {
+                cfg: *cfg,
+                split_s: h.split_s,
+                starts: segs.starts,
+                seg: j,
+                prologue,
+                t_s: t,
+                x,
+                rk: *rk,
+                next,
+                stats: done(rk, t, x, records),
+            }
+        };
+    for j in j0..segs.len {
         let start = segs.starts[j];
         let end = if j + 1 < segs.len { segs.starts[j + 1] } else { t1 };
-        if j > 0 {
-            phase = phase_at(veh, start, t, &x, Some(&phase));
-            rk.reset();
+        if j > j0 || prologue0 {
+            if let Some(h) = &head {
+                if j > 0 && start >= h.split_s {
+                    return Ok(End::Split(split_here(&rk, h, j, true, t, x, next, records)));
+                }
+            }
+            if j > 0 {
+                phase = phase_at(veh, start, t, &x, Some(&phase));
+                rk.reset();
+            }
+            while next <= n_out && grid(next) <= start + eps {
+                if let Some(h) = head.as_mut() {
+                    let p = GridPoint {
+                        t_s: grid(next),
+                        t_run_s: t,
+                        x,
+                        dv_dt: None,
+                        seg: j,
+                    };
+                    h.put(next, p)?;
+                }
+                let flow = emit(veh, &phase, obs, &mut records, grid(next), &x, stop);
+                next += 1;
+                if flow == Flow::Stop {
+                    return Ok(End::Done(done(&rk, t, x, records)));
+                }
+            }
         }
         let sys = PhasedVehicle {
             vehicle: veh,
             phase,
             frozen_time_s: None,
         };
-        while next <= n_out && grid(next) <= start + eps {
-            let flow = emit(veh, &phase, obs, &mut records, grid(next), &x, stop);
-            next += 1;
-            if flow == Flow::Stop {
-                return Ok(done(&rk, t, x, records));
-            }
-        }
         while t < end {
+            if let Some(h) = &head {
+                // a breakpoint at split_s would end this segment early: stop before the
+                // first step it would shape
+                if h.split_s < end {
+                    rk.prepare(&sys, t, &x, end);
+                    if !rk.same_course_before(t, h.split_s) {
+                        return Ok(End::Split(split_here(&rk, h, j, false, t, x, next, records)));
+                    }
+                }
+            }
             rk.step(&sys, &mut t, &mut x, end)
                 .map_err(|e| IntegrateError::StepSizeTooSmall {
                     t_s: e.t_s,
@@ -385,36 +727,57 @@ fn run_rk45<T: TireModel, O: Observer>(
             IntegrateError::check_finite(t, &x)?;
             while next <= n_out && grid(next) < t - eps {
                 let tg = grid(next);
-                let (xg, flow) = if wants && obs.next_record() == RecordDetail::Body {
-                    // MODEL.md 10.3: a_y (and a_x) from the dense-output derivative
-                    let xg = rk.dense_output(tg);
-                    let dv = [rk.dense_rate(tg, state::VX), rk.dense_rate(tg, state::VY)];
-                    veh.body_record_into(tg, &xg, dv, &phase, &mut rec);
-                    records += 1;
-                    let mut flow = Flow::Go;
-                    if obs.on_record(&rec) == ControlFlow::Break(()) || below(&xg, stop) {
-                        flow = Flow::Stop;
+                let xg = rk.dense_output(tg);
+                let body = wants && obs.next_record() == RecordDetail::Body;
+                let dv = (body || head.is_some()).then(|| [rk.dense_rate(tg, state::VX), rk.dense_rate(tg, state::VY)]);
+                if let Some(h) = head.as_mut() {
+                    let p = GridPoint {
+                        t_s: tg,
+                        t_run_s: tg,
+                        x: xg,
+                        dv_dt: dv,
+                        seg: j,
+                    };
+                    h.put(next, p)?;
+                }
+                let flow = match dv {
+                    Some(dv) if body => {
+                        // MODEL.md 10.3: a_y (and a_x) from the dense-output derivative
+                        veh.body_record_into(tg, &xg, dv, &phase, &mut rec);
+                        records += 1;
+                        if obs.on_record(&rec) == ControlFlow::Break(()) || below(&xg, stop) {
+                            Flow::Stop
+                        } else {
+                            Flow::Go
+                        }
                     }
-                    (xg, flow)
-                } else {
-                    let xg = rk.dense_output(tg);
-                    (xg, emit(veh, &phase, obs, &mut records, tg, &xg, stop))
+                    _ => emit(veh, &phase, obs, &mut records, tg, &xg, stop),
                 };
                 next += 1;
                 if flow == Flow::Stop {
-                    return Ok(done(&rk, tg, xg, records));
+                    return Ok(End::Done(done(&rk, tg, xg, records)));
                 }
             }
             if t < end && next <= n_out && math::abs(grid(next) - t) <= eps {
+                if let Some(h) = head.as_mut() {
+                    let p = GridPoint {
+                        t_s: grid(next),
+                        t_run_s: t,
+                        x,
+                        dv_dt: None,
+                        seg: j,
+                    };
+                    h.put(next, p)?;
+                }
                 let flow = emit(veh, &phase, obs, &mut records, grid(next), &x, stop);
                 next += 1;
                 if flow == Flow::Stop {
-                    return Ok(done(&rk, t, x, records));
+                    return Ok(End::Done(done(&rk, t, x, records)));
                 }
             }
         }
     }
     // the end point t1 (on the grid or not) is always recorded
     let _ = emit(veh, &phase, obs, &mut records, t1, &x, None);
-    Ok(done(&rk, t1, x, records))
+    Ok(End::Done(done(&rk, t1, x, records)))
 }

@@ -23,22 +23,34 @@ pub struct TwinTrack {
     pub psi_rad: Vec<f64>,
     /// Yaw rates [rad/s].
     pub r_rad_s: Vec<f64>,
-    /// The records before the fault onset and the state at the onset step, when the twin was
-    /// run in two parts so that faulty runs can start at the onset (see `run::run_twin`).
+    /// The part before the fault onset, when the twin was run in two parts so that faulty runs
+    /// can start there (see `run::run_twin`).
     pub pre_fault: Option<PreFault>,
     /// 1 / |B - A|^2 of each segment (0 for a zero-length one, which is skipped).
     inv_len2: Vec<f64>,
 }
 
-/// The shared, faultless part of a run: records before step `k_fault` and x(t_fault).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct PreFault {
-    /// Step index of the onset on the RK4 grid.
-    pub k_fault: u64,
-    /// State at the onset.
-    pub x_fault: evdyn_core::State,
-    /// The records before the onset, in order.
-    pub records: Vec<Record>,
+/// The shared, faultless part of a run, up to the fault onset.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PreFault {
+    /// RK4: the records before step `k_fault` and x(t_fault).
+    Rk4 {
+        /// Step index of the onset on the RK4 grid.
+        k_fault: u64,
+        /// State at the onset.
+        x_fault: evdyn_core::State,
+        /// The records before the onset, in order.
+        records: Vec<Record>,
+    },
+    /// RK45: the twin's integrator state just before its first step that a breakpoint at the
+    /// onset would shape, and the grid points before it, from which a faulty run makes its
+    /// own records ([`evdyn_core::simulate_rk45_from`]).
+    Rk45 {
+        /// Where the faulty runs continue.
+        split: evdyn_core::Rk45Split,
+        /// The grid points before the split, in order.
+        tape: Vec<evdyn_core::GridPoint>,
+    },
 }
 
 /// Collects every record (for [`PreFault`]).

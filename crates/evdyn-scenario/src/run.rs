@@ -2,7 +2,10 @@
 
 use std::time::Instant;
 
-use evdyn_core::{simulate, simulate_rk4_range, steady, Hsri, Method, Record, RunConfig, State, StepStats, Vehicle};
+use evdyn_core::{
+    rk45_tape_len, simulate, simulate_rk45_from, simulate_rk45_until, simulate_rk4_range, steady, GridPoint, Hsri,
+    Method, Record, Rk45Head, RunConfig, State, StepStats, Vehicle,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::error::RunError;
@@ -173,14 +176,14 @@ pub fn run_twin(
     let metrics = metric_observer(spec, None, series);
     let cfg = config(spec);
     let mut both = Tee(metrics, &mut track);
-    let stats = match split_step(spec).filter(|_| share_onset) {
+    let stats = match (split_step(spec), rk45_split_time(spec)) {
         // two parts, so that the faulty runs can start from the twin's state at the onset
-        Some(k_fault) => {
+        (Some(k_fault), _) if share_onset => {
             let mut head = Tee(&mut both, Records::default());
             let a = simulate_rk4_range(&veh, x0, 0, Some(k_fault), &cfg, &mut head)?;
             let records = head.1 .0;
             let b = simulate_rk4_range(&veh, &a.x_end, k_fault, None, &cfg, &mut both)?;
-            both.1.pre_fault = Some(PreFault {
+            both.1.pre_fault = Some(PreFault::Rk4 {
                 k_fault,
                 x_fault: a.x_end,
                 records,
@@ -189,7 +192,28 @@ pub fn run_twin(
             steps += b.steps;
             evdyn_core::RunStats { steps, ..b }
         }
-        None => simulate(&veh, x0, &cfg, &mut both)?,
+        // RK45: two parts at the last step a breakpoint at the onset leaves alone; the twin
+        // itself is not changed by the split (it has no breakpoint there)
+        (None, Some(split_s)) if share_onset => {
+            let mut tape = vec![GridPoint::default(); rk45_tape_len(&cfg, split_s)];
+            match simulate_rk45_until(&veh, x0, &cfg, split_s, &mut both, &mut tape)? {
+                Rk45Head::Finished(stats) => stats,
+                Rk45Head::Split(split) => {
+                    tape.truncate(split.grid_points());
+                    let b = simulate_rk45_from(&veh, &split, &[], &cfg, &mut both)?;
+                    let a = split.stats();
+                    both.1.pre_fault = Some(PreFault::Rk45 { split, tape });
+                    let mut steps = a.steps;
+                    steps += b.steps;
+                    evdyn_core::RunStats {
+                        steps,
+                        records: a.records + b.records,
+                        ..b
+                    }
+                }
+            }
+        }
+        _ => simulate(&veh, x0, &cfg, &mut both)?,
     };
     let (metrics, extras) = both.0.finish();
     let out = RunOutput {
@@ -217,18 +241,27 @@ pub fn run_against(
     let veh = vehicle(spec)?;
     let mut obs = metric_observer(spec, twin, series);
     let cfg = config(spec);
-    let shared = twin
-        .and_then(|t| t.pre_fault.as_ref())
-        .filter(|p| Some(p.k_fault) == split_step(spec));
+    let shared = twin.and_then(|t| t.pre_fault.as_ref());
     let stats = match shared {
         // the run equals its twin up to the onset: replay the twin's records, start there
-        Some(pre) => {
-            for rec in &pre.records {
+        Some(PreFault::Rk4 {
+            k_fault,
+            x_fault,
+            records,
+        }) if Some(*k_fault) == split_step(spec) => {
+            for rec in records {
                 let _ = evdyn_core::Observer::on_record(&mut obs, rec);
             }
-            simulate_rk4_range(&veh, &pre.x_fault, pre.k_fault, None, &cfg, &mut obs)?
+            simulate_rk4_range(&veh, x_fault, *k_fault, None, &cfg, &mut obs)?
         }
-        None => simulate(&veh, x0, &cfg, &mut obs)?,
+        // RK45: make the records before the split from the twin's grid points, continue
+        // from its integrator state (bit-identical to a run from t0, tested)
+        Some(PreFault::Rk45 { split, tape })
+            if rk45_split_time(spec) == Some(split.split_s()) && split.fits(&veh, &cfg) =>
+        {
+            simulate_rk45_from(&veh, split, tape, &cfg, &mut obs)?
+        }
+        _ => simulate(&veh, x0, &cfg, &mut obs)?,
     };
     let (metrics, extras) = obs.finish();
     Ok(RunOutput {
@@ -271,6 +304,17 @@ fn split_step(spec: &RunSpec) -> Option<u64> {
         return None;
     }
     evdyn_core::rk4_step_index(onset, spec.t0_s, dt_s)
+}
+
+/// The fault onset \[s\] where an RK45 faulty run may share its twin's part before it: RK45,
+/// an onset strictly inside the run, no stop condition (as for RK4, [`split_step`]). The
+/// twin runs unchanged in two parts ([`evdyn_core::simulate_rk45_until`]); a faulty run
+/// continues from the twin's integrator state just before its first step that the onset
+/// breakpoint shapes, and reproduces a full run bit for bit (tested).
+fn rk45_split_time(spec: &RunSpec) -> Option<f64> {
+    let Method::Rk45 { .. } = spec.method else { return None };
+    let onset = spec.fault_time_s;
+    (spec.stop_below_speed_m_s.is_none() && onset > spec.t0_s && onset < spec.t1_s).then_some(onset)
 }
 
 /// Hands every record to two observers (the first one's `Break` wins).

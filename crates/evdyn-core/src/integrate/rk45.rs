@@ -36,7 +36,7 @@ const BETA: f64 = 0.04;
 
 /// Dormand–Prince 5(4) stepper. Holds the FSAL stage and the dense-output polynomial of the
 /// last accepted step; all on the stack.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rk45<const N: usize> {
     tol: Tolerances,
     /// Largest step \[s\].
@@ -48,6 +48,9 @@ pub struct Rk45<const N: usize> {
     k1_valid: bool,
     err_old: f64,
     rejected_last: bool,
+    /// The initial step estimate before it was cut to the span, while the first step is
+    /// pending (0 otherwise) \[s\].
+    h_init_uncut: f64,
     t_old: f64,
     h_old: f64,
     cont: [Vector<N>; 5],
@@ -67,6 +70,7 @@ impl<const N: usize> Rk45<N> {
             k1_valid: false,
             err_old: 1e-4,
             rejected_last: false,
+            h_init_uncut: 0.0,
             t_old: 0.0,
             h_old: 0.0,
             cont: [Vector::zeros(); 5],
@@ -106,6 +110,7 @@ impl<const N: usize> Rk45<N> {
         let d0 = self.scaled_rms(x, x, x);
         let d1 = self.scaled_rms(&self.k1, x, x);
         let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        self.h_init_uncut = h0;
         let h0 = h0.min(span);
         let x1 = x + self.k1 * h0;
         let f1 = sys.rhs(t + h0, &x1);
@@ -134,14 +139,7 @@ impl<const N: usize> Rk45<N> {
         t_stop_s: f64,
     ) -> Result<(), StepTooSmall> {
         let t = *t_s;
-        if !self.k1_valid {
-            self.k1 = sys.rhs(t, x);
-            self.stats.rhs_calls += 1;
-            self.k1_valid = true;
-        }
-        if self.h <= 0.0 {
-            self.h = self.initial_step(sys, t, x, t_stop_s - t);
-        }
+        self.prepare(sys, t, x, t_stop_s);
         let k1 = self.k1;
         loop {
             let remaining = t_stop_s - t;
@@ -194,6 +192,7 @@ impl<const N: usize> Rk45<N> {
                 self.h = h_new.min(self.h_max_s);
                 self.err_old = err.max(1e-4);
                 self.rejected_last = false;
+                self.h_init_uncut = 0.0;
                 self.k1 = k7;
                 *x = x5;
                 *t_s = t_new;
@@ -209,6 +208,34 @@ impl<const N: usize> Rk45<N> {
             self.rejected_last = true;
             self.stats.rejected += 1;
         }
+    }
+
+    /// Does what the next [`Rk45::step`] from `(t_s, x)` toward `t_stop_s` \[s\] does before its
+    /// first attempt: the FSAL stage after a [`Rk45::reset`], and on the first step Hairer's
+    /// initial step estimate (cut to the span `t_stop_s - t_s`). `step` calls it itself;
+    /// calling it first changes nothing and lets [`Rk45::same_course_before`] look ahead.
+    pub fn prepare<S: OdeSystem<N>>(&mut self, sys: &S, t_s: f64, x: &Vector<N>, t_stop_s: f64) {
+        if !self.k1_valid {
+            self.k1 = sys.rhs(t_s, x);
+            self.stats.rhs_calls += 1;
+            self.k1_valid = true;
+        }
+        if self.h <= 0.0 {
+            self.h = self.initial_step(sys, t_s, x, t_stop_s - t_s);
+        }
+    }
+
+    /// After [`Rk45::prepare`] from `t_s` \[s\] toward some stop time: whether the next
+    /// [`Rk45::step`] takes exactly the same course with the earlier stop time `t_near_s`
+    /// \[s\] (any stop time from `t_near_s` on gives the same arithmetic). True when its first
+    /// attempt, the largest (a rejection only shrinks the step), falls short of `t_near_s`
+    /// by the landing margin, and a pending initial step estimate was not cut to a span
+    /// shorter than `t_near_s - t_s`. A run that reaches a breakpoint at `t_near_s` diverges
+    /// from one without it at the first step where this is false, and not before.
+    pub fn same_course_before(&self, t_s: f64, t_near_s: f64) -> bool {
+        let remaining = t_near_s - t_s;
+        let h = self.h.min(self.h_max_s);
+        self.h > 0.0 && h < remaining * (1.0 - 1e-12) && self.h_init_uncut <= remaining
     }
 
     /// The dense-output state at `t_s` inside the last accepted step (4th order).
