@@ -9,5 +9,6 @@ mod linear;
 mod math_mode;
 mod properties;
 mod rk45_metrics;
+mod rk45_split;
 mod scenarios;
 mod symmetry;

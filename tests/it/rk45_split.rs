@@ -1,0 +1,151 @@
+//! Sharing the faultless twin's part before the fault onset under RK45 (issue 8 section 4):
+//! a faulty run continued from the twin's integrator state ([`PreFault::Rk45`]) is
+//! bit-identical to the same faulty run integrated from t0, for every fault kind, with a
+//! sine steer whose start is a breakpoint before the onset, and with the onset on such a
+//! breakpoint; the twin itself is not changed by being run in two parts.
+
+use evdyn_core::{FaultKind, Method, Record, Tolerances};
+use evdyn_scenario::metrics::PreFault;
+use evdyn_scenario::run::{initial_state, run_against, run_twin};
+use evdyn_scenario::{RunOutput, RunSpec, Scenario};
+
+fn spec(name: &str) -> RunSpec {
+    Scenario::bundled(name).unwrap().resolve().unwrap()
+}
+
+fn rk45(rtol: f64, atol: f64, h_max_s: f64) -> Method {
+    Method::Rk45 {
+        tol: Tolerances { rtol, atol },
+        h_max_s,
+    }
+}
+
+fn with_kind(mut s: RunSpec, kind: FaultKind) -> RunSpec {
+    s.fault = Some(evdyn_core::Fault {
+        kind,
+        ..s.fault.unwrap()
+    });
+    s
+}
+
+/// Bit-faithful text of a value (f64 Debug prints the shortest round-trip form).
+fn bits<T: core::fmt::Debug>(v: &T) -> String {
+    format!("{v:?}")
+}
+
+/// A faulty run against its twin: with the twin's pre-fault part shared, and integrated
+/// whole from t0 (against the same twin track). `every`: records to the series (None:
+/// summary only, where the metric observer asks for body records before the onset).
+fn shared_and_whole(s: &RunSpec, every: Option<u64>) -> [(RunOutput, Vec<Record>); 2] {
+    let mut s = s.clone();
+    s.record_every = every.unwrap_or(1);
+    let (x0, init) = initial_state(&s).unwrap();
+    let (twin_split, track) = run_twin(&s, &x0, init.clone(), true, None).unwrap();
+    let (twin_whole, whole) = run_twin(&s, &x0, init.clone(), false, None).unwrap();
+    assert!(
+        matches!(track.pre_fault, Some(PreFault::Rk45 { .. })),
+        "{}: the twin was not split",
+        s.name
+    );
+    assert!(whole.pre_fault.is_none());
+    // the twin run in two parts is the twin run whole
+    assert_eq!(bits(&twin_split.metrics), bits(&twin_whole.metrics), "{}", s.name);
+    assert_eq!(bits(&twin_split.extras), bits(&twin_whole.extras), "{}", s.name);
+    assert_eq!(twin_split.steps, twin_whole.steps, "{}", s.name);
+    let mut unsplit = track.clone();
+    unsplit.pre_fault = None;
+    assert_eq!(bits(&unsplit), bits(&whole), "{}", s.name);
+    [&track, &whole].map(|t| {
+        let mut recs = Vec::new();
+        let mut push = |r: &Record| recs.push(*r);
+        let sink: Option<evdyn_scenario::run::SeriesSink<'_>> = if every.is_some() { Some(&mut push) } else { None };
+        let out = run_against(&s, &x0, init.clone(), Some(t), sink).unwrap();
+        (out, recs)
+    })
+}
+
+/// Asserts the shared run equals the whole one bit for bit and did less work.
+fn assert_bit_identical(s: &RunSpec, every: Option<u64>) {
+    let [(shared, a), (whole, b)] = shared_and_whole(s, every);
+    let name = format!("{} {:?} every {every:?}", s.name, s.fault.map(|f| f.kind));
+    assert_eq!(bits(&shared.metrics), bits(&whole.metrics), "{name}");
+    assert_eq!(bits(&shared.extras), bits(&whole.extras), "{name}");
+    assert_eq!(a.len(), b.len(), "{name}");
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(bits(x), bits(y), "{name} at t = {}", x.t_s);
+    }
+    // only the part from the split on was integrated for the shared run
+    println!("{name}: shared {:?}, whole {:?}", shared.steps, whole.steps);
+    assert!(
+        shared.steps.rhs_calls < whole.steps.rhs_calls && shared.steps.accepted < whole.steps.accepted,
+        "{name}: {:?} vs {:?}",
+        shared.steps,
+        whole.steps
+    );
+}
+
+fn faulty_specs() -> Vec<RunSpec> {
+    let brake = spec("paper/brake_rl");
+    let lane = spec("lane_change_brake_rl");
+    // the onset on the sine's start (a maneuver breakpoint): the split is the segment start
+    let mut lane_at_start = lane.clone();
+    lane_at_start.fault = Some(evdyn_core::Fault {
+        onset_s: 0.0,
+        ..lane.fault.unwrap()
+    });
+    lane_at_start.fault_time_s = 0.0;
+    vec![
+        brake.clone(),
+        spec("paper/ripple_rr"),
+        spec("paper/open_rl"),
+        with_kind(brake, FaultKind::Stuck),
+        lane,
+        lane_at_start,
+    ]
+}
+
+#[test]
+fn rk45_shared_onset_is_bit_identical_to_a_full_run_summary_only() {
+    for mut s in faulty_specs() {
+        s.method = rk45(1e-6, 1e-9, 0.0);
+        assert_bit_identical(&s, None);
+    }
+}
+
+#[test]
+fn rk45_shared_onset_is_bit_identical_to_a_full_run_with_series() {
+    // every record full (every 1) and a mix of body and full records (every 7)
+    for mut s in faulty_specs() {
+        s.method = rk45(1e-6, 1e-9, 0.0);
+        assert_bit_identical(&s, Some(1));
+        assert_bit_identical(&s, Some(7));
+    }
+}
+
+#[test]
+fn rk45_shared_onset_is_bit_identical_at_tight_tolerance_and_with_a_step_limit() {
+    for name in ["paper/brake_rl", "lane_change_brake_rl"] {
+        for method in [rk45(1e-9, 1e-10, 0.0), rk45(1e-6, 1e-9, 5e-3)] {
+            let mut s = spec(name);
+            s.method = method;
+            assert_bit_identical(&s, None);
+        }
+    }
+}
+
+#[test]
+fn rk45_shared_series_equal_one_core_simulation() {
+    // the full records of a shared run equal those of one uninterrupted core simulation
+    for mut s in faulty_specs() {
+        s.method = rk45(1e-6, 1e-9, 0.0);
+        let [(_, shared), _] = shared_and_whole(&s, Some(1));
+        let (x0, _) = initial_state(&s).unwrap();
+        let veh = evdyn_scenario::run::vehicle(&s).unwrap();
+        let mut full = evdyn_tests::Collect::default();
+        evdyn_core::simulate(&veh, &x0, &evdyn_scenario::run::config(&s), &mut full).unwrap();
+        assert_eq!(shared.len(), full.0.len(), "{}", s.name);
+        for (a, b) in shared.iter().zip(&full.0) {
+            assert_eq!(bits(a), bits(b), "{} at t = {}", s.name, a.t_s);
+        }
+    }
+}
