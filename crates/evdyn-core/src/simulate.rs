@@ -421,6 +421,7 @@ impl Rk45Split {
 
 /// The outcome of [`simulate_rk45_until`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)] // no alloc in the core, so no Box; one value per run
 pub enum Rk45Head {
     /// The run ended before the split (its observer or stop condition ended it).
     Finished(RunStats),
@@ -566,6 +567,7 @@ impl Head<'_> {
     }
 }
 
+#[allow(clippy::large_enum_variant)] // no alloc in the core, so no Box; one value per run
 enum End {
     Done(RunStats),
     Split(Rk45Split),

@@ -47,7 +47,7 @@ pub enum PreFault {
     /// own records ([`evdyn_core::simulate_rk45_from`]).
     Rk45 {
         /// Where the faulty runs continue.
-        split: evdyn_core::Rk45Split,
+        split: Box<evdyn_core::Rk45Split>,
         /// The grid points before the split, in order.
         tape: Vec<evdyn_core::GridPoint>,
     },

@@ -202,7 +202,10 @@ pub fn run_twin(
                     tape.truncate(split.grid_points());
                     let b = simulate_rk45_from(&veh, &split, &[], &cfg, &mut both)?;
                     let a = split.stats();
-                    both.1.pre_fault = Some(PreFault::Rk45 { split, tape });
+                    both.1.pre_fault = Some(PreFault::Rk45 {
+                        split: Box::new(split),
+                        tape,
+                    });
                     let mut steps = a.steps;
                     steps += b.steps;
                     evdyn_core::RunStats {
