@@ -149,3 +149,21 @@ fn rk45_shared_series_equal_one_core_simulation() {
         }
     }
 }
+
+#[test]
+fn an_rk45_twin_row_equals_its_faultless_run() {
+    // the twin (metrics and track together) asks for the records a faultless run asks for,
+    // so its row equals the run of the same scenario without the fault, bit for bit
+    for name in ["paper/brake_rl", "lane_change_brake_rl"] {
+        let mut s = spec(name);
+        s.method = rk45(1e-6, 1e-9, 0.0);
+        let (x0, init) = initial_state(&s).unwrap();
+        let (twin, _) = run_twin(&s, &x0, init.clone(), true, None).unwrap();
+        let mut faultless = s.clone();
+        faultless.fault = None;
+        let alone = run_against(&faultless, &x0, init, None, None).unwrap();
+        assert_eq!(bits(&twin.metrics), bits(&alone.metrics), "{name}");
+        assert_eq!(bits(&twin.extras), bits(&alone.extras), "{name}");
+        assert_eq!(twin.steps, alone.steps, "{name}");
+    }
+}

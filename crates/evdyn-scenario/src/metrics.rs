@@ -65,6 +65,10 @@ impl Observer for Records {
 }
 
 impl Observer for TwinTrack {
+    /// The track reads t, X, Y, psi and r only: body fields.
+    fn next_record(&self) -> RecordDetail {
+        RecordDetail::Body
+    }
     fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
         if let Some(a) = self.xy_m.last() {
             let (bx, by) = (rec.x_m - a[0], rec.y_m - a[1]);

@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use evdyn_core::{
     rk45_tape_len, simulate, simulate_rk45_from, simulate_rk45_until, simulate_rk4_range, steady, GridPoint, Hsri,
-    Method, Record, Rk45Head, RunConfig, State, StepStats, Vehicle,
+    Method, Record, RecordDetail, Rk45Head, RunConfig, State, StepStats, Vehicle,
 };
 use serde::{Deserialize, Serialize};
 
@@ -326,6 +326,13 @@ pub struct Tee<A, B>(pub A, pub B);
 impl<A: evdyn_core::Observer, B: evdyn_core::Observer> evdyn_core::Observer for Tee<A, B> {
     fn wants_records(&self) -> bool {
         self.0.wants_records() || self.1.wants_records()
+    }
+    /// Body records where both make do with them, else full ones.
+    fn next_record(&self) -> RecordDetail {
+        match (self.0.next_record(), self.1.next_record()) {
+            (RecordDetail::Body, RecordDetail::Body) => RecordDetail::Body,
+            _ => RecordDetail::Full,
+        }
     }
     fn on_record(&mut self, rec: &Record) -> core::ops::ControlFlow<()> {
         let a = self.0.on_record(rec);
