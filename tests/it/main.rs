@@ -9,6 +9,7 @@ mod linear;
 mod math_mode;
 mod properties;
 mod rk45_metrics;
+mod rk45_split;
 mod scenarios;
 mod steady_verdict;
 mod symmetry;
