@@ -141,10 +141,10 @@ pub struct SweepArgs {
     /// Integrator overrides.
     #[command(flatten)]
     pub integrator: IntegratorOverride,
-    /// Lane half-width for lane_exit_s \[m\].
+    /// Lane half-width for lane_exit_s (m).
     #[arg(long = "lane-half-width")]
     pub lane_half_width: Option<f64>,
-    /// Side-slip limit for `unstable` \[deg\].
+    /// Side-slip limit for `unstable` (deg).
     #[arg(long = "beta-limit")]
     pub beta_limit: Option<f64>,
     /// Worker threads (default: all cores).
@@ -156,7 +156,7 @@ pub struct SweepArgs {
     /// Which runs get time-series files.
     #[arg(long, value_enum, default_value = "all")]
     pub record: RecordArg,
-    /// Time-series rate \[Hz\] (must divide 1000; default: the scenario's record.rate_hz).
+    /// Time-series rate in Hz (must divide 1000; default: the scenario's record.rate_hz).
     #[arg(long)]
     pub rate: Option<f64>,
     /// Time-series format.
@@ -301,7 +301,7 @@ pub struct IntegratorOverride {
     /// Override the scenario's integrator.
     #[arg(long = "integrator", value_enum)]
     pub method: Option<IntegratorArg>,
-    /// Override the RK4 step \[s\].
+    /// Override the RK4 step (s).
     #[arg(long)]
     pub dt: Option<f64>,
     /// Override the RK45 relative tolerance.
@@ -335,7 +335,7 @@ pub struct RunArgs {
     /// Integrator overrides.
     #[command(flatten)]
     pub integrator: IntegratorOverride,
-    /// Time-series rate \[Hz\] (must divide 1000).
+    /// Time-series rate in Hz (must divide 1000).
     #[arg(long)]
     pub rate: Option<f64>,
     /// Write the time series (CSV, faulty run and twin) and metrics.json here.
