@@ -67,7 +67,8 @@ def test_read_run_round_trips_mcap_and_csv(tmp_path):
 
 
 def test_gil_released_and_ctrl_c_stops_a_sweep_promptly():
-    big = {"fault": "brake,open,stuck", "wheels": "RL,RR,FL,FR", "mu": "0.7..1.0/4", "speed": "10..14/10"}
+    # about 2,000 rows: seconds of work on any machine, interrupted after 0.4 s
+    big = {"fault": "brake,open,stuck", "wheels": "RL,RR,FL,FR", "mu": "0.7..1.0/4", "speed": "10..14/40"}
     ticks = []
     stop = threading.Event()
 
