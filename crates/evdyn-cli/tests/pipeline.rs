@@ -563,3 +563,44 @@ fn a_run_file_that_cannot_be_written_stops_the_sweep_naming_the_path() {
         .success();
     assert!(std::fs::read_to_string(out.join("summary.csv")).unwrap() == want);
 }
+
+#[test]
+fn huge_plans_are_refused_before_anything_is_allocated() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, why) in [
+        (
+            &["--fault", "brake", "--wheels", "RL", "--mu", "0.01..1:1e-300"][..],
+            "an axis has at most 10000000",
+        ),
+        (
+            &["--fault", "brake", "--wheels", "RL", "--samples", "100000000000"][..],
+            "at most 10000000 runs",
+        ),
+        (
+            &[
+                "--fault",
+                "brake",
+                "--wheels",
+                "RL",
+                "--mu",
+                "0.1..1/5000",
+                "--speed",
+                "1..30/5000",
+            ][..],
+            "a sweep has at most",
+        ),
+    ] {
+        let o = evdyn()
+            .arg("sweep")
+            .args(args)
+            .args(["--dry-run", "--out"])
+            .arg(dir.path().join("x"))
+            .assert()
+            .code(2)
+            .get_output()
+            .stderr
+            .clone();
+        let e = String::from_utf8(o).unwrap();
+        assert!(e.contains(why), "{args:?}: {e}");
+    }
+}

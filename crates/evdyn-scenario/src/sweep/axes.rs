@@ -115,8 +115,23 @@ fn parse_item(axis: &str, text: &str, s: &str) -> Result<Item, AxisError> {
             "empty range: start equals end (give a single number instead)",
         ));
     }
+    // counted before anything is expanded, so no size can exhaust memory
+    let n = match rule {
+        RangeRule::Count(n) => n as f64,
+        RangeRule::Step(step) => ((b - a) / step).floor() + 1.0,
+    };
+    if n.is_nan() || n > MAX_AXIS_POINTS as f64 {
+        return Err(err(
+            axis,
+            text,
+            format!("{n:.3e} points; an axis has at most {MAX_AXIS_POINTS}"),
+        ));
+    }
     Ok(Item::Range { a, b, rule })
 }
+
+/// The most points one range may expand to (checked before expansion).
+pub const MAX_AXIS_POINTS: usize = 10_000_000;
 
 /// Parses an axis into its items.
 ///

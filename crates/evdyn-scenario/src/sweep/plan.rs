@@ -25,6 +25,10 @@ use super::param;
 use crate::error::ScenarioError;
 use crate::schema::{FaultKindName, FaultSpec, RippleMinMode, RunSpec, Scenario, WheelList};
 
+/// The most runs one plan may hold (checked before anything is allocated; a larger study is
+/// run as shards of a smaller definition).
+pub const MAX_PLAN_ROWS: usize = 10_000_000;
+
 /// Grid or sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -352,7 +356,19 @@ impl Plan {
             Sampling::Grid => {
                 let dims = grid_dims(&group_axes, &items, texts)?;
                 let faults: Arc<[FaultPoint]> = faults_grid().into();
-                let n: usize = dims.iter().map(|d| d.points.len()).product();
+                let n = dims
+                    .iter()
+                    .try_fold(1usize, |n, d| n.checked_mul(d.points.len()))
+                    .filter(|&n| n.saturating_mul(1 + faults.len()) <= MAX_PLAN_ROWS);
+                let Some(n) = n else {
+                    let rows: f64 =
+                        dims.iter().map(|d| d.points.len() as f64).product::<f64>() * (1 + faults.len()) as f64;
+                    return Err(axis_err(
+                        "plan",
+                        "",
+                        format!("{rows:.3e} runs; a sweep has at most {MAX_PLAN_ROWS} (split it with --shard or coarsen an axis)"),
+                    ));
+                };
                 let mut groups = Vec::with_capacity(n);
                 let mut idx = vec![0usize; dims.len()];
                 for _ in 0..n {
@@ -380,6 +396,13 @@ impl Plan {
             Sampling::LatinHypercube { samples, seed } => {
                 if samples == 0 {
                     return Err(axis_err("samples", "0", "must be >= 1"));
+                }
+                if samples > MAX_PLAN_ROWS / 2 {
+                    return Err(axis_err(
+                        "samples",
+                        &samples.to_string(),
+                        format!("a sweep has at most {MAX_PLAN_ROWS} runs (each sample is a twin and a faulty run)"),
+                    ));
                 }
                 if !texts.zip.is_empty() {
                     return Err(axis_err(
