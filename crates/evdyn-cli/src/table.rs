@@ -85,13 +85,11 @@ impl Sink for TableSink {
             self.header.push("torque [N m]".into());
         }
         for (k, a) in plan.group_axes.iter().enumerate() {
-            let n_values = {
-                let mut v: Vec<String> = plan.groups.iter().map(|g| format!("{:?}", g.values[k])).collect();
-                v.sort();
-                v.dedup();
-                v.len()
+            let flag = match a {
+                GroupAxisRef::Builtin(_) => format!("--{}", a.name()),
+                GroupAxisRef::Param(p) => format!("--vary {p}"),
             };
-            if n_values > 1 {
+            if counts.iter().any(|(n, c)| *n == flag && *c > 1) {
                 self.shown_axes.push(k);
                 self.header.push(match a {
                     GroupAxisRef::Builtin(i) if !AXES[*i].unit.is_empty() => {
