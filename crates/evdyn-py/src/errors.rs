@@ -40,7 +40,10 @@ impl From<evdyn_scenario::sweep::StudyError> for PyEvdynErr {
                 reason: format!("sweep point {run_id}: {}", error.reason),
                 ..*error
             }),
-            S::Axis(a) => PyEvdynErr::Scenario(ScenarioError::new(format!("axes.{}", a.axis), a.to_string())),
+            S::Axis(a) => PyEvdynErr::Scenario(ScenarioError::new(
+                format!("axes.{}", a.axis.trim_start_matches("vary ")),
+                a.to_string(),
+            )),
             S::OutDir(o) => PyEvdynErr::Io(o.to_string()),
             S::Io(io) => PyEvdynErr::Io(io.to_string()),
         }

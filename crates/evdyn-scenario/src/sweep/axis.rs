@@ -312,7 +312,10 @@ impl AxisTexts {
                 reason: "expected PATH=VALUES, e.g. vehicle.mass_kg=1300..1600:100".into(),
             });
         };
-        self.set(path.trim(), text.trim())
+        self.set(path.trim(), text.trim()).map_err(|mut e| {
+            e.axis = format!("vary {}", e.axis);
+            e
+        })
     }
 
     /// A `--zip a,b` argument: these axes vary together.

@@ -267,13 +267,13 @@ impl Plan {
         for (path, text) in &texts.vary {
             if let Some(d) = owned(path) {
                 return Err(axis_err(
-                    path,
+                    &format!("vary {path}"),
                     text,
                     format!("{path} is the built-in axis --{} (use that)", d.name),
                 ));
             }
             group_axes.push(GroupAxisRef::Param(path.clone()));
-            items.push(Some(axes::parse_items(path, text)?));
+            items.push(Some(axes::parse_items(&format!("vary {path}"), text)?));
             defaults.push(None);
         }
         // every distinct value of every group axis resolves on the base (with a fault of the
@@ -323,7 +323,11 @@ impl Plan {
                         } else {
                             e.field
                         };
-                        axis_err(ax.name(), text, format!("{v}: {field}: {}", e.reason))
+                        let flag = match ax {
+                            GroupAxisRef::Builtin(_) => ax.name().to_string(),
+                            GroupAxisRef::Param(p) => format!("vary {p}"),
+                        };
+                        axis_err(&flag, text, format!("{v}: {field}: {}", e.reason))
                     })?;
                 }
             }
