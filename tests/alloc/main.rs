@@ -108,12 +108,13 @@ fn an_rk45_split_and_its_continuations_allocate_nothing() {
     let mut tape = vec![GridPoint::default(); rk45_tape_len(&cfg, 0.0)];
     let (mut twin_peaks, mut peaks) = (Peaks::default(), Peaks::default());
     let before = allocations();
-    let Rk45Head::Split(split) = simulate_rk45_until(&twin, &x0, &cfg, 0.0, &mut twin_peaks, &mut tape).unwrap() else {
+    let Rk45Head::Split(split) = simulate_rk45_until(&twin, &x0, &cfg, 0.0, None, &mut twin_peaks, &mut tape).unwrap()
+    else {
         panic!("the twin did not reach the onset")
     };
-    simulate_rk45_from(&twin, &split, &[], &cfg, &mut twin_peaks).unwrap();
+    simulate_rk45_from(&twin, &split, &[], &cfg, None, &mut twin_peaks).unwrap();
     let tape = &tape[..split.grid_points()];
-    simulate_rk45_from(&veh, &split, tape, &cfg, &mut peaks).unwrap();
+    simulate_rk45_from(&veh, &split, tape, &cfg, None, &mut peaks).unwrap();
     let allocs = allocations() - before;
     assert_eq!(allocs, 0, "the split runs allocated {allocs} times");
     assert_eq!((twin_peaks.n, peaks.n), (4001, 4001));

@@ -23,8 +23,8 @@
 //! equations in the written order, so results are bit-identical to one wheel at a time.
 //!
 //! ## State vector
-//! See [`state`] for the 17-state layout (X, Y, psi, v_x, v_y, r, omega_i, alpha'_i,
-//! a_x,lt, a_y,lt, z).
+//! See [`state`] for the layout (X, Y, psi, v_x, v_y, r, omega_i, alpha'_i, a_x,lt, a_y,lt,
+//! z, and the driver's delta_H).
 //!
 //! ## Use
 //! ```
@@ -44,6 +44,7 @@
 
 pub mod control;
 pub mod drive;
+pub mod driver;
 pub mod error;
 pub mod fault;
 pub mod integrate;
@@ -51,6 +52,7 @@ pub mod lanes;
 pub mod maneuver;
 pub mod math;
 pub mod params;
+pub mod path;
 pub mod record;
 pub mod simulate;
 pub mod state;
@@ -60,15 +62,17 @@ pub mod test_problems;
 pub mod tire;
 pub mod vehicle;
 
+pub use driver::{Driver, DriverMode, DriverParams, DriverRun, ReactionWindow};
 pub use error::{IntegrateError, ParamError, SimError};
 pub use fault::{Fault, FaultKind, RippleMin};
 pub use integrate::{rk4_step_index, OdeSystem, Rk4, Rk45, StepStats, Tolerances};
 pub use maneuver::{check_rk4_grid, BrakeRamp, Maneuver, Phase, Steering};
 pub use params::{VehicleParams, GRAVITY_M_S2};
+pub use path::{IsoCourse, PathGeom, PathKind};
 pub use record::{Observer, Record, RecordDetail, WheelRecord};
 pub use simulate::{
-    rk45_tape_len, simulate, simulate_rk45_from, simulate_rk45_until, simulate_rk4_range, GridPoint, Method, Rk45Head,
-    Rk45Split, RunConfig, RunStats,
+    rk45_tape_len, simulate, simulate_driven, simulate_rk45_from, simulate_rk45_until, simulate_rk4_range, GridPoint,
+    Method, Rk45Head, Rk45Split, RunConfig, RunStats,
 };
 pub use state::{PerWheel, State, Wheel, WheelSet, N_STATES};
 pub use tire::{Axle, Hsri, HsriParams, TireForces, TireInput, TireModel};

@@ -7,6 +7,7 @@
 //! the segment's start *breakpoint value*, never a computed stage time, so a grid time such as
 //! `0.5000000000000001` can never switch a model one step late (MODEL.md 7.4, 11.3).
 
+use crate::driver::{Driver, DriverMode};
 use crate::error::{ParamError, SimError};
 use crate::fault::Fault;
 use crate::integrate::rk4_step_index;
@@ -190,6 +191,9 @@ pub struct Phase {
     pub steer_active: bool,
     /// Torques latched by a stuck fault at its onset [N m] (0 until latched).
     pub stuck_torque_nm: PerWheel<f64>,
+    /// What steers (docs/model.md §13.1): the scenario's input, the driver's law or its
+    /// reaction window. Set by the run driver for runs with a driver; `Off` otherwise.
+    pub driver: DriverMode,
 }
 
 /// Switch times a fault contributes: its onset.
@@ -200,12 +204,15 @@ pub const SPEED_CONTROL_SWITCHES: usize = 1;
 pub const BRAKE_SWITCHES: usize = 2;
 /// Switch times a sine steer contributes: its start and its end.
 pub const STEER_SWITCHES: usize = 2;
+/// Switch times a driver contributes: the end of its reaction window (docs/model.md §13.1).
+pub const DRIVER_SWITCHES: usize = 1;
 
 /// At most this many breakpoints per run: the sum over the sources (fault, speed control,
 /// brake, steering). [`switch_times`] builds an array of exactly this length from one
 /// fixed-size array per source, so a source with more switch times, or a new source, does
 /// not compile until this sum counts it: a run can never hold more breakpoints than fit.
-pub const MAX_BREAKPOINTS: usize = FAULT_SWITCHES + SPEED_CONTROL_SWITCHES + BRAKE_SWITCHES + STEER_SWITCHES;
+pub const MAX_BREAKPOINTS: usize =
+    FAULT_SWITCHES + SPEED_CONTROL_SWITCHES + BRAKE_SWITCHES + STEER_SWITCHES + DRIVER_SWITCHES;
 
 /// One switch time \[s\] and the input field that sets it (a scenario file's dotted path:
 /// the ramp's end is named by `maneuver.brake.ramp_s`, the sine's end by
@@ -218,10 +225,14 @@ pub struct Switch {
     pub t_s: f64,
 }
 
-/// Every switch time of `maneuver` and `fault` (MODEL.md 11.3) in source order (fault onset,
-/// PI switch-off, brake start and end, sine start and end), `None` for absent inputs.
-/// Duplicates are kept.
-pub fn switch_times(maneuver: &Maneuver, fault: Option<&Fault>) -> [Option<Switch>; MAX_BREAKPOINTS] {
+/// Every switch time of `maneuver`, `fault` and `driver` (MODEL.md 11.3, 13.1) in source
+/// order (fault onset, PI switch-off, brake start and end, sine start and end, the end of the
+/// driver's reaction window after the onset), `None` for absent inputs. Duplicates are kept.
+pub fn switch_times(
+    maneuver: &Maneuver,
+    fault: Option<&Fault>,
+    driver: Option<&Driver>,
+) -> [Option<Switch>; MAX_BREAKPOINTS] {
     let at = |field: &'static str, t_s: f64| Some(Switch { field, t_s });
     let [onset]: [Option<Switch>; FAULT_SWITCHES] = [fault.and_then(|f| at("fault.onset_s", f.onset_s))];
     let [pi_off]: [Option<Switch>; SPEED_CONTROL_SWITCHES] = [maneuver
@@ -241,7 +252,11 @@ pub fn switch_times(maneuver: &Maneuver, fault: Option<&Fault>) -> [Option<Switc
         ],
         Steering::Constant { .. } => [None; STEER_SWITCHES],
     };
-    [onset, pi_off, brake_on, brake_full, steer_on, steer_off]
+    let [reacted]: [Option<Switch>; DRIVER_SWITCHES] = [match (driver, fault) {
+        (Some(d), Some(f)) => d.reaction_end_s(f.onset_s).and_then(|t| at("driver.reaction_s", t)),
+        _ => None,
+    }];
+    [onset, pi_off, brake_on, brake_full, steer_on, steer_off, reacted]
 }
 
 /// The RK4 grid rule of a run (see [`rk4_step_index`]): every switch time strictly inside
@@ -253,11 +268,12 @@ pub fn switch_times(maneuver: &Maneuver, fault: Option<&Fault>) -> [Option<Switc
 pub fn check_rk4_grid(
     maneuver: &Maneuver,
     fault: Option<&Fault>,
+    driver: Option<&Driver>,
     t0_s: f64,
     t1_s: f64,
     dt_s: f64,
 ) -> Result<(), SimError> {
-    for sw in switch_times(maneuver, fault).into_iter().flatten() {
+    for sw in switch_times(maneuver, fault, driver).into_iter().flatten() {
         if sw.t_s > t0_s && sw.t_s < t1_s && rk4_step_index(sw.t_s, t0_s, dt_s).is_none() {
             return Err(SimError::OffGrid {
                 field: sw.field,
@@ -277,15 +293,20 @@ pub struct Breakpoints {
 }
 
 impl Breakpoints {
-    /// Collects the breakpoints of `maneuver` and `fault` (MODEL.md 11.3), sorted.
-    pub fn new(maneuver: &Maneuver, fault: Option<&Fault>) -> Self {
+    /// Collects the breakpoints of `maneuver`, `fault` and `driver` (MODEL.md 11.3, 13.1),
+    /// sorted.
+    pub fn new(maneuver: &Maneuver, fault: Option<&Fault>, driver: Option<&Driver>) -> Self {
         let mut b = Breakpoints {
             times: [0.0; MAX_BREAKPOINTS],
             len: 0,
         };
         // at most one entry per switch time, and there are MAX_BREAKPOINTS of them: every
         // slot below exists (`get_mut` keeps even the impossible case free of a panic)
-        for t in switch_times(maneuver, fault).into_iter().flatten().map(|s| s.t_s) {
+        for t in switch_times(maneuver, fault, driver)
+            .into_iter()
+            .flatten()
+            .map(|s| s.t_s)
+        {
             if !b.as_slice().contains(&t) {
                 if let Some(slot) = b.times.get_mut(b.len) {
                     *slot = t;
@@ -332,6 +353,7 @@ impl Phase {
             brake,
             steer_active,
             stuck_torque_nm: PerWheel::splat(0.0),
+            driver: DriverMode::Off,
         }
     }
 
@@ -403,7 +425,7 @@ mod tests {
             wheels: WheelSet::single(Wheel::Rl),
             onset_s: 0.5,
         };
-        let b = Breakpoints::new(&m, Some(&f));
+        let b = Breakpoints::new(&m, Some(&f), None);
         assert_eq!(b.as_slice(), &[0.0, 0.5, 1.0, 1.2, 2.5]);
         let p = Phase::starting_at(&m, Some(&f), -1.0);
         assert!(!p.fault_active && p.speed_control_active && !p.steer_active && p.brake == RampPhase::Before);
@@ -446,20 +468,40 @@ mod tests {
     #[test]
     fn every_source_fits_the_breakpoint_capacity() {
         let (m, f) = all_sources();
-        let b = Breakpoints::new(&m, Some(&f));
+        let d = Driver {
+            params: crate::driver::DriverParams {
+                reaction_s: 0.8,
+                ..Default::default()
+            },
+            path: crate::path::PathKind::Straight,
+        };
+        let b = Breakpoints::new(&m, Some(&f), Some(&d));
         assert_eq!(b.as_slice().len(), MAX_BREAKPOINTS);
-        assert_eq!(b.as_slice(), &[0.1, 0.5, 1.0, 1.5, 1.7, 2.6]);
-        assert_eq!(switch_times(&m, Some(&f)).iter().flatten().count(), MAX_BREAKPOINTS);
-        assert!(Breakpoints::new(&Maneuver::default(), None).as_slice().is_empty());
+        assert_eq!(b.as_slice(), &[0.1, 0.5, 1.0, 1.3, 1.5, 1.7, 2.6]);
+        assert_eq!(
+            switch_times(&m, Some(&f), Some(&d)).iter().flatten().count(),
+            MAX_BREAKPOINTS
+        );
+        // no window without a fault or with t_r = 0
+        assert_eq!(Breakpoints::new(&m, None, Some(&d)).as_slice().len(), 5);
+        let d0 = Driver {
+            params: crate::driver::DriverParams {
+                reaction_s: 0.0,
+                ..Default::default()
+            },
+            ..d
+        };
+        assert_eq!(Breakpoints::new(&m, Some(&f), Some(&d0)).as_slice().len(), 6);
+        assert!(Breakpoints::new(&Maneuver::default(), None, None).as_slice().is_empty());
     }
 
     #[test]
     fn off_grid_switches_name_their_field_in_source_order() {
         let (m, f) = all_sources();
-        check_rk4_grid(&m, Some(&f), -1.0, 3.0, 1e-3).unwrap();
+        check_rk4_grid(&m, Some(&f), None, -1.0, 3.0, 1e-3).unwrap();
         // outside the run, the grid does not matter
-        check_rk4_grid(&m, Some(&f), 2.7, 3.0, 0.7).unwrap();
-        let off = |m: &Maneuver, f: &Fault| match check_rk4_grid(m, Some(f), -1.0, 3.0, 1e-3) {
+        check_rk4_grid(&m, Some(&f), None, 2.7, 3.0, 0.7).unwrap();
+        let off = |m: &Maneuver, f: &Fault| match check_rk4_grid(m, Some(f), None, -1.0, 3.0, 1e-3) {
             Err(SimError::OffGrid { field, .. }) => field,
             r => panic!("{r:?}"),
         };

@@ -62,6 +62,10 @@ mod imp {
     pub fn ceil(x: f64) -> f64 {
         x.ceil()
     }
+    #[inline(always)]
+    pub fn floor(x: f64) -> f64 {
+        x.floor()
+    }
 }
 
 #[cfg(not(feature = "std"))]
@@ -119,9 +123,16 @@ mod imp {
     pub fn ceil(x: f64) -> f64 {
         libm::ceil(x)
     }
+    #[inline(always)]
+    pub fn floor(x: f64) -> f64 {
+        libm::floor(x)
+    }
 }
 
 pub use imp::*;
+
+/// `π`.
+pub const PI: f64 = core::f64::consts::PI;
 
 /// `2π`.
 pub const TAU: f64 = core::f64::consts::TAU;

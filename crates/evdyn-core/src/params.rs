@@ -67,6 +67,13 @@ pub struct VehicleParams {
     pub speed_ki_nm_m: f64,
     /// Anti-windup limit z_max of the PI integral [N m] (default: 45). Must be >= 0.
     pub speed_integral_limit_nm: f64,
+    /// Body width b \[m\] (default: 1.475; ISO 3888 gate widths and the body corners of the
+    /// gate check, docs/model.md §15.0). Must be > 0.
+    pub body_width_m: f64,
+    /// Front overhang o_F, front axle to bumper \[m\] (default: 0.4225). Must be >= 0.
+    pub front_overhang_m: f64,
+    /// Rear overhang o_R, rear axle to bumper \[m\] (default: 0.4225). Must be >= 0.
+    pub rear_overhang_m: f64,
 }
 
 impl Default for VehicleParams {
@@ -100,6 +107,9 @@ impl Default for VehicleParams {
             speed_kp_nm_s_m: 65.0,
             speed_ki_nm_m: 140.0,
             speed_integral_limit_nm: 45.0,
+            body_width_m: 1.475,
+            front_overhang_m: 0.4225,
+            rear_overhang_m: 0.4225,
         }
     }
 }
@@ -173,6 +183,9 @@ impl VehicleParams {
         non_negative("speed_kp_nm_s_m", self.speed_kp_nm_s_m)?;
         non_negative("speed_ki_nm_m", self.speed_ki_nm_m)?;
         non_negative("speed_integral_limit_nm", self.speed_integral_limit_nm)?;
+        positive("body_width_m", self.body_width_m)?;
+        non_negative("front_overhang_m", self.front_overhang_m)?;
+        non_negative("rear_overhang_m", self.rear_overhang_m)?;
         Ok(())
     }
 
@@ -189,6 +202,15 @@ impl VehicleParams {
     /// Static load of one rear wheel F_z0,R = m g l_F / (2 l) \[N\] (MODEL.md 5.1).
     pub fn static_load_rear_n(&self) -> f64 {
         self.mass_kg * GRAVITY_M_S2 * self.cg_to_front_m / (2.0 * self.wheelbase_m)
+    }
+
+    /// The body corners (x, y) \[m\] in the body frame: front left, front right, rear left,
+    /// rear right (docs/model.md §15.0).
+    pub fn body_corners_m(&self) -> [[f64; 2]; 4] {
+        let xf = self.cg_to_front_m + self.front_overhang_m;
+        let xr = -self.cg_to_rear_m() - self.rear_overhang_m;
+        let y = 0.5 * self.body_width_m;
+        [[xf, y], [xf, -y], [xr, y], [xr, -y]]
     }
 
     /// Maximum motor speed n_max [rad/s].

@@ -61,6 +61,9 @@ pub struct Record {
     pub delta_rad: f64,
     /// Steering-wheel angle delta_H \[rad\].
     pub delta_h_rad: f64,
+    /// Steering-wheel rate d(delta_H)/dt of the driver [rad/s] (docs/model.md §13; 0 in a
+    /// run without a driver).
+    pub steer_rate_rad_s: f64,
     /// Speed hypot(v_x, v_y) [m/s].
     pub v_m_s: f64,
     /// Body-x velocity [m/s].

@@ -22,13 +22,14 @@
 
 use core::ops::ControlFlow;
 
+use crate::driver::{DriverMode, DriverRun};
 use crate::error::{IntegrateError, SimError};
 use crate::fault::FaultKind;
 use crate::integrate::{rk4_step_index, Rk4, Rk45, StepStats, Tolerances};
 use crate::maneuver::{check_rk4_grid, Breakpoints, Phase, MAX_BREAKPOINTS};
 use crate::math;
 use crate::record::{Observer, Record, RecordDetail};
-use crate::state::{self, State, N_STATES};
+use crate::state::{self, State, N_OPEN_LOOP_STATES, N_STATES};
 use crate::tire::TireModel;
 use crate::vehicle::{PhasedVehicle, Vehicle};
 
@@ -103,8 +104,10 @@ impl Segments {
 }
 
 /// Sends one record (if wanted) and applies the stop rules.
+#[allow(clippy::too_many_arguments)]
 fn emit<T: TireModel, O: Observer>(
     veh: &Vehicle<T>,
+    drv: Option<&DriverRun<'_>>,
     phase: &Phase,
     obs: &mut O,
     records: &mut u64,
@@ -114,7 +117,7 @@ fn emit<T: TireModel, O: Observer>(
 ) -> Flow {
     let mut flow = Flow::Go;
     if obs.wants_records() {
-        let (_, rec) = veh.derivatives_and_record(t, x, phase);
+        let (_, rec) = veh.derivatives_and_record(t, x, phase, drv);
         *records += 1;
         if obs.on_record(&rec) == ControlFlow::Break(()) {
             flow = Flow::Stop;
@@ -131,9 +134,25 @@ fn below(x: &State, stop_speed: Option<f64>) -> bool {
     stop_speed.is_some_and(|v| math::hypot(x[state::VX], x[state::VY]) < v)
 }
 
-/// The phase of the segment starting at `start_s`, with a stuck fault latched from `x`.
-fn phase_at<T: TireModel>(veh: &Vehicle<T>, start_s: f64, t_s: f64, x: &State, prev: Option<&Phase>) -> Phase {
+/// The phase of the segment starting at `start_s`, with a stuck fault latched from `x` and,
+/// in a driven run (`drv`), the driver's mode: its reaction window while a fault is active and
+/// its window has not closed at `start_s`, else its law (docs/model.md §13.1).
+fn phase_at<T: TireModel>(
+    veh: &Vehicle<T>,
+    drv: Option<&DriverRun<'_>>,
+    start_s: f64,
+    t_s: f64,
+    x: &State,
+    prev: Option<&Phase>,
+) -> Phase {
     let mut phase = Phase::starting_at(veh.maneuver(), veh.fault(), start_s);
+    if let (Some(d), Some(_)) = (veh.driver(), drv) {
+        let reacting = match (veh.fault(), phase.fault_active) {
+            (Some(f), true) => d.reaction_end_s(f.onset_s).is_some_and(|end| end > start_s),
+            _ => false,
+        };
+        phase.driver = if reacting { DriverMode::Window } else { DriverMode::Law };
+    }
     if phase.fault_active {
         match prev {
             Some(p) if p.fault_active => phase.stuck_torque_nm = p.stuck_torque_nm,
@@ -158,6 +177,45 @@ pub fn simulate<T: TireModel, O: Observer>(
     cfg: &RunConfig,
     obs: &mut O,
 ) -> Result<RunStats, SimError> {
+    simulate_driven(veh, x0, cfg, None, obs)
+}
+
+/// Checks that a driven vehicle gets its run data, and a faulty one with a reaction time its
+/// window (docs/model.md §13.4).
+fn check_driver<T: TireModel>(veh: &Vehicle<T>, drv: Option<&DriverRun<'_>>) -> Result<(), SimError> {
+    match (veh.driver(), drv) {
+        (Some(d), Some(run)) => {
+            let needs_window = veh.fault().is_some_and(|f| d.reaction_end_s(f.onset_s).is_some());
+            if needs_window && run.window.is_none() {
+                return Err(SimError::Config {
+                    field: "driver.reaction_s",
+                    reason: "a faulty run with a reaction time needs its twin's steering (the reaction window)",
+                });
+            }
+            Ok(())
+        }
+        (Some(_), None) => Err(SimError::Config {
+            field: "driver",
+            reason: "a run with a driver needs its path (DriverRun::start)",
+        }),
+        (None, _) => Ok(()),
+    }
+}
+
+/// Like [`simulate`], for a vehicle with a driver ([`Vehicle::with_driver`]) steered with the
+/// run data `drv` (`None` for a vehicle without one).
+///
+/// # Errors
+/// As [`simulate`]; `Config` for a driven vehicle without `drv`, or a faulty one with a
+/// reaction time without the window.
+pub fn simulate_driven<T: TireModel, O: Observer>(
+    veh: &Vehicle<T>,
+    x0: &State,
+    cfg: &RunConfig,
+    drv: Option<&DriverRun<'_>>,
+    obs: &mut O,
+) -> Result<RunStats, SimError> {
+    check_driver(veh, drv)?;
     let (t0, t1) = (cfg.t0_s, cfg.t1_s);
     if !(t0.is_finite() && t1.is_finite() && t1 > t0) {
         return Err(SimError::Config {
@@ -172,11 +230,11 @@ pub fn simulate<T: TireModel, O: Observer>(
         });
     }
     IntegrateError::check_finite(t0, x0)?;
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
     let segs = Segments::new(&bp, t0, t1);
     match cfg.method {
-        Method::Rk4 { dt_s } => run_rk4(veh, x0, (0, None), cfg, dt_s, &segs, obs),
-        Method::Rk45 { .. } => match run_rk45(veh, cfg, &segs, obs, Start::Fresh(x0), None)? {
+        Method::Rk4 { dt_s } => run_rk4(veh, drv, x0, (0, None), cfg, dt_s, &segs, obs),
+        Method::Rk45 { .. } => match run_rk45(veh, drv, cfg, &segs, obs, Start::Fresh(x0), None)? {
             End::Done(stats) | End::Split(Rk45Split { stats, .. }) => Ok(stats),
         },
     }
@@ -192,15 +250,17 @@ pub fn simulate<T: TireModel, O: Observer>(
 /// Used to share the pre-fault part of a faulty run with its faultless twin.
 ///
 /// # Errors
-/// As [`simulate`]; `Config` for a non-RK4 method.
+/// As [`simulate_driven`]; `Config` for a non-RK4 method.
 pub fn simulate_rk4_range<T: TireModel, O: Observer>(
     veh: &Vehicle<T>,
     x_start: &State,
     k_start: u64,
     k_end: Option<u64>,
     cfg: &RunConfig,
+    drv: Option<&DriverRun<'_>>,
     obs: &mut O,
 ) -> Result<RunStats, SimError> {
+    check_driver(veh, drv)?;
     let Method::Rk4 { dt_s } = cfg.method else {
         return Err(SimError::Config {
             field: "method",
@@ -214,13 +274,15 @@ pub fn simulate_rk4_range<T: TireModel, O: Observer>(
         });
     }
     IntegrateError::check_finite(cfg.t0_s, x_start)?;
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
     let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
-    run_rk4(veh, x_start, (k_start, k_end), cfg, dt_s, &segs, obs)
+    run_rk4(veh, drv, x_start, (k_start, k_end), cfg, dt_s, &segs, obs)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_rk4<T: TireModel, O: Observer>(
     veh: &Vehicle<T>,
+    drv: Option<&DriverRun<'_>>,
     x0: &State,
     (k_start, k_end): (u64, Option<u64>),
     cfg: &RunConfig,
@@ -250,7 +312,7 @@ fn run_rk4<T: TireModel, O: Observer>(
     };
     // every switch on the grid (the error names the first field that is not), then the step
     // index where each segment starts
-    check_rk4_grid(veh.maneuver(), veh.fault(), t0, cfg.t1_s, dt)?;
+    check_rk4_grid(veh.maneuver(), veh.fault(), veh.driver(), t0, cfg.t1_s, dt)?;
     let mut seg_k = [0u64; MAX_BREAKPOINTS + 1];
     for (j, &b) in segs.starts[..segs.len].iter().enumerate().skip(1) {
         seg_k[j] = rk4_step_index(b, t0, dt).ok_or(SimError::OffGrid {
@@ -265,14 +327,14 @@ fn run_rk4<T: TireModel, O: Observer>(
     let mut x = *x0;
     let mut records = 0;
     let mut seg = 0;
-    let mut phase = phase_at(veh, segs.starts[0], t0, &x, None);
+    let mut phase = phase_at(veh, drv, segs.starts[0], t0, &x, None);
     let mut k = k_start;
     let k_stop = k_end.map_or(n, |e| e.min(n));
     loop {
         let t = t0 + k as f64 * dt;
         while seg + 1 < segs.len && k >= seg_k[seg + 1] {
             seg += 1;
-            phase = phase_at(veh, segs.starts[seg], t, &x, Some(&phase));
+            phase = phase_at(veh, drv, segs.starts[seg], t, &x, Some(&phase));
         }
         if k == k_stop && k < n {
             return Ok(RunStats {
@@ -286,7 +348,7 @@ fn run_rk4<T: TireModel, O: Observer>(
         let stop_here = below(&x, cfg.stop_below_speed_m_s);
         if k == n || stop_here {
             if wants && (due || stop_here) {
-                let _ = emit(veh, &phase, obs, &mut records, t, &x, None);
+                let _ = emit(veh, drv, &phase, obs, &mut records, t, &x, None);
             }
             return Ok(RunStats {
                 steps: rk.stats,
@@ -299,9 +361,10 @@ fn run_rk4<T: TireModel, O: Observer>(
             vehicle: veh,
             phase,
             frozen_time_s: None,
+            driver: drv,
         };
         x = if due {
-            let k1 = veh.derivatives_into(t, &x, &phase, &mut rec);
+            let k1 = veh.derivatives_into(t, &x, &phase, drv, &mut rec);
             records += 1;
             rk.stats.rhs_calls += 1;
             if obs.on_record(&rec) == ControlFlow::Break(()) {
@@ -410,7 +473,7 @@ impl Rk45Split {
         if *cfg != self.cfg {
             return false;
         }
-        let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+        let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
         let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
         let j = self.seg;
         j < segs.len
@@ -458,9 +521,11 @@ pub fn simulate_rk45_until<T: TireModel, O: Observer>(
     x0: &State,
     cfg: &RunConfig,
     split_s: f64,
+    drv: Option<&DriverRun<'_>>,
     obs: &mut O,
     tape: &mut [GridPoint],
 ) -> Result<Rk45Head, SimError> {
+    check_driver(veh, drv)?;
     check_rk45_config(cfg)?;
     if !(split_s > cfg.t0_s && split_s < cfg.t1_s) {
         return Err(SimError::Config {
@@ -469,13 +534,15 @@ pub fn simulate_rk45_until<T: TireModel, O: Observer>(
         });
     }
     IntegrateError::check_finite(cfg.t0_s, x0)?;
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
     let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
     let head = Head { split_s, tape };
-    Ok(match run_rk45(veh, cfg, &segs, obs, Start::Fresh(x0), Some(head))? {
-        End::Done(stats) => Rk45Head::Finished(stats),
-        End::Split(split) => Rk45Head::Split(split),
-    })
+    Ok(
+        match run_rk45(veh, drv, cfg, &segs, obs, Start::Fresh(x0), Some(head))? {
+            End::Done(stats) => Rk45Head::Finished(stats),
+            End::Split(split) => Rk45Head::Split(split),
+        },
+    )
 }
 
 /// Continues an RK45 run from `split` ([`simulate_rk45_until`]) to `cfg.t1_s` with `veh`,
@@ -495,8 +562,10 @@ pub fn simulate_rk45_from<T: TireModel, O: Observer>(
     split: &Rk45Split,
     replay: &[GridPoint],
     cfg: &RunConfig,
+    drv: Option<&DriverRun<'_>>,
     obs: &mut O,
 ) -> Result<RunStats, SimError> {
+    check_driver(veh, drv)?;
     let mismatch = |reason| Err(SimError::Config { field: "split", reason });
     if *cfg != split.cfg {
         return mismatch("the run configuration differs from the split's");
@@ -507,9 +576,9 @@ pub fn simulate_rk45_from<T: TireModel, O: Observer>(
     if !split.fits(veh, cfg) {
         return mismatch("the breakpoints before the split differ");
     }
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault());
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
     let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
-    match run_rk45(veh, cfg, &segs, obs, Start::Resume(split, replay), None)? {
+    match run_rk45(veh, drv, cfg, &segs, obs, Start::Resume(split, replay), None)? {
         End::Done(stats) | End::Split(Rk45Split { stats, .. }) => Ok(stats),
     }
 }
@@ -575,16 +644,24 @@ enum End {
 
 /// The phase of segment `j` as a run computes it at the segment's start, for a run whose
 /// fault is not active before that segment (`t_s`, `x` only feed a stuck latch).
-fn phase_of_segment<T: TireModel>(veh: &Vehicle<T>, segs: &Segments, j: usize, t_s: f64, x: &State) -> Phase {
-    let mut phase = phase_at(veh, segs.starts[0], t_s, x, None);
+fn phase_of_segment<T: TireModel>(
+    veh: &Vehicle<T>,
+    drv: Option<&DriverRun<'_>>,
+    segs: &Segments,
+    j: usize,
+    t_s: f64,
+    x: &State,
+) -> Phase {
+    let mut phase = phase_at(veh, drv, segs.starts[0], t_s, x, None);
     for &start in &segs.starts[1..=j] {
-        phase = phase_at(veh, start, t_s, x, Some(&phase));
+        phase = phase_at(veh, drv, start, t_s, x, Some(&phase));
     }
     phase
 }
 
 fn run_rk45<T: TireModel, O: Observer>(
     veh: &Vehicle<T>,
+    drv: Option<&DriverRun<'_>>,
     cfg: &RunConfig,
     segs: &Segments,
     obs: &mut O,
@@ -619,26 +696,28 @@ fn run_rk45<T: TireModel, O: Observer>(
     };
     let (mut rk, mut t, mut x, mut next, j0, prologue0, mut phase) = match start {
         Start::Fresh(x0) => {
-            let mut rk = Rk45::<N_STATES>::new(tol);
+            // an open-loop run leaves the driver state out of the error norm (it is 0)
+            let norm_len = if drv.is_some() { N_STATES } else { N_OPEN_LOOP_STATES };
+            let mut rk = Rk45::<N_STATES>::new(tol).with_norm_len(norm_len);
             if h_max_s > 0.0 {
                 rk.h_max_s = h_max_s;
             }
-            (rk, t0, *x0, 0u64, 0usize, true, phase_at(veh, t0, t0, x0, None))
+            (rk, t0, *x0, 0u64, 0usize, true, phase_at(veh, drv, t0, t0, x0, None))
         }
         Start::Resume(s, tape) => {
             let mut rk = s.rk;
             rk.stats = StepStats::default();
             // the records before the split, made as this run makes them (MODEL.md 10.3)
             let mut seg = usize::MAX;
-            let mut phase = phase_at(veh, t0, t0, &s.x, None);
+            let mut phase = phase_at(veh, drv, t0, t0, &s.x, None);
             for p in tape {
                 if p.seg != seg {
                     seg = p.seg;
-                    phase = phase_of_segment(veh, segs, seg, p.t_s, &p.x);
+                    phase = phase_of_segment(veh, drv, segs, seg, p.t_s, &p.x);
                 }
                 let flow = match p.dv_dt {
                     Some(dv) if wants && obs.next_record() == RecordDetail::Body => {
-                        veh.body_record_into(p.t_s, &p.x, dv, &phase, &mut rec);
+                        veh.body_record_into(p.t_s, &p.x, dv, &phase, drv, &mut rec);
                         records += 1;
                         if obs.on_record(&rec) == ControlFlow::Break(()) || below(&p.x, stop) {
                             Flow::Stop
@@ -646,7 +725,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                             Flow::Go
                         }
                     }
-                    _ => emit(veh, &phase, obs, &mut records, p.t_s, &p.x, stop),
+                    _ => emit(veh, drv, &phase, obs, &mut records, p.t_s, &p.x, stop),
                 };
                 if flow == Flow::Stop {
                     return Ok(End::Done(done(&rk, p.t_run_s, p.x, records)));
@@ -654,7 +733,7 @@ fn run_rk45<T: TireModel, O: Observer>(
             }
             // a pending segment start begins from the previous segment's phase
             let j_phase = if s.prologue { s.seg.saturating_sub(1) } else { s.seg };
-            let phase = phase_of_segment(veh, segs, j_phase, s.t_s, &s.x);
+            let phase = phase_of_segment(veh, drv, segs, j_phase, s.t_s, &s.x);
             (rk, s.t_s, s.x, s.next, s.seg, s.prologue, phase)
         }
     };
@@ -683,7 +762,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                 }
             }
             if j > 0 {
-                phase = phase_at(veh, start, t, &x, Some(&phase));
+                phase = phase_at(veh, drv, start, t, &x, Some(&phase));
                 rk.reset();
             }
             while next <= n_out && grid(next) <= start + eps {
@@ -697,7 +776,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                     };
                     h.put(next, p)?;
                 }
-                let flow = emit(veh, &phase, obs, &mut records, grid(next), &x, stop);
+                let flow = emit(veh, drv, &phase, obs, &mut records, grid(next), &x, stop);
                 next += 1;
                 if flow == Flow::Stop {
                     return Ok(End::Done(done(&rk, t, x, records)));
@@ -708,6 +787,7 @@ fn run_rk45<T: TireModel, O: Observer>(
             vehicle: veh,
             phase,
             frozen_time_s: None,
+            driver: drv,
         };
         while t < end {
             if let Some(h) = &head {
@@ -745,7 +825,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                 let flow = match dv {
                     Some(dv) if body => {
                         // MODEL.md 10.3: a_y (and a_x) from the dense-output derivative
-                        veh.body_record_into(tg, &xg, dv, &phase, &mut rec);
+                        veh.body_record_into(tg, &xg, dv, &phase, drv, &mut rec);
                         records += 1;
                         if obs.on_record(&rec) == ControlFlow::Break(()) || below(&xg, stop) {
                             Flow::Stop
@@ -753,7 +833,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                             Flow::Go
                         }
                     }
-                    _ => emit(veh, &phase, obs, &mut records, tg, &xg, stop),
+                    _ => emit(veh, drv, &phase, obs, &mut records, tg, &xg, stop),
                 };
                 next += 1;
                 if flow == Flow::Stop {
@@ -771,7 +851,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                     };
                     h.put(next, p)?;
                 }
-                let flow = emit(veh, &phase, obs, &mut records, grid(next), &x, stop);
+                let flow = emit(veh, drv, &phase, obs, &mut records, grid(next), &x, stop);
                 next += 1;
                 if flow == Flow::Stop {
                     return Ok(End::Done(done(&rk, t, x, records)));
@@ -780,6 +860,6 @@ fn run_rk45<T: TireModel, O: Observer>(
         }
     }
     // the end point t1 (on the grid or not) is always recorded
-    let _ = emit(veh, &phase, obs, &mut records, t1, &x, None);
+    let _ = emit(veh, drv, &phase, obs, &mut records, t1, &x, None);
     Ok(End::Done(done(&rk, t1, x, records)))
 }

@@ -1,4 +1,4 @@
-//! The 17-state vector of MODEL.md section 3, wheel names and per-wheel arrays.
+//! The state vector of MODEL.md sections 3 and 13.1, wheel names and per-wheel arrays.
 //!
 //! | index | symbol | meaning | unit |
 //! |---|---|---|---|
@@ -13,13 +13,21 @@
 //! | 14 | a_x,lt | lagged longitudinal acceleration (load transfer) | m/s^2 |
 //! | 15 | a_y,lt | lagged lateral acceleration (load transfer) | m/s^2 |
 //! | 16 | z | speed-PI integral part (a motor torque) | N m |
+//! | 17 | delta_H | steering-wheel angle of the closed-loop driver (13.1) | rad |
+//!
+//! Index 17 is a state only in a run with a driver; without one it stays 0 with a zero
+//! derivative and is left out of the RK45 error norm ([`N_OPEN_LOOP_STATES`]), so an
+//! open-loop run computes exactly what a 17-state model computes.
 
 use core::ops::{Index, IndexMut};
 
 use crate::math::Vector;
 
-/// Number of states.
-pub const N_STATES: usize = 17;
+/// Number of states (with the driver's steering-wheel angle).
+pub const N_STATES: usize = 18;
+
+/// Number of states of a run without a driver: all but [`DELTA_H`].
+pub const N_OPEN_LOOP_STATES: usize = 17;
 
 /// The state vector (stack-allocated, `Copy`).
 pub type State = Vector<N_STATES>;
@@ -46,11 +54,13 @@ pub const AX_LT: usize = 14;
 pub const AY_LT: usize = 15;
 /// Index of the PI integral state z [N m].
 pub const Z: usize = 16;
+/// Index of the driver's steering-wheel angle delta_H \[rad\] (MODEL.md 13.1).
+pub const DELTA_H: usize = 17;
 
 /// Short names of the states, in index order (for error messages and files).
 pub const STATE_NAMES: [&str; N_STATES] = [
     "X", "Y", "psi", "v_x", "v_y", "r", "omega_FL", "omega_FR", "omega_RL", "omega_RR", "alpha_FL", "alpha_FR",
-    "alpha_RL", "alpha_RR", "a_x_lt", "a_y_lt", "z",
+    "alpha_RL", "alpha_RR", "a_x_lt", "a_y_lt", "z", "delta_H",
 ];
 
 /// One of the four wheels, in the normative order FL, FR, RL, RR.

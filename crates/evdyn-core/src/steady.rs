@@ -114,6 +114,7 @@ fn preroll_system<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> PhasedVehicle<'_
         vehicle: veh,
         phase: Phase::preroll(veh.maneuver(), t0_s),
         frozen_time_s: Some(t0_s),
+        driver: None,
     }
 }
 
@@ -307,8 +308,16 @@ pub fn trim_from<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, x0: State) -> Result
 /// # Errors
 /// `NoSteadyState` when neither trim nor a 120 s pre-roll settles.
 pub fn initial_state<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, method: Initial) -> Result<SteadyState, SimError> {
-    match method {
+    let mut ss = match method {
         Initial::Trim => trim(veh, t0_s).or_else(|_| preroll(veh, t0_s, PREROLL_DURATION_S, PREROLL_DT_S)),
         Initial::PreRoll { duration_s, dt_s } => preroll(veh, t0_s, duration_s, dt_s),
+    }?;
+    // the driver is inactive in the pre-roll and starts from the steering input it held
+    // (docs/model.md §13.5): x_17 = delta_H,0; without a driver x_17 stays 0
+    if veh.driver().is_some() {
+        ss.x[state::DELTA_H] = veh
+            .maneuver()
+            .steering_wheel_angle_rad(t0_s, &Phase::preroll(veh.maneuver(), t0_s));
     }
+    Ok(ss)
 }

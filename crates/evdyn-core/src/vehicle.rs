@@ -11,6 +11,7 @@
 
 use crate::control::speed_pi;
 use crate::drive::torque_limit_nm;
+use crate::driver::{Driver, DriverMode, DriverRun};
 use crate::error::{ParamError, SimError};
 use crate::fault::Fault;
 use crate::integrate::OdeSystem;
@@ -131,6 +132,7 @@ pub struct Vehicle<T: TireModel = Hsri> {
     tire: T,
     maneuver: Maneuver,
     fault: Option<Fault>,
+    driver: Option<Driver>,
     math: math::MathMode,
     d: Derived,
 }
@@ -160,8 +162,28 @@ impl<T: TireModel> Vehicle<T> {
             tire,
             maneuver,
             fault,
+            driver: None,
             math: math::MathMode::Fast,
         })
+    }
+
+    /// The same vehicle steered by `driver` (docs/model.md §13) in runs given a
+    /// [`DriverRun`]; `None` removes it. The driver starts from the scenario's steering
+    /// input, which must be a constant angle (its delta_H at t0).
+    ///
+    /// # Errors
+    /// An invalid driver parameter, or a steering input that is not constant.
+    pub fn with_driver(self, driver: Option<Driver>) -> Result<Self, SimError> {
+        if let Some(d) = &driver {
+            d.params.validate()?;
+            if !matches!(self.maneuver.steering, crate::maneuver::Steering::Constant { .. }) {
+                return Err(SimError::Config {
+                    field: "driver",
+                    reason: "a driver starts from a constant steering-wheel angle (maneuver.steer)",
+                });
+            }
+        }
+        Ok(Vehicle { driver, ..self })
     }
 
     /// The same vehicle evaluating its kinematics with `mode` (see [`math::MathMode`]; the
@@ -191,30 +213,56 @@ impl<T: TireModel> Vehicle<T> {
     pub fn fault(&self) -> Option<&Fault> {
         self.fault.as_ref()
     }
+    /// The steering driver, if any.
+    pub fn driver(&self) -> Option<&Driver> {
+        self.driver.as_ref()
+    }
 
     /// Time derivative dx/dt at stage time `t_s` in `phase` (MODEL.md 4–7).
     #[inline]
     pub fn derivatives(&self, t_s: f64, x: &State, phase: &Phase) -> State {
-        self.eval::<F64x2, false>(t_s, x, phase, &mut Record::default())
+        self.eval::<F64x2, false>(t_s, x, phase, None, &mut Record::default())
     }
 
-    /// The derivative and the output record of MODEL.md 10.1 at `(t_s, x)` in `phase`.
-    pub fn derivatives_and_record(&self, t_s: f64, x: &State, phase: &Phase) -> (State, Record) {
+    /// Like [`Vehicle::derivatives`] in a run steered by `drv` (its driver acts in phases
+    /// whose [`Phase::driver`] is not `Off`).
+    #[inline]
+    pub fn derivatives_driven(&self, t_s: f64, x: &State, phase: &Phase, drv: Option<&DriverRun<'_>>) -> State {
+        self.eval::<F64x2, false>(t_s, x, phase, drv, &mut Record::default())
+    }
+
+    /// The derivative and the output record of MODEL.md 10.1 at `(t_s, x)` in `phase`, in a
+    /// run steered by `drv` (if any).
+    pub fn derivatives_and_record(
+        &self,
+        t_s: f64,
+        x: &State,
+        phase: &Phase,
+        drv: Option<&DriverRun<'_>>,
+    ) -> (State, Record) {
         let mut rec = Record::default();
-        let dx = self.derivatives_into(t_s, x, phase, &mut rec);
+        let dx = self.derivatives_into(t_s, x, phase, drv, &mut rec);
         (dx, rec)
     }
 
     /// Like [`Vehicle::derivatives_and_record`], overwriting every field of `rec` in place
     /// (the run loop keeps one record and never copies it).
     #[inline]
-    pub fn derivatives_into(&self, t_s: f64, x: &State, phase: &Phase, rec: &mut Record) -> State {
-        self.eval::<F64x2, true>(t_s, x, phase, rec)
+    pub fn derivatives_into(
+        &self,
+        t_s: f64,
+        x: &State,
+        phase: &Phase,
+        drv: Option<&DriverRun<'_>>,
+        rec: &mut Record,
+    ) -> State {
+        self.eval::<F64x2, true>(t_s, x, phase, drv, rec)
     }
 
-    /// The demanded (clamped) motor torques T_dem,i [N m] at `(t_s, x)` in `phase`.
+    /// The demanded (clamped) motor torques T_dem,i [N m] at `(t_s, x)` in `phase` (they do
+    /// not depend on the steering).
     pub fn demand_torques_nm(&self, t_s: f64, x: &State, phase: &Phase) -> PerWheel<f64> {
-        self.derivatives_and_record(t_s, x, phase)
+        self.derivatives_and_record(t_s, x, phase, None)
             .1
             .wheels
             .map(|w| w.demand_torque_nm)
@@ -223,7 +271,14 @@ impl<T: TireModel> Vehicle<T> {
     /// The right-hand side, the wheels evaluated `L::N` at a time. With `REC`, fills `rec`;
     /// without, the compiler removes every store to it.
     #[inline(always)]
-    fn eval<L: Lanes, const REC: bool>(&self, t: f64, x: &State, phase: &Phase, rec: &mut Record) -> State {
+    fn eval<L: Lanes, const REC: bool>(
+        &self,
+        t: f64,
+        x: &State,
+        phase: &Phase,
+        drv: Option<&DriverRun<'_>>,
+        rec: &mut Record,
+    ) -> State {
         let p = &self.params;
         let d = &self.d;
         let m = &self.maneuver;
@@ -235,8 +290,8 @@ impl<T: TireModel> Vehicle<T> {
         let ay_lt = x[state::AY_LT];
         let z = x[state::Z];
 
-        // steering (2)
-        let (delta_h, delta, sd, cd) = self.steering(t, phase);
+        // steering (2; the driver's state, 13.1)
+        let (delta_h, delta, sd, cd) = self.steering(t, x, phase, drv);
         let fast = self.math == math::MathMode::Fast;
 
         // drag (5.3) and loads (5.2)
@@ -330,6 +385,8 @@ impl<T: TireModel> Vehicle<T> {
         dx[state::AX_LT] = (a_x - ax_lt) * d.inv_lag;
         dx[state::AY_LT] = (a_y - ay_lt) * d.inv_lag;
         dx[state::Z] = dz;
+        let steer_rate = self.steer_rate(t, x, phase, drv);
+        dx[state::DELTA_H] = steer_rate;
         if REC {
             self.fill_body(
                 rec,
@@ -338,6 +395,7 @@ impl<T: TireModel> Vehicle<T> {
                     t,
                     delta_h,
                     delta,
+                    steer_rate,
                     v,
                     f_w,
                     a_x,
@@ -348,9 +406,36 @@ impl<T: TireModel> Vehicle<T> {
         dx
     }
 
-    /// The steering-wheel and road-wheel angles at `t` \[rad\], their sine and cosine.
+    /// The driver of a driven segment: the vehicle's driver and the run's data, when both
+    /// exist and `phase` lets the driver steer.
     #[inline(always)]
-    fn steering(&self, t: f64, phase: &Phase) -> (f64, f64, f64, f64) {
+    fn driving<'d>(&'d self, phase: &Phase, drv: Option<&'d DriverRun<'d>>) -> Option<(&'d Driver, &'d DriverRun<'d>)> {
+        match (phase.driver, &self.driver, drv) {
+            (DriverMode::Off, _, _) => None,
+            (_, Some(d), Some(run)) => Some((d, run)),
+            _ => None,
+        }
+    }
+
+    /// d(delta_H)/dt [rad/s] (docs/model.md §13.3, §13.4; 0 without a driver).
+    #[inline(always)]
+    fn steer_rate(&self, t: f64, x: &State, phase: &Phase, drv: Option<&DriverRun<'_>>) -> f64 {
+        match self.driving(phase, drv) {
+            Some((d, run)) => run.rate_rad_s(d, &self.params, phase.driver, t, x),
+            None => 0.0,
+        }
+    }
+
+    /// The steering-wheel and road-wheel angles at `t` \[rad\], their sine and cosine: the
+    /// driver's state x_17 while it steers, else the scenario's input.
+    #[inline(always)]
+    fn steering(&self, t: f64, x: &State, phase: &Phase, drv: Option<&DriverRun<'_>>) -> (f64, f64, f64, f64) {
+        if self.driving(phase, drv).is_some() {
+            let delta_h = x[state::DELTA_H];
+            let delta = delta_h * self.d.inv_steering_ratio;
+            let (sd, cd) = math::sin_cos(delta);
+            return (delta_h, delta, sd, cd);
+        }
         match self.d.const_steer {
             Some(c) => c,
             None => {
@@ -374,6 +459,7 @@ impl<T: TireModel> Vehicle<T> {
         rec.t_s = b.t;
         rec.delta_rad = b.delta;
         rec.delta_h_rad = b.delta_h;
+        rec.steer_rate_rad_s = b.steer_rate;
         rec.v_m_s = b.v;
         rec.vx_m_s = vx;
         rec.vy_m_s = vy;
@@ -402,9 +488,18 @@ impl<T: TireModel> Vehicle<T> {
     /// tire model are NaN. Evaluates no right-hand side.
     ///
     /// [`RecordDetail::Body`]: crate::RecordDetail::Body
-    pub fn body_record_into(&self, t_s: f64, x: &State, dv_dt: [f64; 2], phase: &Phase, rec: &mut Record) {
+    pub fn body_record_into(
+        &self,
+        t_s: f64,
+        x: &State,
+        dv_dt: [f64; 2],
+        phase: &Phase,
+        drv: Option<&DriverRun<'_>>,
+        rec: &mut Record,
+    ) {
         let (vx, vy, r) = (x[state::VX], x[state::VY], x[state::R]);
-        let (delta_h, delta, _, _) = self.steering(t_s, phase);
+        let (delta_h, delta, _, _) = self.steering(t_s, x, phase, drv);
+        let steer_rate = self.steer_rate(t_s, x, phase, drv);
         let v = if self.math == math::MathMode::Fast {
             math::sqrt(vx * vx + vy * vy)
         } else {
@@ -418,6 +513,7 @@ impl<T: TireModel> Vehicle<T> {
                 t: t_s,
                 delta_h,
                 delta,
+                steer_rate,
                 v,
                 f_w,
                 a_x: dv_dt[0] - r * vy,
@@ -440,6 +536,7 @@ struct Body {
     t: f64,
     delta_h: f64,
     delta: f64,
+    steer_rate: f64,
     v: f64,
     f_w: f64,
     a_x: f64,
@@ -615,13 +712,15 @@ pub struct PhasedVehicle<'v, T: TireModel> {
     pub phase: Phase,
     /// If set, every stage sees this time.
     pub frozen_time_s: Option<f64>,
+    /// The run's driver data (driven runs only).
+    pub driver: Option<&'v DriverRun<'v>>,
 }
 
 impl<T: TireModel> OdeSystem<N_STATES> for PhasedVehicle<'_, T> {
     #[inline(always)]
     fn rhs(&self, t_s: f64, x: &State) -> State {
         self.vehicle
-            .derivatives(self.frozen_time_s.unwrap_or(t_s), x, &self.phase)
+            .derivatives_driven(self.frozen_time_s.unwrap_or(t_s), x, &self.phase, self.driver)
     }
 }
 
@@ -746,8 +845,8 @@ mod tests {
                         }
                         let t = rnd(0.0, 1.0);
                         let (mut r2, mut r1) = (Record::default(), Record::default());
-                        let d2 = v.eval::<F64x2, true>(t, &x, &phase, &mut r2);
-                        let d1 = v.eval::<f64, true>(t, &x, &phase, &mut r1);
+                        let d2 = v.eval::<F64x2, true>(t, &x, &phase, None, &mut r2);
+                        let d1 = v.eval::<f64, true>(t, &x, &phase, None, &mut r1);
                         let bits = |d: &State| d.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                         assert_eq!(bits(&d2), bits(&d1), "kind {n} case {case}: {d2:?} vs {d1:?}");
                         assert_eq!(format!("{r2:?}"), format!("{r1:?}"), "kind {n} case {case}");

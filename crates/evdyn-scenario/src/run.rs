@@ -180,9 +180,9 @@ pub fn run_twin(
         // two parts, so that the faulty runs can start from the twin's state at the onset
         (Some(k_fault), _) if share_onset => {
             let mut head = Tee(&mut both, Records::default());
-            let a = simulate_rk4_range(&veh, x0, 0, Some(k_fault), &cfg, &mut head)?;
+            let a = simulate_rk4_range(&veh, x0, 0, Some(k_fault), &cfg, None, &mut head)?;
             let records = head.1 .0;
-            let b = simulate_rk4_range(&veh, &a.x_end, k_fault, None, &cfg, &mut both)?;
+            let b = simulate_rk4_range(&veh, &a.x_end, k_fault, None, &cfg, None, &mut both)?;
             both.1.pre_fault = Some(PreFault::Rk4 {
                 k_fault,
                 x_fault: a.x_end,
@@ -196,11 +196,11 @@ pub fn run_twin(
         // itself is not changed by the split (it has no breakpoint there)
         (None, Some(split_s)) if share_onset => {
             let mut tape = vec![GridPoint::default(); rk45_tape_len(&cfg, split_s)];
-            match simulate_rk45_until(&veh, x0, &cfg, split_s, &mut both, &mut tape)? {
+            match simulate_rk45_until(&veh, x0, &cfg, split_s, None, &mut both, &mut tape)? {
                 Rk45Head::Finished(stats) => stats,
                 Rk45Head::Split(split) => {
                     tape.truncate(split.grid_points());
-                    let b = simulate_rk45_from(&veh, &split, &[], &cfg, &mut both)?;
+                    let b = simulate_rk45_from(&veh, &split, &[], &cfg, None, &mut both)?;
                     let a = split.stats();
                     both.1.pre_fault = Some(PreFault::Rk45 {
                         split: Box::new(split),
@@ -255,14 +255,14 @@ pub fn run_against(
             for rec in records {
                 let _ = evdyn_core::Observer::on_record(&mut obs, rec);
             }
-            simulate_rk4_range(&veh, x_fault, *k_fault, None, &cfg, &mut obs)?
+            simulate_rk4_range(&veh, x_fault, *k_fault, None, &cfg, None, &mut obs)?
         }
         // RK45: make the records before the split from the twin's grid points, continue
         // from its integrator state (bit-identical to a run from t0, tested)
         Some(PreFault::Rk45 { split, tape })
             if rk45_split_time(spec) == Some(split.split_s()) && split.fits(&veh, &cfg) =>
         {
-            simulate_rk45_from(&veh, split, tape, &cfg, &mut obs)?
+            simulate_rk45_from(&veh, split, tape, &cfg, None, &mut obs)?
         }
         _ => simulate(&veh, x0, &cfg, &mut obs)?,
     };

@@ -464,7 +464,7 @@ pub const METRIC_DT_S: f64 = 1e-3;
 /// lie on the step grid `t0 + k dt` ([`evdyn_core::integrate::rk4_step_index`]); one that
 /// does not is rejected here, naming its field, rather than moved.
 fn check_rk4_grid(m: &Maneuver, fault: Option<&Fault>, t0: f64, t1: f64, dt: f64) -> Result<(), ScenarioError> {
-    evdyn_core::check_rk4_grid(m, fault, t0, t1, dt).map_err(|e| match e {
+    evdyn_core::check_rk4_grid(m, fault, None, t0, t1, dt).map_err(|e| match e {
         SimError::OffGrid { field, t_s, .. } => ScenarioError::new(
             field,
             format!("switch time {t_s} s is not on the RK4 grid t0 + k*dt (t0 = {t0} s, dt = {dt} s); move it or use integrator rk45"),

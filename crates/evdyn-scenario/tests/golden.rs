@@ -81,10 +81,13 @@ fn output_bytes_are_pinned() {
         ("mcap json", o.json.len(), fnv1a(&o.json)),
         ("summary", o.summary.len(), fnv1a(o.summary.as_bytes())),
     ];
+    // MCAP re-pinned when the vehicle gained its body geometry (body_width_m, overhangs): the
+    // embedded scenario grew by those three lines; every channel's data is unchanged (the CSV
+    // and summary hashes, and `mcap_reads_back_as_the_csv_table`)
     let want = [
         ("csv", 31239, 6258004796908895950),
-        ("mcap cdr", 17641, 14395532940227896207),
-        ("mcap json", 31043, 13916556970340507349),
+        ("mcap cdr", 17791, 8112642571387231644),
+        ("mcap json", 31193, 4907185948792785172),
         ("summary", 665, 15297005994144185225),
     ];
     assert_eq!(got, want);

@@ -43,6 +43,10 @@ pub struct Rk45<const N: usize> {
     pub h_max_s: f64,
     /// Smallest step before giving up \[s\] (default 1e-12).
     pub h_min_s: f64,
+    /// The error norm counts components `0..norm_len` only (default N): a component that is
+    /// identically zero in a run (the driver state without a driver) must not change the
+    /// norm's divisor, hence the step sequence.
+    norm_len: usize,
     h: f64,
     k1: Vector<N>,
     k1_valid: bool,
@@ -65,6 +69,7 @@ impl<const N: usize> Rk45<N> {
             tol,
             h_max_s: f64::INFINITY,
             h_min_s: 1e-12,
+            norm_len: N,
             h: 0.0,
             k1: Vector::zeros(),
             k1_valid: false,
@@ -97,12 +102,22 @@ impl<const N: usize> Rk45<N> {
     #[inline]
     fn scaled_rms(&self, v: &Vector<N>, a: &Vector<N>, b: &Vector<N>) -> f64 {
         let mut s = 0.0;
-        for i in 0..N {
+        for i in 0..self.norm_len {
             let sc = self.tol.atol + self.tol.rtol * math::abs(a[i]).max(math::abs(b[i]));
             let e = v[i] / sc;
             s += e * e;
         }
-        math::sqrt(s / N as f64)
+        math::sqrt(s / self.norm_len as f64)
+    }
+
+    /// The same stepper with an error norm over the components `0..len` only (`len` is
+    /// clamped to `1..=N`).
+    #[must_use]
+    pub fn with_norm_len(self, len: usize) -> Self {
+        Rk45 {
+            norm_len: len.clamp(1, N),
+            ..self
+        }
     }
 
     /// Hairer's initial step estimate (one extra right-hand side).
