@@ -489,7 +489,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
     a.axes.apply(&mut axes)?;
     a.integrator.apply(&mut base);
     if let Some(w) = a.lane_half_width {
-        base.metrics.lane_half_width_m = w;
+        base.metrics.lane_half_width_m = Some(w);
     }
     if let Some(b) = a.beta_limit {
         base.metrics.beta_limit_deg = b;

@@ -30,6 +30,19 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../../../scenarios/braking_split_mu.yaml"),
     ),
     ("acceleration", include_str!("../../../scenarios/acceleration.yaml")),
+    (
+        "driver/straight_100",
+        include_str!("../../../scenarios/driver/straight_100.yaml"),
+    ),
+    ("driver/circle", include_str!("../../../scenarios/driver/circle.yaml")),
+    (
+        "driver/iso3888_2",
+        include_str!("../../../scenarios/driver/iso3888_2.yaml"),
+    ),
+    (
+        "driver/iso3888_1",
+        include_str!("../../../scenarios/driver/iso3888_1.yaml"),
+    ),
 ];
 
 /// The YAML of a bundled scenario by name (`paper/cornering`), if it exists.

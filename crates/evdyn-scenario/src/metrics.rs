@@ -23,6 +23,15 @@ pub struct TwinTrack {
     pub psi_rad: Vec<f64>,
     /// Yaw rates [rad/s].
     pub r_rad_s: Vec<f64>,
+    /// Driver runs only: lateral accelerations a_y [m/s^2] (for Da_y, docs/model.md §15.6).
+    pub ay_m_s2: Vec<f64>,
+    /// Driver runs only: steering-wheel angle \[rad\] and rate [rad/s], the knots of a
+    /// faulty run's reaction window (§13.4).
+    pub steer: Vec<[f64; 2]>,
+    /// Driver runs only: keep `ay_m_s2` and `steer`.
+    pub driven: bool,
+    /// ISO paths: the twin's own gate margins (set after its run).
+    pub gates: Option<crate::driver_metrics::GateMargins>,
     /// The part before the fault onset, when the twin was run in two parts so that faulty runs
     /// can start there (see `run::run_twin`).
     pub pre_fault: Option<PreFault>,
@@ -79,6 +88,10 @@ impl Observer for TwinTrack {
         self.xy_m.push([rec.x_m, rec.y_m]);
         self.psi_rad.push(rec.psi_rad);
         self.r_rad_s.push(rec.yaw_rate_rad_s);
+        if self.driven {
+            self.ay_m_s2.push(rec.ay_m_s2);
+            self.steer.push([rec.delta_h_rad, rec.steer_rate_rad_s]);
+        }
         ControlFlow::Continue(())
     }
 }
@@ -422,6 +435,8 @@ pub struct MetricObserver<'a, 'b> {
     may_end_early: bool,
     /// (t, X, Y, psi, v) of the last record.
     end: [f64; 5],
+    /// The §15.6 metrics of a driver run.
+    driver: Option<crate::driver_metrics::DriverAcc>,
 }
 
 impl<'a, 'b> MetricObserver<'a, 'b> {
@@ -462,7 +477,15 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
             k_last: len - 1,
             may_end_early: true,
             end: [f64::NAN; 5],
+            driver: None,
         }
+    }
+
+    /// Also computes the driver metrics of docs/model.md §15.6 with `acc`.
+    #[must_use]
+    pub fn with_driver(mut self, acc: crate::driver_metrics::DriverAcc) -> Self {
+        self.driver = Some(acc);
+        self
     }
 
     /// Declares whether the run can end before `t1` (a stop condition). Without one, the
@@ -475,7 +498,16 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
     }
 
     /// The metrics and extras (after the run).
-    pub fn finish(mut self) -> (Metrics, Extras) {
+    pub fn finish(self) -> (Metrics, Extras) {
+        let (m, x, _) = self.finish_driven();
+        (m, x)
+    }
+
+    /// The metrics, extras and (in a driver run) the driver metrics; the twin's gate margins
+    /// are those of its track.
+    pub fn finish_driven(mut self) -> (Metrics, Extras, Option<crate::driver_metrics::DriverMetrics>) {
+        let driver = self.driver.take();
+        let twin_gates = self.twin.and_then(|t| t.gates);
         if let (Some(last), Some((sink, _))) = (self.unforwarded.take(), self.sink.as_mut()) {
             sink(&last);
         }
@@ -493,7 +525,8 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
             self.x.v_end_m_s = v;
             self.x.v_end_kmh = v * 3.6;
         }
-        (self.m, self.x)
+        let dm = driver.map(|acc| acc.finish(self.m.lat_dev_max_m, self.m.lane_exit_s, self.m.unstable, twin_gates));
+        (self.m, self.x, dm)
     }
 }
 
@@ -598,6 +631,10 @@ impl Observer for MetricObserver<'_, '_> {
         }
         if x.t_100kmh_s.is_none() && rec.v_m_s >= 100.0 / 3.6 {
             x.t_100kmh_s = Some(rec.t_s);
+        }
+        if let Some(acc) = self.driver.as_mut() {
+            let twin_ay = twin_at.and_then(|t| t.ay_m_s2.get(k).copied());
+            acc.add(k, rec, dlat, twin_ay);
         }
         if let Some((sink, every)) = self.sink.as_mut() {
             if (k as u64).is_multiple_of(*every) || k >= self.k_last {

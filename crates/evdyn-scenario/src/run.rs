@@ -3,11 +3,12 @@
 use std::time::Instant;
 
 use evdyn_core::{
-    rk45_tape_len, simulate, simulate_rk45_from, simulate_rk45_until, simulate_rk4_range, steady, GridPoint, Hsri,
-    Method, Record, RecordDetail, Rk45Head, RunConfig, State, StepStats, Vehicle,
+    rk45_tape_len, simulate_driven, simulate_rk45_from, simulate_rk45_until, simulate_rk4_range, steady, DriverRun,
+    GridPoint, Hsri, Method, ReactionWindow, Record, RecordDetail, Rk45Head, RunConfig, State, StepStats, Vehicle,
 };
 use serde::{Deserialize, Serialize};
 
+use crate::driver_metrics::{DriverAcc, DriverMetrics, GateCheck};
 use crate::error::RunError;
 use crate::metrics::{Extras, MetricObserver, Metrics, PreFault, Records, TwinTrack};
 use crate::schema::{RunSpec, METRIC_DT_S};
@@ -32,6 +33,9 @@ pub struct RunOutput {
     pub metrics: Metrics,
     /// MODEL.md 10.4 records of the (faulty) run.
     pub extras: Extras,
+    /// The driver metrics of docs/model.md §15.6 (driver runs only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driver: Option<DriverMetrics>,
     /// Initial steady state.
     pub init: InitInfo,
     /// Integrator work of the faulty run (the faultless run when there is no fault).
@@ -77,7 +81,63 @@ pub fn vehicle(spec: &RunSpec) -> Result<Vehicle<Hsri>, RunError> {
         Hsri::new(spec.tire)?,
         spec.maneuver,
         spec.fault,
-    )?)
+    )?
+    .with_driver(spec.driver)?)
+}
+
+/// The metric-grid indices of the fault onset k_f and of the end of the reaction window
+/// k_r = k_f + t_r / Dt (k_r = k_f without a driver or reaction time; docs/model.md §13.4).
+fn reaction_indices(spec: &RunSpec) -> (usize, usize) {
+    let k_f = ((spec.fault_time_s - spec.t0_s) / METRIC_DT_S).round().max(0.0) as usize;
+    let n_r = spec.driver.map_or(0.0, |d| (d.params.reaction_s / METRIC_DT_S).round()) as usize;
+    (k_f, k_f + n_r)
+}
+
+/// The driver data of a driven spec from its initial state `x0` (`None` without a driver):
+/// the path and bias (docs/model.md §13.5) and, for a faulty run with a reaction time, the
+/// window's knots from the twin's `steer` track (§13.4).
+///
+/// # Errors
+/// A path that cannot be built from `x0` (e.g. a circle from a straight trim).
+fn driver_run<'a>(
+    spec: &'a RunSpec,
+    x0: &State,
+    twin_steer: Option<&'a [[f64; 2]]>,
+) -> Result<Option<DriverRun<'a>>, RunError> {
+    let Some(d) = spec.driver else { return Ok(None) };
+    let run = DriverRun::start(
+        &d,
+        &spec.vehicle,
+        spec.maneuver.speed_ref_m_s,
+        x0,
+        spec.t0_s,
+        &spec.path_points,
+    )?;
+    let (k_f, k_r) = reaction_indices(spec);
+    Ok(Some(match (spec.fault, twin_steer) {
+        (Some(f), Some(steer)) if d.reaction_end_s(f.onset_s).is_some() => {
+            let knots = steer
+                .get(k_f..=k_r)
+                .ok_or(RunError::Scenario(crate::ScenarioError::new(
+                    "driver.reaction_s",
+                    "the reaction window reaches past the end of the run",
+                )))?;
+            run.with_window(ReactionWindow {
+                t_start_s: spec.t0_s + k_f as f64 * METRIC_DT_S,
+                dt_s: METRIC_DT_S,
+                knots,
+            })
+        }
+        _ => run,
+    }))
+}
+
+/// The §15.6 accumulator of a driven spec.
+fn driver_acc(spec: &RunSpec, drv: Option<&DriverRun<'_>>) -> Option<DriverAcc> {
+    let drv = drv?;
+    let (k_f, k_r) = reaction_indices(spec);
+    let gates = GateCheck::new(&drv.geom, spec.vehicle.body_corners_m());
+    Some(DriverAcc::new(k_f, k_r, METRIC_DT_S, spec.lane_half_width_m, gates))
 }
 
 impl From<evdyn_core::ParamError> for RunError {
@@ -173,16 +233,19 @@ pub fn run_twin(
     let start = Instant::now();
     let veh = vehicle(spec)?.without_fault();
     let mut track = TwinTrack::default();
-    let metrics = metric_observer(spec, None, series);
+    track.driven = spec.driver.is_some();
+    let drv = driver_run(spec, x0, None)?;
+    let drv = drv.as_ref();
+    let metrics = metric_observer(spec, None, series, drv);
     let cfg = config(spec);
     let mut both = Tee(metrics, &mut track);
     let stats = match (split_step(spec), rk45_split_time(spec)) {
         // two parts, so that the faulty runs can start from the twin's state at the onset
         (Some(k_fault), _) if share_onset => {
             let mut head = Tee(&mut both, Records::default());
-            let a = simulate_rk4_range(&veh, x0, 0, Some(k_fault), &cfg, None, &mut head)?;
+            let a = simulate_rk4_range(&veh, x0, 0, Some(k_fault), &cfg, drv, &mut head)?;
             let records = head.1 .0;
-            let b = simulate_rk4_range(&veh, &a.x_end, k_fault, None, &cfg, None, &mut both)?;
+            let b = simulate_rk4_range(&veh, &a.x_end, k_fault, None, &cfg, drv, &mut both)?;
             both.1.pre_fault = Some(PreFault::Rk4 {
                 k_fault,
                 x_fault: a.x_end,
@@ -196,11 +259,11 @@ pub fn run_twin(
         // itself is not changed by the split (it has no breakpoint there)
         (None, Some(split_s)) if share_onset => {
             let mut tape = vec![GridPoint::default(); rk45_tape_len(&cfg, split_s)];
-            match simulate_rk45_until(&veh, x0, &cfg, split_s, None, &mut both, &mut tape)? {
+            match simulate_rk45_until(&veh, x0, &cfg, split_s, drv, &mut both, &mut tape)? {
                 Rk45Head::Finished(stats) => stats,
                 Rk45Head::Split(split) => {
                     tape.truncate(split.grid_points());
-                    let b = simulate_rk45_from(&veh, &split, &[], &cfg, None, &mut both)?;
+                    let b = simulate_rk45_from(&veh, &split, &[], &cfg, drv, &mut both)?;
                     let a = split.stats();
                     both.1.pre_fault = Some(PreFault::Rk45 {
                         split: Box::new(split),
@@ -216,12 +279,18 @@ pub fn run_twin(
                 }
             }
         }
-        _ => simulate(&veh, x0, &cfg, &mut both)?,
+        _ => simulate_driven(&veh, x0, &cfg, drv, &mut both)?,
     };
-    let (metrics, extras) = both.0.finish();
+    let (metrics, extras, driver) = both.0.finish_driven();
+    if let Some(d) = &driver {
+        if d.gates_passed.is_some() {
+            track.gates = Some([d.gate_a_margin_m, d.gate_b_margin_m, d.gate_c_margin_m]);
+        }
+    }
     let out = RunOutput {
         metrics,
         extras,
+        driver,
         init,
         steps: stats.steps.into(),
         wall_s: start.elapsed().as_secs_f64(),
@@ -242,7 +311,9 @@ pub fn run_against(
 ) -> Result<RunOutput, RunError> {
     let start = Instant::now();
     let veh = vehicle(spec)?;
-    let mut obs = metric_observer(spec, twin, series);
+    let drv = driver_run(spec, x0, twin.map(|t| t.steer.as_slice()))?;
+    let drv = drv.as_ref();
+    let mut obs = metric_observer(spec, twin, series, drv);
     let cfg = config(spec);
     let shared = twin.and_then(|t| t.pre_fault.as_ref());
     let stats = match shared {
@@ -255,21 +326,22 @@ pub fn run_against(
             for rec in records {
                 let _ = evdyn_core::Observer::on_record(&mut obs, rec);
             }
-            simulate_rk4_range(&veh, x_fault, *k_fault, None, &cfg, None, &mut obs)?
+            simulate_rk4_range(&veh, x_fault, *k_fault, None, &cfg, drv, &mut obs)?
         }
         // RK45: make the records before the split from the twin's grid points, continue
         // from its integrator state (bit-identical to a run from t0, tested)
         Some(PreFault::Rk45 { split, tape })
             if rk45_split_time(spec) == Some(split.split_s()) && split.fits(&veh, &cfg) =>
         {
-            simulate_rk45_from(&veh, split, tape, &cfg, None, &mut obs)?
+            simulate_rk45_from(&veh, split, tape, &cfg, drv, &mut obs)?
         }
-        _ => simulate(&veh, x0, &cfg, &mut obs)?,
+        _ => simulate_driven(&veh, x0, &cfg, drv, &mut obs)?,
     };
-    let (metrics, extras) = obs.finish();
+    let (metrics, extras, driver) = obs.finish_driven();
     Ok(RunOutput {
         metrics,
         extras,
+        driver,
         init,
         steps: stats.steps.into(),
         wall_s: start.elapsed().as_secs_f64(),
@@ -281,8 +353,9 @@ fn metric_observer<'a, 'b>(
     spec: &RunSpec,
     twin: Option<&'a TwinTrack>,
     series: Option<SeriesSink<'b>>,
+    drv: Option<&DriverRun<'_>>,
 ) -> MetricObserver<'a, 'b> {
-    MetricObserver::new(
+    let obs = MetricObserver::new(
         twin,
         spec.t0_s,
         spec.t1_s,
@@ -292,7 +365,11 @@ fn metric_observer<'a, 'b>(
         spec.beta_limit_rad,
         series.map(|s| (s, spec.record_every.max(1))),
     )
-    .may_end_early(spec.stop_below_speed_m_s.is_some())
+    .may_end_early(spec.stop_below_speed_m_s.is_some());
+    match driver_acc(spec, drv) {
+        Some(acc) => obs.with_driver(acc),
+        None => obs,
+    }
 }
 
 /// The RK4 step index of the fault onset when a faulty run may share its twin's pre-fault

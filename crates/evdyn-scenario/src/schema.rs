@@ -11,13 +11,13 @@
 //! ```
 //! Every section is optional and defaults to MODEL.md (the paper's steady cornering).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use evdyn_core::maneuver::ROAD_FRICTION_FIELDS;
 use evdyn_core::steady::{self, Initial};
 use evdyn_core::{
-    math, BrakeRamp, Fault, FaultKind, HsriParams, Maneuver, Method, ParamError, PerWheel, RippleMin, SimError,
-    SlipParams, Steering, Tolerances, VehicleParams, Wheel, WheelSet,
+    math, BrakeRamp, Fault, FaultKind, HsriParams, Maneuver, Method, ParamError, PathKind, PerWheel, RippleMin,
+    SimError, SlipParams, Steering, Tolerances, VehicleParams, Wheel, WheelSet,
 };
 use serde::{Deserialize, Serialize};
 
@@ -55,6 +55,212 @@ pub struct Scenario {
     pub record: RecordSpec,
     /// Metric options.
     pub metrics: MetricSpec,
+    /// The closed-loop steering driver (docs/model.md §13), if any; absent: the steering
+    /// input of `maneuver.steer` drives the car open loop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub driver: Option<DriverSpec>,
+}
+
+/// The path a driver follows (docs/model.md §13.2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PathName {
+    /// The straight line of the initial course.
+    #[default]
+    Straight,
+    /// The circle the initial steady state drives.
+    Circle,
+    /// ISO 3888-2 double lane change.
+    #[serde(rename = "iso3888_2")]
+    Iso3888_2,
+    /// ISO 3888-1 double lane change.
+    #[serde(rename = "iso3888_1")]
+    Iso3888_1,
+    /// `driver.points` (or `driver.points_file`).
+    Polyline,
+}
+
+impl PathName {
+    /// All paths, in the order `--help` lists them.
+    pub const ALL: [PathName; 5] = [
+        PathName::Straight,
+        PathName::Circle,
+        PathName::Iso3888_2,
+        PathName::Iso3888_1,
+        PathName::Polyline,
+    ];
+
+    /// The file and CLI name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PathName::Straight => "straight",
+            PathName::Circle => "circle",
+            PathName::Iso3888_2 => "iso3888_2",
+            PathName::Iso3888_1 => "iso3888_1",
+            PathName::Polyline => "polyline",
+        }
+    }
+
+    /// Parses a name of [`PathName::as_str`] (case-insensitive).
+    pub fn parse(s: &str) -> Option<PathName> {
+        PathName::ALL
+            .into_iter()
+            .find(|p| p.as_str().eq_ignore_ascii_case(s.trim()))
+    }
+}
+
+/// The steering driver as written in a file (docs/model.md §13; degrees at this edge).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DriverSpec {
+    /// The path to follow.
+    pub path: PathName,
+    /// ISO paths: the time t_lc the CG leaves gate A at the speed command \[s\] (default 0).
+    pub lane_change_s: f64,
+    /// Polyline paths: points (X, Y) \[m\] in the run's frame (the CG at (0, 0), heading +X at
+    /// t0 on a straight trim).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<[f64; 2]>,
+    /// Polyline paths: a CSV file of `X_m,Y_m` rows (a header line is allowed), relative to
+    /// the scenario file; read when the file is loaded, into `points`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub points_file: Option<PathBuf>,
+    /// Preview time T_p \[s\] (default 0.55).
+    pub preview_s: f64,
+    /// Shortest look-ahead L_min \[m\] (default 5).
+    pub lookahead_min_m: f64,
+    /// Neuromuscular lag T_n \[s\] (default 0.1).
+    pub lag_s: f64,
+    /// Largest steering-wheel rate \[deg/s\] (default 520).
+    pub rate_max_deg_s: f64,
+    /// Largest steering-wheel angle \[deg\] (default 578).
+    pub angle_max_deg: f64,
+    /// Reaction time t_r after the fault onset \[s\] (default 1.0; 0: the driver acts at once).
+    pub reaction_s: f64,
+    /// Lane width w_lane \[m\] (default 3.5): the lane half-width of `lane_exit_s` is
+    /// (w_lane - body width) / 2 unless `metrics.lane_half_width_m` is given.
+    pub lane_width_m: f64,
+}
+
+impl Default for DriverSpec {
+    fn default() -> Self {
+        let p = evdyn_core::DriverParams::default();
+        DriverSpec {
+            path: PathName::Straight,
+            lane_change_s: 0.0,
+            points: Vec::new(),
+            points_file: None,
+            preview_s: p.preview_s,
+            lookahead_min_m: p.lookahead_min_m,
+            lag_s: p.lag_s,
+            rate_max_deg_s: math::rad_to_deg(p.rate_max_rad_s),
+            angle_max_deg: math::rad_to_deg(p.angle_max_rad),
+            reaction_s: p.reaction_s,
+            lane_width_m: DEFAULT_LANE_WIDTH_M,
+        }
+    }
+}
+
+/// Lane width of driver runs \[m\] (docs/model.md §15.0: the ISO 3888-1 lane offset).
+pub const DEFAULT_LANE_WIDTH_M: f64 = 3.5;
+
+/// Lane half-width of open-loop runs \[m\] (docs/model.md §10.3).
+pub const OPEN_LOOP_LANE_HALF_WIDTH_M: f64 = 0.5;
+
+impl DriverSpec {
+    /// The core driver, validating every field (names as in the file).
+    ///
+    /// # Errors
+    /// The first invalid field.
+    pub fn resolve(&self) -> Result<(evdyn_core::Driver, Vec<[f64; 2]>), ScenarioError> {
+        let positive = |f: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(ScenarioError::new(f, format!("{v} is out of range: must be > 0")))
+            }
+        };
+        let params = evdyn_core::DriverParams {
+            preview_s: positive("driver.preview_s", self.preview_s)?,
+            lookahead_min_m: positive("driver.lookahead_min_m", self.lookahead_min_m)?,
+            lag_s: positive("driver.lag_s", self.lag_s)?,
+            rate_max_rad_s: math::deg_to_rad(positive("driver.rate_max_deg_s", self.rate_max_deg_s)?),
+            angle_max_rad: math::deg_to_rad(positive("driver.angle_max_deg", self.angle_max_deg)?),
+            reaction_s: {
+                let t = self.reaction_s;
+                if !(t.is_finite() && t >= 0.0) {
+                    return Err(ScenarioError::new(
+                        "driver.reaction_s",
+                        format!("{t} is out of range: must be >= 0"),
+                    ));
+                }
+                t
+            },
+        };
+        positive("driver.lane_width_m", self.lane_width_m)?;
+        let lc = finite("driver.lane_change_s", self.lane_change_s)?;
+        let path = match self.path {
+            PathName::Straight => PathKind::Straight,
+            PathName::Circle => PathKind::Circle,
+            PathName::Iso3888_2 => PathKind::Iso3888_2 { lane_change_s: lc },
+            PathName::Iso3888_1 => PathKind::Iso3888_1 { lane_change_s: lc },
+            PathName::Polyline => PathKind::Polyline,
+        };
+        if self.path == PathName::Polyline {
+            if self.points_file.is_some() && self.points.is_empty() {
+                return Err(ScenarioError::new(
+                    "driver.points_file",
+                    "is read when the scenario is loaded from its file",
+                ));
+            }
+            if let Some(p) = self.points.iter().find(|p| !(p[0].is_finite() && p[1].is_finite())) {
+                return Err(ScenarioError::new("driver.points", format!("{p:?} is not finite")));
+            }
+            if !self.points.windows(2).any(|w| w[0] != w[1]) {
+                return Err(ScenarioError::new(
+                    "driver.points",
+                    "a polyline needs at least two distinct points",
+                ));
+            }
+        } else if !self.points.is_empty() || self.points_file.is_some() {
+            return Err(ScenarioError::new(
+                "driver.points",
+                format!("points belong to path polyline, not {}", self.path.as_str()),
+            ));
+        }
+        Ok((evdyn_core::Driver { params, path }, self.points.clone()))
+    }
+
+    /// Reads `points_file` (relative to `dir`) into `points`.
+    fn load_points(&mut self, dir: &Path) -> Result<(), ScenarioError> {
+        let Some(file) = &self.points_file else { return Ok(()) };
+        let full = dir.join(file);
+        let err = |reason: String| ScenarioError::new("driver.points_file", reason);
+        let mut rd = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .trim(csv::Trim::All)
+            .from_path(&full)
+            .map_err(|e| err(format!("cannot read {}: {e}", full.display())))?;
+        let mut points = Vec::new();
+        for (i, row) in rd.records().enumerate() {
+            let row = row.map_err(|e| err(format!("{}: {e}", full.display())))?;
+            let cell = |j: usize| row.get(j).map(str::parse::<f64>);
+            match (cell(0), cell(1)) {
+                (Some(Ok(x)), Some(Ok(y))) if row.len() == 2 => points.push([x, y]),
+                // a header line
+                _ if i == 0 => {}
+                _ => {
+                    return Err(err(format!(
+                        "{} line {}: expected two numbers X_m,Y_m",
+                        full.display(),
+                        i + 1
+                    )))
+                }
+            }
+        }
+        self.points = points;
+        Ok(())
+    }
 }
 
 impl Default for Scenario {
@@ -73,6 +279,7 @@ impl Default for Scenario {
             initial: InitialSpec::default(),
             record: RecordSpec::default(),
             metrics: MetricSpec::default(),
+            driver: None,
         }
     }
 }
@@ -404,8 +611,10 @@ impl Default for RecordSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MetricSpec {
-    /// Lane half-width w for `lane_exit_s` \[m\] (default 0.5).
-    pub lane_half_width_m: f64,
+    /// Lane half-width w for `lane_exit_s` \[m\] (default: 0.5 open loop; with a driver
+    /// (lane width - body width) / 2, 1.0125 m for the i-MiEV in a 3.5 m lane).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lane_half_width_m: Option<f64>,
     /// Side-slip limit for `unstable` \[deg\] (default 10).
     pub beta_limit_deg: f64,
     /// Reference time t_fault of a faultless scenario \[s\] (default 0); a fault's onset wins.
@@ -415,7 +624,7 @@ pub struct MetricSpec {
 impl Default for MetricSpec {
     fn default() -> Self {
         MetricSpec {
-            lane_half_width_m: 0.5,
+            lane_half_width_m: None,
             beta_limit_deg: 10.0,
             fault_time_s: 0.0,
         }
@@ -455,6 +664,10 @@ pub struct RunSpec {
     pub beta_limit_rad: f64,
     /// t_fault for the metrics \[s\].
     pub fault_time_s: f64,
+    /// The steering driver, if any.
+    pub driver: Option<evdyn_core::Driver>,
+    /// Polyline path points \[m\] (driver runs on a polyline only).
+    pub path_points: std::sync::Arc<[[f64; 2]]>,
 }
 
 /// The metric grid spacing of MODEL.md 10.3 \[s\].
@@ -463,8 +676,15 @@ pub const METRIC_DT_S: f64 = 1e-3;
 /// Decision (MODEL.md 11.3 leaves it open): with RK4, every switch time inside the run must
 /// lie on the step grid `t0 + k dt` ([`evdyn_core::integrate::rk4_step_index`]); one that
 /// does not is rejected here, naming its field, rather than moved.
-fn check_rk4_grid(m: &Maneuver, fault: Option<&Fault>, t0: f64, t1: f64, dt: f64) -> Result<(), ScenarioError> {
-    evdyn_core::check_rk4_grid(m, fault, None, t0, t1, dt).map_err(|e| match e {
+fn check_rk4_grid(
+    m: &Maneuver,
+    fault: Option<&Fault>,
+    driver: Option<&evdyn_core::Driver>,
+    t0: f64,
+    t1: f64,
+    dt: f64,
+) -> Result<(), ScenarioError> {
+    evdyn_core::check_rk4_grid(m, fault, driver, t0, t1, dt).map_err(|e| match e {
         SimError::OffGrid { field, t_s, .. } => ScenarioError::new(
             field,
             format!("switch time {t_s} s is not on the RK4 grid t0 + k*dt (t0 = {t0} s, dt = {dt} s); move it or use integrator rk45"),
@@ -477,7 +697,14 @@ fn check_rk4_grid(m: &Maneuver, fault: Option<&Fault>, t0: f64, t1: f64, dt: f64
 /// its group's twin without a second resolution).
 pub(crate) fn check_rk4_spec(spec: &RunSpec) -> Result<(), ScenarioError> {
     match spec.method {
-        Method::Rk4 { dt_s } => check_rk4_grid(&spec.maneuver, spec.fault.as_ref(), spec.t0_s, spec.t1_s, dt_s),
+        Method::Rk4 { dt_s } => check_rk4_grid(
+            &spec.maneuver,
+            spec.fault.as_ref(),
+            spec.driver.as_ref(),
+            spec.t0_s,
+            spec.t1_s,
+            dt_s,
+        ),
         Method::Rk45 { .. } => Ok(()),
     }
 }
@@ -557,7 +784,22 @@ impl Scenario {
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
         let src = std::fs::read_to_string(path)
             .map_err(|e| ScenarioError::new("", format!("cannot read: {e}")).in_file(path))?;
-        Scenario::from_yaml_str(&src, Some(path))
+        let has_points_file = src.contains("points_file");
+        if !has_points_file {
+            return Scenario::from_yaml_str(&src, Some(path));
+        }
+        // a polyline's points file is read relative to the scenario file, before validation
+        let de = serde_yaml_ng::Deserializer::from_str(&src);
+        let mut s: Scenario = match serde_path_to_error::deserialize(de) {
+            Ok(s) => s,
+            Err(_) => return Scenario::from_yaml_str(&src, Some(path)),
+        };
+        if let Some(d) = s.driver.as_mut() {
+            let dir = path.parent().unwrap_or(Path::new("."));
+            d.load_points(dir).map_err(|e| e.in_file(path))?;
+        }
+        s.resolve().map_err(|e| e.in_file(path))?;
+        Ok(s)
     }
 
     /// The scenario as YAML.
@@ -649,8 +891,21 @@ impl Scenario {
                 }
             }
         };
+        let (driver, path_points) = match &self.driver {
+            Some(d) => {
+                let (drv, pts) = d.resolve()?;
+                if !matches!(maneuver.steering, Steering::Constant { .. }) {
+                    return Err(ScenarioError::new(
+                        "driver",
+                        "a driver starts from a constant steering-wheel angle: maneuver.steer must be a constant angle_deg",
+                    ));
+                }
+                (Some(drv), pts)
+            }
+            None => (None, Vec::new()),
+        };
         if let Method::Rk4 { dt_s } = method {
-            check_rk4_grid(&maneuver, fault.as_ref(), t0, t1, dt_s)?;
+            check_rk4_grid(&maneuver, fault.as_ref(), driver.as_ref(), t0, t1, dt_s)?;
         }
         let initial = match self.initial.method {
             InitialMethodName::Trim => Initial::Trim,
@@ -687,8 +942,21 @@ impl Scenario {
             ));
         }
         let mt = &self.metrics;
-        if !(mt.lane_half_width_m.is_finite() && mt.lane_half_width_m > 0.0) {
-            return Err(ScenarioError::new("metrics.lane_half_width_m", "must be > 0"));
+        let lane_half_width_m = match (mt.lane_half_width_m, &self.driver) {
+            (Some(w), _) => w,
+            (None, Some(d)) => 0.5 * (d.lane_width_m - self.vehicle.body_width_m),
+            (None, None) => OPEN_LOOP_LANE_HALF_WIDTH_M,
+        };
+        if !(lane_half_width_m.is_finite() && lane_half_width_m > 0.0) {
+            let field = if mt.lane_half_width_m.is_some() {
+                "metrics.lane_half_width_m"
+            } else {
+                "driver.lane_width_m"
+            };
+            return Err(ScenarioError::new(
+                field,
+                format!("the lane half-width {lane_half_width_m} m must be > 0 (a lane wider than the car)"),
+            ));
         }
         if !(mt.beta_limit_deg.is_finite() && mt.beta_limit_deg > 0.0) {
             return Err(ScenarioError::new("metrics.beta_limit_deg", "must be > 0"));
@@ -710,8 +978,10 @@ impl Scenario {
             initial,
             stop_below_speed_m_s: m.stop_below_speed_m_s,
             record_every: every.round() as u64,
-            lane_half_width_m: mt.lane_half_width_m,
+            lane_half_width_m,
             beta_limit_rad: math::deg_to_rad(mt.beta_limit_deg),
+            driver,
+            path_points: path_points.into(),
         })
     }
 

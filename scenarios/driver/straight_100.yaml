@@ -1,0 +1,14 @@
+# docs/model.md §15.1: straight line at 100 km/h with the closed-loop driver; brake fault on RL
+# at t = 0 (255 N m at the wheel). The driver notices it after t_r = 1.0 s and steers back.
+name: driver/straight_100
+description: Straight at 100 km/h with driver, brake fault on RL (docs/model.md 15.1)
+maneuver:
+  speed_m_s: 27.77777777777778
+  steer: {kind: constant, angle_deg: 0.0}
+road: {mu: 1.0}
+fault: {kind: brake, wheels: [RL], onset_s: 0.0, torque_nm: 255.0}
+driver: {path: straight, reaction_s: 1.0}
+time: {start_s: -1.0, end_s: 6.0}
+integrator: {method: rk4, dt: 0.001}
+initial: {method: preroll, duration_s: 20.0, dt: 0.001}
+record: {rate_hz: 100}
