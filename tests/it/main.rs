@@ -4,6 +4,7 @@
 mod calibration;
 mod coastdown;
 mod convergence;
+mod driver;
 mod faults;
 mod linear;
 mod math_mode;
