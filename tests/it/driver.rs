@@ -13,7 +13,7 @@ fn spec(name: &str) -> RunSpec {
 }
 
 fn driver(out: &RunOutput) -> &DriverMetrics {
-    out.driver.as_ref().expect("a driver run has driver metrics")
+    out.metrics.driver.as_ref().expect("a driver run has driver metrics")
 }
 
 /// Runs `s` and returns its output with every grid record of the run and of its twin.

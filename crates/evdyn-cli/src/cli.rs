@@ -433,6 +433,9 @@ fn run_one(args: RunArgs) -> Result<u8> {
         writeln!(stdout, "{}", serde_json::to_string(&out)?)?;
     } else {
         print_table(&mut stdout, &sc, &out.metrics)?;
+        if let Some(d) = &out.metrics.driver {
+            print_driver(&mut stdout, d)?;
+        }
         writeln!(
             stdout,
             "\ninitial state: {} ({} iterations, residual {:.1e}); {} steps, {} rhs; {:.2} ms wall",
@@ -462,6 +465,30 @@ fn print_table(w: &mut impl Write, sc: &Scenario, m: &Metrics) -> Result<()> {
             other => format!("{other:>12}"),
         };
         writeln!(w, "  {name:<24}{cell}")?;
+    }
+    Ok(())
+}
+
+/// The driver metrics of docs/model.md §15.6 that apply to the run (the gate margins on
+/// ISO paths only).
+fn print_driver(w: &mut impl Write, d: &evdyn_scenario::driver_metrics::DriverMetrics) -> Result<()> {
+    use evdyn_scenario::driver_metrics::{DriverCell, DRIVER_METRIC_COLUMNS};
+    writeln!(w, "driver (docs/model.md §15.6)")?;
+    for c in &DRIVER_METRIC_COLUMNS {
+        let cell = match c.cell {
+            DriverCell::Number(get) => format!("{:>12.6}", get(d)),
+            DriverCell::Optional(get) => match get(d) {
+                Some(v) => format!("{v:>12.6}"),
+                None if d.gates_passed.is_none() => continue,
+                None => format!("{:>12}", "missed"),
+            },
+            DriverCell::Flag(get) => format!("{:>12}", get(d)),
+            DriverCell::OptFlag(get) => match get(d) {
+                Some(v) => format!("{v:>12}"),
+                None => continue,
+            },
+        };
+        writeln!(w, "  {:<24}{cell}", c.name)?;
     }
     Ok(())
 }

@@ -49,6 +49,81 @@ pub struct DriverMetrics {
     pub controllable: bool,
 }
 
+/// How one driver metric is stored, with its accessor.
+#[derive(Clone, Copy, Debug)]
+pub enum DriverCell {
+    /// A number, always present.
+    Number(fn(&DriverMetrics) -> f64),
+    /// A number that may be empty (a missed gate, a path without gates).
+    Optional(fn(&DriverMetrics) -> Option<f64>),
+    /// A flag, always present.
+    Flag(fn(&DriverMetrics) -> bool),
+    /// A flag that may be empty (gates off ISO paths).
+    OptFlag(fn(&DriverMetrics) -> Option<bool>),
+}
+
+/// One metric of docs/model.md §15.6: its contract name and value.
+#[derive(Clone, Copy, Debug)]
+pub struct DriverColumn {
+    /// The contract name (summary column).
+    pub name: &'static str,
+    /// Kind and accessor.
+    pub cell: DriverCell,
+}
+
+const fn col(name: &'static str, cell: DriverCell) -> DriverColumn {
+    DriverColumn { name, cell }
+}
+
+/// The driver metrics in contract order: the one table that the terminal, the summary and
+/// its read-back derive from.
+pub const DRIVER_METRIC_COLUMNS: [DriverColumn; 19] = [
+    col("lat_dev_react_max_m", DriverCell::Number(|m| m.lat_dev_react_max_m)),
+    col("lane_half_width_m", DriverCell::Number(|m| m.lane_half_width_m)),
+    col("lane_margin_min_m", DriverCell::Number(|m| m.lane_margin_min_m)),
+    col("day_react_peak_m_s2", DriverCell::Number(|m| m.day_react_peak_m_s2)),
+    col("jerk_react_peak_m_s3", DriverCell::Number(|m| m.jerk_react_peak_m_s3)),
+    col("iso11270_ok", DriverCell::Flag(|m| m.iso11270_ok)),
+    col("steer_peak_deg", DriverCell::Number(|m| m.steer_peak_deg)),
+    col("steer_rate_peak_deg_s", DriverCell::Number(|m| m.steer_rate_peak_deg_s)),
+    col("gate_A_margin_m", DriverCell::Optional(|m| m.gate_a_margin_m)),
+    col("gate_B_margin_m", DriverCell::Optional(|m| m.gate_b_margin_m)),
+    col("gate_C_margin_m", DriverCell::Optional(|m| m.gate_c_margin_m)),
+    col("gate_margin_min_m", DriverCell::Optional(|m| m.gate_margin_min_m)),
+    col("gates_passed", DriverCell::OptFlag(|m| m.gates_passed)),
+    col("twin_gate_A_margin_m", DriverCell::Optional(|m| m.twin_gate_a_margin_m)),
+    col("twin_gate_B_margin_m", DriverCell::Optional(|m| m.twin_gate_b_margin_m)),
+    col("twin_gate_C_margin_m", DriverCell::Optional(|m| m.twin_gate_c_margin_m)),
+    col("twin_gate_margin_min_m", DriverCell::Optional(|m| m.twin_gate_margin_min_m)),
+    col("twin_gates_passed", DriverCell::OptFlag(|m| m.twin_gates_passed)),
+    col("controllable", DriverCell::Flag(|m| m.controllable)),
+];
+
+impl DriverColumn {
+    /// Whether the column holds flags.
+    pub fn is_flag(&self) -> bool {
+        matches!(self.cell, DriverCell::Flag(_) | DriverCell::OptFlag(_))
+    }
+}
+
+impl DriverMetrics {
+    /// Values in [`DRIVER_METRIC_COLUMNS`] order as text (`""` for an empty cell; shortest
+    /// round-trip numbers).
+    pub fn cells(&self) -> Vec<String> {
+        DRIVER_METRIC_COLUMNS.iter().map(|c| self.cell(c)).collect()
+    }
+
+    /// One value as text.
+    pub fn cell(&self, c: &DriverColumn) -> String {
+        match c.cell {
+            DriverCell::Number(get) => format!("{:?}", get(self)),
+            DriverCell::Optional(get) => get(self).map_or(String::new(), |v| format!("{v:?}")),
+            DriverCell::Flag(get) => get(self).to_string(),
+            DriverCell::OptFlag(get) => get(self).map_or(String::new(), |v| v.to_string()),
+        }
+    }
+}
+
 /// The gate check of an ISO course (§15.3): each body corner's margin in every gate whose
 /// closed x range holds it, at every grid point.
 #[derive(Clone, Copy, Debug)]

@@ -239,6 +239,9 @@ pub struct Metrics {
     pub dyaw_rate_peak_deg_s: f64,
     pub lane_exit_s: Option<f64>,
     pub unstable: bool,
+    /// Driver runs: the metrics of docs/model.md §15.6 (not columns of [`METRIC_COLUMNS`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driver: Option<crate::driver_metrics::DriverMetrics>,
 }
 
 /// How one metric is stored, with its accessor: the kind decides the cell text and the
@@ -498,14 +501,9 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
     }
 
     /// The metrics and extras (after the run).
-    pub fn finish(self) -> (Metrics, Extras) {
-        let (m, x, _) = self.finish_driven();
-        (m, x)
-    }
-
-    /// The metrics, extras and (in a driver run) the driver metrics; the twin's gate margins
-    /// are those of its track.
-    pub fn finish_driven(mut self) -> (Metrics, Extras, Option<crate::driver_metrics::DriverMetrics>) {
+    /// In a driver run the metrics carry the §15.6 ones (the twin's gate margins are those of
+    /// its track).
+    pub fn finish(mut self) -> (Metrics, Extras) {
         let driver = self.driver.take();
         let twin_gates = self.twin.and_then(|t| t.gates);
         if let (Some(last), Some((sink, _))) = (self.unforwarded.take(), self.sink.as_mut()) {
@@ -525,8 +523,8 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
             self.x.v_end_m_s = v;
             self.x.v_end_kmh = v * 3.6;
         }
-        let dm = driver.map(|acc| acc.finish(self.m.lat_dev_max_m, self.m.lane_exit_s, self.m.unstable, twin_gates));
-        (self.m, self.x, dm)
+        self.m.driver = driver.map(|acc| acc.finish(self.m.lat_dev_max_m, self.m.lane_exit_s, self.m.unstable, twin_gates));
+        (self.m, self.x)
     }
 }
 

@@ -8,7 +8,7 @@ use evdyn_core::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::driver_metrics::{DriverAcc, DriverMetrics, GateCheck};
+use crate::driver_metrics::{DriverAcc, GateCheck};
 use crate::error::RunError;
 use crate::metrics::{Extras, MetricObserver, Metrics, PreFault, Records, TwinTrack};
 use crate::schema::{RunSpec, METRIC_DT_S};
@@ -33,9 +33,6 @@ pub struct RunOutput {
     pub metrics: Metrics,
     /// MODEL.md 10.4 records of the (faulty) run.
     pub extras: Extras,
-    /// The driver metrics of docs/model.md §15.6 (driver runs only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub driver: Option<DriverMetrics>,
     /// Initial steady state.
     pub init: InitInfo,
     /// Integrator work of the faulty run (the faultless run when there is no fault).
@@ -281,8 +278,8 @@ pub fn run_twin(
         }
         _ => simulate_driven(&veh, x0, &cfg, drv, &mut both)?,
     };
-    let (metrics, extras, driver) = both.0.finish_driven();
-    if let Some(d) = &driver {
+    let (metrics, extras) = both.0.finish();
+    if let Some(d) = &metrics.driver {
         if d.gates_passed.is_some() {
             track.gates = Some([d.gate_a_margin_m, d.gate_b_margin_m, d.gate_c_margin_m]);
         }
@@ -290,7 +287,6 @@ pub fn run_twin(
     let out = RunOutput {
         metrics,
         extras,
-        driver,
         init,
         steps: stats.steps.into(),
         wall_s: start.elapsed().as_secs_f64(),
@@ -337,11 +333,10 @@ pub fn run_against(
         }
         _ => simulate_driven(&veh, x0, &cfg, drv, &mut obs)?,
     };
-    let (metrics, extras, driver) = obs.finish_driven();
+    let (metrics, extras) = obs.finish();
     Ok(RunOutput {
         metrics,
         extras,
-        driver,
         init,
         steps: stats.steps.into(),
         wall_s: start.elapsed().as_secs_f64(),

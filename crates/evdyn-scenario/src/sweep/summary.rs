@@ -6,6 +6,7 @@
 use super::axis::{AxisKind, AXES};
 use super::plan::{Plan, Task};
 use super::row::Row;
+use crate::driver_metrics::DRIVER_METRIC_COLUMNS;
 use crate::metrics::Metrics;
 
 /// The type of a summary column (for typed sinks and readers).
@@ -49,7 +50,23 @@ pub fn columns(plan: &Plan) -> Vec<(String, ColumnType)> {
         };
         out.push((n.to_string(), t));
     }
+    if driven(plan) {
+        for c in &DRIVER_METRIC_COLUMNS {
+            let t = if c.is_flag() {
+                ColumnType::OptBool
+            } else {
+                ColumnType::OptNumber
+            };
+            out.push((c.name.to_string(), t));
+        }
+    }
     out
+}
+
+/// Whether `plan`'s runs have a driver: then the summary also has the driver metrics of
+/// docs/model.md §15.6, after those of §10.3.
+pub fn driven(plan: &Plan) -> bool {
+    plan.base.driver.is_some()
 }
 
 /// The column types of a summary from its header (axis columns by the table, parameter
@@ -66,9 +83,9 @@ pub fn columns_of_header(header: &str) -> Vec<(String, ColumnType)> {
                     AxisKind::Torque => ColumnType::OptNumber,
                     AxisKind::Group(_) => ColumnType::Number,
                 }
-            } else if n == "unstable" {
+            } else if n == "unstable" || DRIVER_METRIC_COLUMNS.iter().any(|c| c.name == n && c.is_flag()) {
                 ColumnType::OptBool
-            } else if Metrics::NAMES.contains(&n) {
+            } else if Metrics::NAMES.contains(&n) || DRIVER_METRIC_COLUMNS.iter().any(|c| c.name == n) {
                 ColumnType::OptNumber
             } else {
                 ColumnType::Number
@@ -131,6 +148,12 @@ pub fn cells(plan: &Plan, row: &Row) -> Vec<String> {
     match &row.outcome {
         Ok(m) => cells.extend(m.cells()),
         Err(_) => cells.extend(std::iter::repeat_n(String::new(), Metrics::NAMES.len())),
+    }
+    if driven(plan) {
+        match row.outcome.as_ref().ok().and_then(|m| m.driver.as_ref()) {
+            Some(d) => cells.extend(d.cells()),
+            None => cells.extend(std::iter::repeat_n(String::new(), DRIVER_METRIC_COLUMNS.len())),
+        }
     }
     cells
 }
