@@ -10,6 +10,7 @@ use evdyn_scenario::mcap_out::Encoding;
 use evdyn_scenario::schema::MethodName;
 use evdyn_scenario::sweep::{
     self, manifest, AxisTexts, ExecOptions, Plan, RecordMode, Sampling, SeriesFormat, SummaryFormat, AXES,
+    PARAM_SHORTCUTS,
 };
 use evdyn_scenario::timeseries::CsvSeries;
 use evdyn_scenario::{bundled, run, Metrics, Scenario};
@@ -221,6 +222,11 @@ impl clap::FromArgMatches for AxisArgs {
             values: AXES
                 .iter()
                 .filter_map(|d| m.get_one::<String>(d.name).map(|v| (d.name, v.clone())))
+                .chain(
+                    PARAM_SHORTCUTS
+                        .iter()
+                        .filter_map(|p| m.get_one::<String>(p.name).map(|v| (p.name, v.clone()))),
+                )
                 .collect(),
             vary: many("vary"),
             zip: many("zip"),
@@ -247,6 +253,16 @@ impl clap::Args for AxisArgs {
                     .long(d.name)
                     .value_name("VALUES")
                     .help(help)
+                    .allow_hyphen_values(true)
+                    .help_heading("Axes"),
+            );
+        }
+        for p in PARAM_SHORTCUTS {
+            cmd = cmd.arg(
+                clap::Arg::new(p.name)
+                    .long(p.name)
+                    .value_name("VALUES")
+                    .help(format!("{} [{}] (= --vary {}=VALUES)", p.help, p.unit, p.path))
                     .allow_hyphen_values(true)
                     .help_heading("Axes"),
             );

@@ -94,7 +94,10 @@ pub const DRIVER_METRIC_COLUMNS: [DriverColumn; 19] = [
     col("twin_gate_A_margin_m", DriverCell::Optional(|m| m.twin_gate_a_margin_m)),
     col("twin_gate_B_margin_m", DriverCell::Optional(|m| m.twin_gate_b_margin_m)),
     col("twin_gate_C_margin_m", DriverCell::Optional(|m| m.twin_gate_c_margin_m)),
-    col("twin_gate_margin_min_m", DriverCell::Optional(|m| m.twin_gate_margin_min_m)),
+    col(
+        "twin_gate_margin_min_m",
+        DriverCell::Optional(|m| m.twin_gate_margin_min_m),
+    ),
     col("twin_gates_passed", DriverCell::OptFlag(|m| m.twin_gates_passed)),
     col("controllable", DriverCell::Flag(|m| m.controllable)),
 ];

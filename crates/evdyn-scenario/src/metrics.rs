@@ -523,7 +523,8 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
             self.x.v_end_m_s = v;
             self.x.v_end_kmh = v * 3.6;
         }
-        self.m.driver = driver.map(|acc| acc.finish(self.m.lat_dev_max_m, self.m.lane_exit_s, self.m.unstable, twin_gates));
+        self.m.driver =
+            driver.map(|acc| acc.finish(self.m.lat_dev_max_m, self.m.lane_exit_s, self.m.unstable, twin_gates));
         (self.m, self.x)
     }
 }

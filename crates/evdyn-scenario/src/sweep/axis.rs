@@ -247,6 +247,44 @@ pub const AXES: &[AxisDef] = &[
     },
 ];
 
+/// A named flag for a parameter axis: `--reaction-s 0.5..2.0:0.25` is
+/// `--vary driver.reaction_s=0.5..2.0:0.25` (summary column: the dotted path).
+#[derive(Clone, Copy, Debug)]
+pub struct ParamShortcut {
+    /// Flag name (`reaction-s`; `_` accepted for `-`).
+    pub name: &'static str,
+    /// The scenario field it varies.
+    pub path: &'static str,
+    /// Unit, as printed in help.
+    pub unit: &'static str,
+    /// One-line help.
+    pub help: &'static str,
+}
+
+/// The parameter axes with a flag of their own (docs/model.md §13: the driver's reaction
+/// time and preview). They need a scenario with a `driver:`.
+pub const PARAM_SHORTCUTS: &[ParamShortcut] = &[
+    ParamShortcut {
+        name: "reaction-s",
+        path: "driver.reaction_s",
+        unit: "s",
+        help: "Driver reaction time t_r after the fault (scenarios with a driver)",
+    },
+    ParamShortcut {
+        name: "driver-preview-s",
+        path: "driver.preview_s",
+        unit: "s",
+        help: "Driver preview time T_p of the look-ahead (scenarios with a driver)",
+    },
+];
+
+/// The parameter shortcut with this flag name (`-` and `_` are interchangeable).
+pub fn shortcut(key: &str) -> Option<&'static ParamShortcut> {
+    let norm = |s: &str| s.replace('_', "-");
+    let k = norm(key.trim());
+    PARAM_SHORTCUTS.iter().find(|p| norm(p.name) == k)
+}
+
 /// The built-in axis with this name or alias (`-` and `_` are interchangeable).
 pub fn builtin(key: &str) -> Option<&'static AxisDef> {
     let norm = |s: &str| s.replace('_', "-");
@@ -285,6 +323,8 @@ impl AxisTexts {
         let text = text.into();
         if let Some(d) = builtin(key) {
             self.axes.insert(d.name.into(), text);
+        } else if let Some(p) = shortcut(key) {
+            self.vary.insert(p.path.into(), text);
         } else if key.contains('.') {
             self.vary.insert(key.trim().into(), text);
         } else {

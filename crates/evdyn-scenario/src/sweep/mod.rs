@@ -16,7 +16,7 @@ pub mod row;
 pub mod sink;
 pub mod summary;
 
-pub use axis::{AxisDef, AxisTexts, AXES};
+pub use axis::{AxisDef, AxisTexts, AXES, PARAM_SHORTCUTS};
 pub use exec::{execute, ExecOptions, RecordMode, SeriesFormat, SummaryFormat, SweepReport};
 pub use plan::{Plan, Sampling};
 pub use row::{Row, RowError, Status};

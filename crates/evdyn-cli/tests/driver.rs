@@ -1,0 +1,69 @@
+//! Driver scenarios through the CLI (docs/model.md §13, §15): `evdyn run` prints the §15.6
+//! metrics, a sweep over the reaction time carries them in its summary, and the row at
+//! t_r = 1.0 s is §15.7's reference case.
+
+use assert_cmd::Command;
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+
+fn evdyn() -> Command {
+    let mut c = Command::cargo_bin("evdyn").unwrap();
+    c.current_dir(ROOT);
+    c
+}
+
+#[test]
+fn run_prints_the_driver_metrics() {
+    let out = evdyn().args(["run", "driver/straight_100"]).assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    for name in ["lat_dev_react_max_m", "lane_margin_min_m", "steer_peak_deg", "controllable"] {
+        assert!(text.contains(name), "{name} missing:\n{text}");
+    }
+    // off the ISO courses there are no gates to report
+    assert!(!text.contains("gate_A_margin_m"), "{text}");
+    let out = evdyn().args(["run", "driver/iso3888_2"]).assert().success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(text.contains("gate_B_margin_m") && text.contains("twin_gates_passed"), "{text}");
+}
+
+#[test]
+fn a_reaction_time_sweep_reports_controllability() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rt");
+    evdyn()
+        .args([
+            "sweep",
+            "driver/straight_100",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL,RR",
+            "--reaction-s",
+            "1.0,2.0",
+            "--record",
+            "summary",
+            "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap_or_else(|| panic!("no column {n}"));
+    let (rt, wheels, dmax, ctl) = (
+        col("driver.reaction_s"),
+        col("wheels"),
+        col("lat_dev_max_m"),
+        col("controllable"),
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 6, "two twins and four faulty rows");
+    let rl_1s = rows.iter().find(|r| r[rt] == "1.0" && r[wheels] == "RL").unwrap();
+    let d: f64 = rl_1s[dmax].parse().unwrap();
+    assert!((d - 0.679859).abs() < 1e-6, "15.7: {d}");
+    assert_eq!(rl_1s[ctl], "true");
+    // a driver who waits 2 s leaves the lane
+    let rl_2s = rows.iter().find(|r| r[rt] == "2.0" && r[wheels] == "RL").unwrap();
+    assert_eq!(rl_2s[ctl], "false", "{rl_2s:?}");
+}
