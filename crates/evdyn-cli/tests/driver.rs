@@ -16,14 +16,22 @@ fn evdyn() -> Command {
 fn run_prints_the_driver_metrics() {
     let out = evdyn().args(["run", "driver/straight_100"]).assert().success();
     let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
-    for name in ["lat_dev_react_max_m", "lane_margin_min_m", "steer_peak_deg", "controllable"] {
+    for name in [
+        "lat_dev_react_max_m",
+        "lane_margin_min_m",
+        "steer_peak_deg",
+        "controllable",
+    ] {
         assert!(text.contains(name), "{name} missing:\n{text}");
     }
     // off the ISO courses there are no gates to report
     assert!(!text.contains("gate_A_margin_m"), "{text}");
     let out = evdyn().args(["run", "driver/iso3888_2"]).assert().success();
     let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
-    assert!(text.contains("gate_B_margin_m") && text.contains("twin_gates_passed"), "{text}");
+    assert!(
+        text.contains("gate_B_margin_m") && text.contains("twin_gates_passed"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -50,7 +58,12 @@ fn a_reaction_time_sweep_reports_controllability() {
     let text = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n).unwrap_or_else(|| panic!("no column {n}"));
+    let col = |n: &str| {
+        header
+            .iter()
+            .position(|h| *h == n)
+            .unwrap_or_else(|| panic!("no column {n}"))
+    };
     let (rt, wheels, dmax, ctl) = (
         col("driver.reaction_s"),
         col("wheels"),

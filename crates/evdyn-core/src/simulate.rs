@@ -399,7 +399,7 @@ pub struct GridPoint {
     x: State,
     /// Dense-output rates (dv_x/dt, dv_y/dt) \[m/s^2\] at a dense point; `None` at a step or
     /// segment start point, where the driver always hands out a full record.
-    dv_dt: Option<[f64; 2]>,
+    dv_dt: Option<[f64; 3]>,
     /// Index of the segment (between breakpoints) the point lies in.
     seg: usize,
 }
@@ -811,7 +811,15 @@ fn run_rk45<T: TireModel, O: Observer>(
                 let tg = grid(next);
                 let xg = rk.dense_output(tg);
                 let body = wants && obs.next_record() == RecordDetail::Body;
-                let dv = (body || head.is_some()).then(|| [rk.dense_rate(tg, state::VX), rk.dense_rate(tg, state::VY)]);
+                // (dv_x/dt, dv_y/dt, d(delta_H)/dt); the last is 0 without a driver
+                let dv = (body || head.is_some()).then(|| {
+                    let steer = if drv.is_some() {
+                        rk.dense_rate(tg, state::DELTA_H)
+                    } else {
+                        0.0
+                    };
+                    [rk.dense_rate(tg, state::VX), rk.dense_rate(tg, state::VY), steer]
+                });
                 if let Some(h) = head.as_mut() {
                     let p = GridPoint {
                         t_s: tg,

@@ -481,9 +481,10 @@ impl<T: TireModel> Vehicle<T> {
     }
 
     /// The body fields of the output record ([`RecordDetail::Body`]) at `(t_s, x)` in `phase`,
-    /// written in place, from the state and the rates `dv_dt` = (dv_x/dt, dv_y/dt) \[m/s^2\]
-    /// (e.g. from RK45 dense output; MODEL.md 10.3): a_x = dv_x/dt - r v_y,
-    /// a_y = dv_y/dt + r v_x (4.1). Every other field equals that of
+    /// written in place, from the state and the rates `dv_dt` = (dv_x/dt \[m/s^2\], dv_y/dt
+    /// \[m/s^2\], d(delta_H)/dt [rad/s]) (e.g. from RK45 dense output; MODEL.md 10.3):
+    /// a_x = dv_x/dt - r v_y, a_y = dv_y/dt + r v_x (4.1), and the driver's steering rate
+    /// (used while a driver steers, else 0). Every other field equals that of
     /// [`Vehicle::derivatives_into`] at the same `(t_s, x)`; the wheel fields that need the
     /// tire model are NaN. Evaluates no right-hand side.
     ///
@@ -492,14 +493,18 @@ impl<T: TireModel> Vehicle<T> {
         &self,
         t_s: f64,
         x: &State,
-        dv_dt: [f64; 2],
+        dv_dt: [f64; 3],
         phase: &Phase,
         drv: Option<&DriverRun<'_>>,
         rec: &mut Record,
     ) {
         let (vx, vy, r) = (x[state::VX], x[state::VY], x[state::R]);
         let (delta_h, delta, _, _) = self.steering(t_s, x, phase, drv);
-        let steer_rate = self.steer_rate(t_s, x, phase, drv);
+        let steer_rate = if self.driving(phase, drv).is_some() {
+            dv_dt[2]
+        } else {
+            0.0
+        };
         let v = if self.math == math::MathMode::Fast {
             math::sqrt(vx * vx + vy * vy)
         } else {
