@@ -24,8 +24,8 @@ def main() -> None:
     for label, name, color in cases:
         df = evdyn.simulate(name, rate_hz=a.rate)
         ax[0].plot(df.index, df["yaw_rate_deg_s"], color=color, label=label)
-        ax[1].plot(df.index, df["ay"], color=color, label=label)
-        ax[2].plot(df["X"], df["Y"], color=color, label=label)
+        ax[1].plot(df.index, df["ay_m_s2"], color=color, label=label)
+        ax[2].plot(df["X_m"], df["Y_m"], color=color, label=label)
     ax[0].set(xlabel="t [s]", ylabel="yaw rate [deg/s]", title="Yaw rate")
     ax[1].set(xlabel="t [s]", ylabel="a_y [m/s^2]", title="Lateral acceleration")
     ax[2].set(xlabel="X [m]", ylabel="Y [m]", title="CG path", aspect="equal")

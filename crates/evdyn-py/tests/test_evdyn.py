@@ -36,9 +36,9 @@ def test_metric_names_are_the_contract():
 
 def test_simulate_dataframe_and_numpy():
     df = evdyn.simulate(evdyn.Scenario.bundled("paper/brake_rl"), rate_hz=100)
-    assert df.index.name == "t" and len(df) == 401
-    assert {"yaw_rate_deg_s", "ay", "beta_deg", "alpha_RL_deg", "Tm_RL"} <= set(df.columns)
-    assert df["Tm_RL"].loc[1.0] == pytest.approx(-255.0 / 7.0)
+    assert df.index.name == "t_s" and len(df) == 401
+    assert {"yaw_rate_deg_s", "ay_m_s2", "beta_deg", "X_m", "v_m_s", "alpha_RL_deg", "Fz_RL_N", "omega_RL_rad_s", "Tm_RL_Nm"} <= set(df.columns)
+    assert df["Tm_RL_Nm"].loc[1.0] == pytest.approx(-255.0 / 7.0)
     assert df.attrs["run"]["metrics"]["dyaw_rate_1s_deg_s"] > 1.0
     d = evdyn.simulate("paper/cornering", rate_hz=10, as_numpy=True)
     assert isinstance(d["yaw_rate_deg_s"], np.ndarray) and d["yaw_rate_deg_s"].dtype == np.float64

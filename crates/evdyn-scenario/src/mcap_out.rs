@@ -1,7 +1,14 @@
 //! One run's time series as an MCAP file: topics `/vehicle/state`, `/wheel/FL` .. `/wheel/RR`
 //! (one shared schema), `/fault/events` and a final `/metrics` message; the resolved scenario
-//! as metadata and as an attachment. Log time is simulation time counted from the run's start
-//! t0 (so runs line up in Foxglove); each message also carries `t`, the model time.
+//! as metadata and as an attachment. For Foxglove's 3D panel the car's pose is also published
+//! in Foxglove's own schemas: `/tf`, a `FrameTransform` from frame `world` (the road, X, Y)
+//! to the car's frame at every record, and `/path/<frame>`, one `PosesInFrame` at the start
+//! holding the whole CG path. The car's frame is `vehicle` for a run with a fault and `twin`
+//! for a faultless one, so a run and its twin opened together show both paths
+//! (`foxglove/run_layout.json`). Log time is simulation time counted from the run's start
+//! t0 (so runs line up in Foxglove); each message also carries `t_s`, the model time \[s\].
+//! Field names are the time-series column names of [`crate::timeseries`] in lower case
+//! (ROS 2 field names are lower case): `ay_m_s2`, `x_m`, `fz_n`, `omega_rad_s`, ...
 //!
 //! Default encoding: `ros2msg` schemas with `cdr` messages (little-endian CDR), which
 //! Foxglove plots and Python decodes with `mcap-ros2-support`. `json` (JSON Schema + JSON)
@@ -39,7 +46,7 @@ fn state_fields() -> [&'static str; N_VEHICLE_COLUMNS] {
 /// Fields of a `/wheel/*` message: the time, then the wheel's time-series columns.
 const N_WHEEL_FIELDS: usize = 1 + N_WHEEL_COLUMNS;
 
-/// The fields of `/wheel/*`: `t` (the first vehicle column), then the wheel columns.
+/// The fields of `/wheel/*`: `t_s` (the first vehicle column), then the wheel columns.
 fn wheel_fields() -> [&'static str; N_WHEEL_FIELDS] {
     let mut f = [VEHICLE_COLUMNS[0].field; N_WHEEL_FIELDS];
     for (x, c) in f[1..].iter_mut().zip(&WHEEL_COLUMNS) {
@@ -52,12 +59,170 @@ fn ros2_schema(fields: &[&str]) -> String {
     fields.iter().map(|f| format!("float64 {f}\n")).collect()
 }
 
-fn json_schema(fields: &[&str], extra: &str) -> String {
-    let props: Vec<String> = fields
-        .iter()
-        .map(|f| format!("\"{f}\":{{\"type\":\"number\"}}"))
-        .collect();
+/// A JSON Schema object of number fields; `nullable` fields may also be `null` (an empty
+/// metric such as `lane_exit_s`, or every metric of a failed run), as [`json_obj`] writes
+/// a non-finite value.
+fn json_schema(fields: &[&str], nullable: bool, extra: &str) -> String {
+    let ty = if nullable {
+        "[\"number\",\"null\"]"
+    } else {
+        "\"number\""
+    };
+    let props: Vec<String> = fields.iter().map(|f| format!("\"{f}\":{{\"type\":{ty}}}")).collect();
     format!("{{\"type\":\"object\",\"properties\":{{{}{extra}}}}}", props.join(","))
+}
+
+/// ros2msg definitions of the dependencies of Foxglove's pose schemas, in the
+/// `MSG: <name>` format of ROS 2 bags.
+const ROS_POSE_DEPS: &str = "================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x
+float64 y
+float64 z
+float64 w
+";
+
+/// `foxglove_msgs/msg/FrameTransform` (ros2msg) or `foxglove.FrameTransform` (JSON Schema).
+fn frame_transform_schema(enc: Encoding) -> (&'static str, String) {
+    match enc {
+        Encoding::Cdr => (
+            "foxglove_msgs/msg/FrameTransform",
+            format!(
+                "builtin_interfaces/Time timestamp\nstring parent_frame_id\nstring child_frame_id\n\
+                 geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n{ROS_POSE_DEPS}"
+            ),
+        ),
+        Encoding::Json => (
+            "foxglove.FrameTransform",
+            format!(
+                "{{\"type\":\"object\",\"properties\":{{\"timestamp\":{JSON_TIME},\
+                 \"parent_frame_id\":{{\"type\":\"string\"}},\"child_frame_id\":{{\"type\":\"string\"}},\
+                 \"translation\":{JSON_XYZ},\"rotation\":{JSON_XYZW}}}}}"
+            ),
+        ),
+    }
+}
+
+/// `foxglove_msgs/msg/PosesInFrame` (ros2msg) or `foxglove.PosesInFrame` (JSON Schema).
+fn poses_schema(enc: Encoding) -> (&'static str, String) {
+    match enc {
+        Encoding::Cdr => (
+            "foxglove_msgs/msg/PosesInFrame",
+            format!(
+                "builtin_interfaces/Time timestamp\nstring frame_id\ngeometry_msgs/Pose[] poses\n\
+                 ================================================================================\n\
+                 MSG: geometry_msgs/Pose\ngeometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n\
+                 ================================================================================\n\
+                 MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n{ROS_POSE_DEPS}"
+            ),
+        ),
+        Encoding::Json => (
+            "foxglove.PosesInFrame",
+            format!(
+                "{{\"type\":\"object\",\"properties\":{{\"timestamp\":{JSON_TIME},\
+                 \"frame_id\":{{\"type\":\"string\"}},\"poses\":{{\"type\":\"array\",\"items\":\
+                 {{\"type\":\"object\",\"properties\":{{\"position\":{JSON_XYZ},\"orientation\":{JSON_XYZW}}}}}}}}}}}"
+            ),
+        ),
+    }
+}
+
+const JSON_TIME: &str =
+    "{\"type\":\"object\",\"properties\":{\"sec\":{\"type\":\"integer\"},\"nsec\":{\"type\":\"integer\"}}}";
+const JSON_XYZ: &str = "{\"type\":\"object\",\"properties\":{\"x\":{\"type\":\"number\"},\"y\":{\"type\":\"number\"},\"z\":{\"type\":\"number\"}}}";
+const JSON_XYZW: &str = "{\"type\":\"object\",\"properties\":{\"x\":{\"type\":\"number\"},\"y\":{\"type\":\"number\"},\"z\":{\"type\":\"number\"},\"w\":{\"type\":\"number\"}}}";
+
+/// The root frame of the pose messages: the road.
+pub const WORLD_FRAME: &str = "world";
+
+/// The car's frame in the pose messages: `vehicle` for a run with a fault, `twin` for a
+/// faultless run (the twin of a sweep group).
+pub fn vehicle_frame(faulty: bool) -> &'static str {
+    if faulty {
+        "vehicle"
+    } else {
+        "twin"
+    }
+}
+
+/// A pose in the road plane: the CG at (X, Y, 0) [m], yawed by psi [rad] about z (the
+/// quaternion (0, 0, sin(psi/2), cos(psi/2))).
+fn pose_xyzw(rec: &Record) -> ([f64; 3], [f64; 4]) {
+    let half = 0.5 * rec.psi_rad;
+    ([rec.x_m, rec.y_m, 0.0], [0.0, 0.0, half.sin(), half.cos()])
+}
+
+/// A log time in ns as (sec, nanosec).
+fn stamp(t_ns: u64) -> (i32, u32) {
+    (
+        i32::try_from(t_ns / 1_000_000_000).unwrap_or(i32::MAX),
+        (t_ns % 1_000_000_000) as u32,
+    )
+}
+
+fn frame_transform_msg(enc: Encoding, t_ns: u64, child: &str, rec: &Record) -> Vec<u8> {
+    let (sec, nsec) = stamp(t_ns);
+    let ([x, y, z], [qx, qy, qz, qw]) = pose_xyzw(rec);
+    match enc {
+        Encoding::Cdr => {
+            let mut c = Cdr::new();
+            c.i32(sec);
+            c.u32(nsec);
+            c.string(WORLD_FRAME);
+            c.string(child);
+            [x, y, z, qx, qy, qz, qw].iter().for_each(|v| c.f64(*v));
+            c.0
+        }
+        Encoding::Json => serde_json::json!({
+            "timestamp": {"sec": sec, "nsec": nsec},
+            "parent_frame_id": WORLD_FRAME,
+            "child_frame_id": child,
+            "translation": {"x": x, "y": y, "z": z},
+            "rotation": {"x": qx, "y": qy, "z": qz, "w": qw},
+        })
+        .to_string()
+        .into_bytes(),
+    }
+}
+
+fn poses_msg(enc: Encoding, t_ns: u64, records: &[Record]) -> Vec<u8> {
+    let (sec, nsec) = stamp(t_ns);
+    match enc {
+        Encoding::Cdr => {
+            let mut c = Cdr::new();
+            c.i32(sec);
+            c.u32(nsec);
+            c.string(WORLD_FRAME);
+            c.u32(u32::try_from(records.len()).unwrap_or(u32::MAX));
+            for r in records {
+                let (p, q) = pose_xyzw(r);
+                p.iter().chain(&q).for_each(|v| c.f64(*v));
+            }
+            c.0
+        }
+        Encoding::Json => {
+            let poses: Vec<serde_json::Value> = records
+                .iter()
+                .map(|r| {
+                    let ([x, y, z], [qx, qy, qz, qw]) = pose_xyzw(r);
+                    serde_json::json!({"position": {"x": x, "y": y, "z": z},
+                        "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}})
+                })
+                .collect();
+            serde_json::json!({"timestamp": {"sec": sec, "nsec": nsec}, "frame_id": WORLD_FRAME, "poses": poses})
+                .to_string()
+                .into_bytes()
+        }
+    }
 }
 
 /// Little-endian CDR with the 4-byte encapsulation header; alignment is relative to the
@@ -88,6 +253,14 @@ impl Cdr {
     }
     fn bool(&mut self, b: bool) {
         self.0.push(u8::from(b));
+    }
+    fn u32(&mut self, v: u32) {
+        self.align(4);
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn i32(&mut self, v: i32) {
+        self.align(4);
+        self.0.extend_from_slice(&v.to_le_bytes());
     }
 }
 
@@ -191,7 +364,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
     };
     let schema = |fields: &[&str], extra_ros: &str, extra_json: &str| match enc {
         Encoding::Cdr => format!("{}{extra_ros}", ros2_schema(fields)),
-        Encoding::Json => json_schema(fields, extra_json),
+        Encoding::Json => json_schema(fields, false, extra_json),
     };
     let (state_fields, wheel_fields) = (state_fields(), wheel_fields());
     let s_state = m.add_schema(
@@ -208,7 +381,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         "evdyn_msgs/msg/FaultEvent",
         schema_enc,
         schema(
-            &["t"],
+            &["t_s"],
             "string kind\nstring wheels\nstring description\n",
             ",\"kind\":{\"type\":\"string\"},\"wheels\":{\"type\":\"string\"},\"description\":{\"type\":\"string\"}",
         )
@@ -222,22 +395,33 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         .iter()
         .map(|f| format!(",\"{f}\":{{\"type\":\"boolean\"}}"))
         .collect();
-    let s_metrics = m.add_schema(
-        "evdyn_msgs/msg/RunMetrics",
-        schema_enc,
-        schema(
-            &metric_refs,
-            &format!("{ros_flags}string status\nstring error\n"),
-            &format!("{json_flags},\"status\":{{\"type\":\"string\"}},\"error\":{{\"type\":\"string\"}}"),
-        )
-        .as_bytes(),
-    );
+    let metrics_extra = format!("{json_flags},\"status\":{{\"type\":\"string\"}},\"error\":{{\"type\":\"string\"}}");
+    let metrics_schema = match enc {
+        Encoding::Cdr => format!("{}{ros_flags}string status\nstring error\n", ros2_schema(&metric_refs)),
+        Encoding::Json => json_schema(&metric_refs, true, &metrics_extra),
+    };
+    let s_metrics = m.add_schema("evdyn_msgs/msg/RunMetrics", schema_enc, metrics_schema.as_bytes());
+    let (tf_name, tf_schema) = frame_transform_schema(enc);
+    let s_tf = m.add_schema(tf_name, schema_enc, tf_schema.as_bytes());
+    let (path_name, path_schema) = poses_schema(enc);
+    let s_path = m.add_schema(path_name, schema_enc, path_schema.as_bytes());
     let c_state = m.add_channel(s_state, "/vehicle/state", msg_enc);
     let c_wheels = Wheel::ALL.map(|w| m.add_channel(s_wheel, &format!("/wheel/{}", w.name()), msg_enc));
     let c_fault = m.add_channel(s_fault, "/fault/events", msg_enc);
     let c_metrics = m.add_channel(s_metrics, "/metrics", msg_enc);
+    let frame = vehicle_frame(file.fault.is_some());
+    let c_tf = m.add_channel(s_tf, "/tf", msg_enc);
+    let c_path = m.add_channel(s_path, &format!("/path/{frame}"), msg_enc);
     let t0 = file.t0_s;
     let put = |m: &mut McapWriter<'_>, ch: u16, t: f64, data: &[u8]| m.message(ch, ns(t, t0), ns(t, t0), data);
+    if let Some(first) = file.records.first() {
+        put(
+            &mut m,
+            c_path,
+            first.t_s,
+            &poses_msg(enc, ns(first.t_s, t0), file.records),
+        )?;
+    }
     let mut fault_written = file.fault.is_none();
     for rec in file.records {
         let v = values(rec);
@@ -263,6 +447,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
                 Encoding::Json => m.message(*ch, t_ns, t_ns, json_obj(&wheel_fields, &wv).as_bytes())?,
             }
         }
+        m.message(c_tf, t_ns, t_ns, &frame_transform_msg(enc, t_ns, frame, rec))?;
     }
     if let (false, Some(f)) = (fault_written, &file.fault) {
         put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
@@ -321,7 +506,7 @@ fn fault_msg(f: &FaultEvent, enc: Encoding) -> Vec<u8> {
             c.0
         }
         Encoding::Json => {
-            serde_json::json!({"t": f.t_s, "kind": f.kind, "wheels": f.wheels, "description": f.description})
+            serde_json::json!({"t_s": f.t_s, "kind": f.kind, "wheels": f.wheels, "description": f.description})
                 .to_string()
                 .into_bytes()
         }
@@ -496,4 +681,124 @@ fn read_metadata(bytes: &[u8]) -> Option<String> {
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn records() -> Vec<Record> {
+        (0..5)
+            .map(|k| {
+                let mut r = Record::default();
+                r.t_s = -1.0 + 0.01 * f64::from(k);
+                r.x_m = f64::from(k);
+                r.y_m = 0.5 * f64::from(k);
+                r.psi_rad = 0.1 * f64::from(k);
+                r
+            })
+            .collect()
+    }
+
+    fn file<'a>(recs: &'a [Record], fault: bool) -> RunFile<'a> {
+        RunFile {
+            records: recs,
+            t0_s: -1.0,
+            fault: fault.then(|| FaultEvent {
+                t_s: -0.98,
+                kind: "brake".into(),
+                wheels: "RL".into(),
+                description: "brake fault on RL".into(),
+            }),
+            metrics: None,
+            status: ("failed", "test"),
+            scenario_yaml: "name: t\n",
+        }
+    }
+
+    #[test]
+    fn pose_topics_in_foxglove_schemas() {
+        let recs = records();
+        for (enc, tf_name) in [
+            (Encoding::Cdr, "foxglove_msgs/msg/FrameTransform"),
+            (Encoding::Json, "foxglove.FrameTransform"),
+        ] {
+            for fault in [true, false] {
+                let bytes = mcap_bytes(&file(&recs, fault), enc).unwrap();
+                let mut tf = 0;
+                let mut paths = Vec::new();
+                for m in mcap::MessageStream::new(&bytes).unwrap() {
+                    let m = m.unwrap();
+                    let schema = m.channel.schema.as_ref().unwrap();
+                    match m.channel.topic.as_str() {
+                        "/tf" => {
+                            assert_eq!(schema.name, tf_name);
+                            tf += 1;
+                        }
+                        t if t.starts_with("/path/") => {
+                            assert!(schema.name.ends_with("PosesInFrame"));
+                            paths.push(t.to_string());
+                        }
+                        _ => {}
+                    }
+                    if enc == Encoding::Json && m.channel.topic == "/tf" {
+                        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+                        assert_eq!(v["child_frame_id"], vehicle_frame(fault));
+                        let psi = 2.0
+                            * v["rotation"]["z"]
+                                .as_f64()
+                                .unwrap()
+                                .atan2(v["rotation"]["w"].as_f64().unwrap());
+                        let k = v["translation"]["x"].as_f64().unwrap();
+                        assert!((psi - 0.1 * k).abs() < 1e-12);
+                    }
+                }
+                assert_eq!(tf, recs.len());
+                assert_eq!(paths, [format!("/path/{}", vehicle_frame(fault))]);
+            }
+        }
+    }
+
+    /// The CDR pose messages have the layout their ros2msg schema declares: header, two
+    /// strings, then 7 aligned doubles.
+    #[test]
+    fn cdr_frame_transform_layout() {
+        let r = records()[3];
+        let msg = frame_transform_msg(Encoding::Cdr, 1_500_000_000, "vehicle", &r);
+        let body = &msg[4..];
+        assert_eq!(i32::from_le_bytes(body[0..4].try_into().unwrap()), 1);
+        assert_eq!(u32::from_le_bytes(body[4..8].try_into().unwrap()), 500_000_000);
+        assert_eq!(&body[12..18], b"world\0");
+        let n = body.len();
+        let w = f64::from_le_bytes(body[n - 8..].try_into().unwrap());
+        let x = f64::from_le_bytes(body[n - 56..n - 48].try_into().unwrap());
+        assert_eq!((x, w), (3.0, (0.15f64).cos()));
+    }
+
+    /// Every `null` a JSON message holds is allowed by its schema (a failed run: all metrics).
+    #[test]
+    fn json_metrics_are_nullable_numbers() {
+        let recs = records();
+        let bytes = mcap_bytes(&file(&recs, true), Encoding::Json).unwrap();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let schema: serde_json::Value = serde_json::from_slice(&m.channel.schema.as_ref().unwrap().data).unwrap();
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            for (k, x) in v.as_object().unwrap() {
+                let ty = &schema["properties"][k]["type"];
+                let ok = match x {
+                    serde_json::Value::Null => ty.as_array().is_some_and(|t| t.contains(&"null".into())),
+                    serde_json::Value::Number(_) => {
+                        ty == "number" || ty == "integer" || ty.as_array().is_some_and(|t| t.contains(&"number".into()))
+                    }
+                    serde_json::Value::String(_) => ty == "string",
+                    serde_json::Value::Bool(_) => ty == "boolean",
+                    _ => ty == "object" || ty == "array",
+                };
+                assert!(ok, "{}: {k} = {x} against {ty}", m.channel.topic);
+            }
+        }
+        let schema = json_schema(&["lane_exit_s"], true, "");
+        assert!(schema.contains(r#""lane_exit_s":{"type":["number","null"]}"#));
+    }
 }

@@ -19,13 +19,14 @@ pub struct Column {
     pub value: fn(&Record) -> f64,
 }
 
-/// One per-wheel quantity: CSV name `{stem}_{wheel}{suffix}` (e.g. `alpha_FL_deg`), its
+/// One per-wheel quantity: CSV name `{stem}_{wheel}{suffix}` (e.g. `alpha_FL_deg`, `Fz_FL_N`), its
 /// field in `/wheel/<wheel>` messages and its value in file units.
 #[derive(Clone, Copy, Debug)]
 pub struct WheelColumn {
     /// CSV name before the wheel, e.g. `alpha`.
     pub stem: &'static str,
-    /// CSV name after the wheel, e.g. `_deg` (or empty).
+    /// CSV name after the wheel: its unit, e.g. `_deg`, `_N`, `_rad_s` (empty for the
+    /// dimensionless `kappa`).
     pub suffix: &'static str,
     /// Field name in `/wheel/*` messages.
     pub field: &'static str,
@@ -33,11 +34,12 @@ pub struct WheelColumn {
     pub value: fn(&WheelRecord) -> f64,
 }
 
-/// The vehicle columns in the normative order; the first is the time t \[s\].
+/// The vehicle columns in the normative order; the first is the time `t_s` \[s\]. Every name
+/// ends in its unit (`_m`, `_m_s`, `_m_s2`, `_deg`, `_deg_s`), as the metric names do.
 pub const VEHICLE_COLUMNS: [Column; 13] = [
     Column {
-        csv: "t",
-        field: "t",
+        csv: "t_s",
+        field: "t_s",
         value: |r| r.t_s,
     },
     Column {
@@ -46,8 +48,8 @@ pub const VEHICLE_COLUMNS: [Column; 13] = [
         value: |r| rad_to_deg(r.yaw_rate_rad_s),
     },
     Column {
-        csv: "ay",
-        field: "ay",
+        csv: "ay_m_s2",
+        field: "ay_m_s2",
         value: |r| r.ay_m_s2,
     },
     Column {
@@ -56,13 +58,13 @@ pub const VEHICLE_COLUMNS: [Column; 13] = [
         value: |r| rad_to_deg(r.beta_rad),
     },
     Column {
-        csv: "X",
-        field: "x",
+        csv: "X_m",
+        field: "x_m",
         value: |r| r.x_m,
     },
     Column {
-        csv: "Y",
-        field: "y",
+        csv: "Y_m",
+        field: "y_m",
         value: |r| r.y_m,
     },
     Column {
@@ -71,13 +73,13 @@ pub const VEHICLE_COLUMNS: [Column; 13] = [
         value: |r| rad_to_deg(r.psi_rad),
     },
     Column {
-        csv: "v",
-        field: "v",
+        csv: "v_m_s",
+        field: "v_m_s",
         value: |r| r.v_m_s,
     },
     Column {
-        csv: "ax",
-        field: "ax",
+        csv: "ax_m_s2",
+        field: "ax_m_s2",
         value: |r| r.ax_m_s2,
     },
     Column {
@@ -118,32 +120,32 @@ pub const WHEEL_COLUMNS: [WheelColumn; 7] = [
     },
     WheelColumn {
         stem: "Fz",
-        suffix: "",
-        field: "fz",
+        suffix: "_N",
+        field: "fz_n",
         value: |w| w.fz_n,
     },
     WheelColumn {
         stem: "Fx",
-        suffix: "",
-        field: "fx",
+        suffix: "_N",
+        field: "fx_n",
         value: |w| w.fx_n,
     },
     WheelColumn {
         stem: "Fy",
-        suffix: "",
-        field: "fy",
+        suffix: "_N",
+        field: "fy_n",
         value: |w| w.fy_n,
     },
     WheelColumn {
         stem: "omega",
-        suffix: "",
-        field: "omega",
+        suffix: "_rad_s",
+        field: "omega_rad_s",
         value: |w| w.omega_rad_s,
     },
     WheelColumn {
         stem: "Tm",
-        suffix: "",
-        field: "tm",
+        suffix: "_Nm",
+        field: "tm_nm",
         value: |w| w.motor_torque_nm,
     },
 ];
@@ -313,7 +315,7 @@ mod tests {
         r.t_s = 1.5;
         let v = values(&r);
         assert_eq!((v[0], v[N_COLUMNS - 1]), (1.5, 7.0));
-        assert_eq!(columns()[N_COLUMNS - 1], "Tm_RR");
+        assert_eq!(columns()[N_COLUMNS - 1], "Tm_RR_Nm");
         assert_eq!(columns()[wheel_columns(2).start], "alpha_RL_deg");
     }
 
@@ -325,6 +327,21 @@ mod tests {
         for c in WHEEL_COLUMNS {
             assert_eq!(c.field, format!("{}{}", c.stem, c.suffix).to_ascii_lowercase());
         }
-        assert_eq!(VEHICLE_COLUMNS[0].csv, "t");
+        assert_eq!(VEHICLE_COLUMNS[0].csv, "t_s");
+    }
+
+    /// Every name carries its unit, as the metrics do (dimensionless `kappa` excepted).
+    #[test]
+    fn names_carry_units() {
+        let c = columns();
+        assert_eq!(
+            c[..N_VEHICLE_COLUMNS].join(","),
+            "t_s,yaw_rate_deg_s,ay_m_s2,beta_deg,X_m,Y_m,psi_deg,v_m_s,ax_m_s2,delta_deg,delta_H_deg,roll_deg,pitch_deg"
+        );
+        assert_eq!(
+            c[wheel_columns(0)].join(","),
+            "alpha_FL_deg,kappa_FL,Fz_FL_N,Fx_FL_N,Fy_FL_N,omega_FL_rad_s,Tm_FL_Nm"
+        );
+        assert_eq!(c[wheel_columns(3)].last().map(String::as_str), Some("Tm_RR_Nm"));
     }
 }

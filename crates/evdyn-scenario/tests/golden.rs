@@ -82,9 +82,9 @@ fn output_bytes_are_pinned() {
         ("summary", o.summary.len(), fnv1a(o.summary.as_bytes())),
     ];
     let want = [
-        ("csv", 31239, 6258004796908895950),
-        ("mcap cdr", 17641, 14395532940227896207),
-        ("mcap json", 31043, 13916556970340507349),
+        ("csv", 31319, 14551991214967852094),
+        ("mcap cdr", 22461, 2876170218838836416),
+        ("mcap json", 36724, 12107296526539105698),
         ("summary", 665, 15297005994144185225),
     ];
     assert_eq!(got, want);

@@ -700,7 +700,36 @@ impl Plan {
         s.metrics.fault_time_s = tf;
         s.fault = task.fault.map(|f| fault_spec_of(&s, f, tf));
         s.name = self.run_id(task);
+        s.description = self.row_description(task, &s.description, tf);
         Ok(s)
+    }
+
+    /// What a row is, in words, for its run file: the fault (or "faultless twin"), the
+    /// values of the swept group axes and the base scenario's description, e.g. `brake fault
+    /// on RL, 255 N m at the wheel, from 0 s; mu 0.3 (sweep row of: Faultless steady
+    /// cornering)`.
+    fn row_description(&self, task: &Task<'_>, base: &str, onset_s: f64) -> String {
+        let mut text = match task.fault {
+            Some(f) => {
+                let torque = f.torque_nm.map_or(String::new(), |t| format!(", {t} N m at the wheel"));
+                format!("{} fault on {}{torque}, from {onset_s} s", f.kind.as_str(), f.wheels)
+            }
+            None => "faultless twin".to_string(),
+        };
+        let values: Vec<String> = self
+            .group_axes
+            .iter()
+            .zip(task.values.iter())
+            .filter_map(|(a, v)| v.map(|v| format!("{} {v}", a.name())))
+            .collect();
+        if !values.is_empty() {
+            text.push_str("; ");
+            text.push_str(&values.join(", "));
+        }
+        if !base.is_empty() {
+            text.push_str(&format!(" (sweep row of: {base})"));
+        }
+        text
     }
 
     /// Checks every group's and row's spec (the core's rules for faults, the RK4 grid).
