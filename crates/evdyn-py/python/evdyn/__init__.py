@@ -43,7 +43,9 @@ class Scenario:
     """
 
     def __init__(self, data: Dict[str, Any]) -> None:
-        self._data = json.loads(_evdyn.normalize(json.dumps(data)))
+        if not isinstance(data, dict):
+            raise ScenarioError(f"a scenario is a dict of sections, not {type(data).__name__}", "")
+        self._data = json.loads(_evdyn.normalize(_to_json(data)))
 
     @classmethod
     def from_yaml(cls, path: Union[str, os.PathLike]) -> "Scenario":
@@ -54,6 +56,8 @@ class Scenario:
                 text = f.read()
         except OSError as e:
             raise ScenarioError(f"{path}: cannot read: {e}", "") from e
+        except UnicodeDecodeError as e:
+            raise ScenarioError(f"{path}: not a UTF-8 text file (byte {e.start}: {e.reason})", "") from e
         sc = cls.__new__(cls)
         sc._data = json.loads(_evdyn.normalize(text, path=path))
         return sc
@@ -78,10 +82,16 @@ class Scenario:
         return copy.deepcopy(self._data[key])
 
     def get(self, path: str) -> Any:
-        """A field by dotted path, e.g. ``"maneuver.speed_m_s"``."""
+        """A field by dotted path, e.g. ``"maneuver.speed_m_s"``; :class:`ScenarioError` naming
+        the path if there is no such field."""
         node: Any = self._data
-        for part in path.split("."):
-            node = node[part]
+        for part in _text("path", path).split("."):
+            if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+                node = node[int(part)]
+            elif isinstance(node, dict) and part in node:
+                node = node[part]
+            else:
+                raise ScenarioError(f"{path}: no such field", path)
         return copy.deepcopy(node)
 
     def set(self, path: str, value: Any) -> "Scenario":
@@ -94,7 +104,7 @@ class Scenario:
                 node[part] = {}
             node = node[part]
         node[parts[-1]] = value
-        self._data = json.loads(_evdyn.normalize(json.dumps(data)))
+        self._data = json.loads(_evdyn.normalize(_to_json(data, path)))
         return self
 
     def __repr__(self) -> str:
@@ -106,11 +116,56 @@ class Scenario:
 ScenarioLike = Union[Scenario, str, os.PathLike, Dict[str, Any]]
 
 
+def _to_json(data: Any, field: str = "") -> str:
+    try:
+        return json.dumps(data, allow_nan=True)
+    except (TypeError, ValueError) as e:
+        raise ScenarioError(f"{field or 'scenario'}: {e}", field) from e
+
+
+def _text(name: str, v: Any) -> str:
+    """``v`` if it is a str, else :class:`ScenarioError` naming the argument."""
+    if not isinstance(v, str):
+        raise ScenarioError(f"{name}: expected a string, got {type(v).__name__} {v!r}", name)
+    return v
+
+
+def _count(name: str, v: Any, lo: int, hi: int = 2**64 - 1) -> int:
+    """An integer argument in [lo, hi] (bool refused), else :class:`ScenarioError` naming it."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise ScenarioError(f"{name}: expected an integer, got {type(v).__name__} {v!r}", name)
+    if not lo <= int(v) <= hi:
+        raise ScenarioError(f"{name}: {int(v)} is outside [{lo}, {hi}]", name)
+    return int(v)
+
+
+def _shard(v: Any) -> Optional[Tuple[int, int]]:
+    """``(i, n)`` or the CLI's ``"i/n"``, with 0 <= i < n."""
+    if v is None:
+        return None
+    if isinstance(v, str):
+        parts = v.split("/")
+        if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+            raise ScenarioError(f"shard: {v!r} is not i/n (e.g. \"0/4\" or (0, 4))", "shard")
+        v = (int(parts[0]), int(parts[1]))
+    if not isinstance(v, (tuple, list)) or len(v) != 2:
+        raise ScenarioError(f"shard: expected (i, n) or \"i/n\", got {v!r}", "shard")
+    n = _count("shard", v[1], 1)
+    i = _count("shard", v[0], 0)
+    if i >= n:
+        raise ScenarioError(f"shard: index {i} is not below the count {n} (0 <= i < n)", "shard")
+    return (i, n)
+
+
 def _as_scenario(s: ScenarioLike) -> Scenario:
     if isinstance(s, Scenario):
         return s
     if isinstance(s, dict):
         return Scenario.from_dict(s)
+    if not isinstance(s, (str, os.PathLike)):
+        raise ScenarioError(
+            f"scenario: expected a Scenario, dict, path or bundled name, got {type(s).__name__}", "scenario"
+        )
     path = os.fspath(s)
     if os.path.exists(path) or path.endswith(".yaml"):
         return Scenario.from_yaml(path)
@@ -131,10 +186,27 @@ def run(scenario: ScenarioLike) -> Dict[str, Any]:
 def simulate(scenario: ScenarioLike, rate_hz: float = 100.0, *, as_numpy: bool = False):
     """Time series of a run at ``rate_hz`` (must divide 1000).
 
-    Returns a pandas DataFrame indexed by ``t`` [s] with unit-named columns, its run output in
-    ``df.attrs["run"]``; with ``as_numpy=True`` a dict of numpy arrays (no copy) plus ``"run"``.
+    Returns a pandas DataFrame indexed by ``t_s``, the model time [s] (the fault onset is
+    usually 0, the run starts at ``time.start_s``), with the run output (metrics, init,
+    steps) in ``df.attrs["run"]``; with ``as_numpy=True`` a dict of numpy arrays (no copy)
+    plus ``"run"``. The columns, every name ending in its unit (SI, degrees where named;
+    axes ISO 8855: x forward, y left, yaw and steering positive to the left):
+
+    - ``yaw_rate_deg_s`` yaw rate [deg/s]; ``ay_m_s2``, ``ax_m_s2`` lateral and longitudinal
+      acceleration of the centre of gravity [m/s^2]; ``beta_deg`` side-slip angle [deg];
+    - ``X_m``, ``Y_m`` position on the road [m], ``psi_deg`` heading [deg]; ``v_m_s`` speed [m/s];
+    - ``delta_deg`` road-wheel and ``delta_H_deg`` steering-wheel angle [deg];
+      ``roll_deg`` (right side down) and ``pitch_deg`` (nose down) [deg];
+    - per wheel ``<w>`` in FL, FR, RL, RR: ``alpha_<w>_deg`` relaxed slip angle [deg]
+      (positive gives a leftward force), ``kappa_<w>`` longitudinal slip [-],
+      ``Fz_<w>_N`` load, ``Fx_<w>_N``, ``Fy_<w>_N`` tire forces in the wheel frame [N],
+      ``omega_<w>_rad_s`` wheel spin [rad/s], ``Tm_<w>_Nm`` applied motor torque [N m].
+
+    Raises :class:`ScenarioError` for bad input, :class:`SimulationError` for a failed run.
     """
     sc = _as_scenario(scenario)
+    if isinstance(rate_hz, bool) or not isinstance(rate_hz, (int, float, np.integer, np.floating)):
+        raise ScenarioError(f"rate_hz: expected a number, got {type(rate_hz).__name__} {rate_hz!r}", "rate_hz")
     out, cols, arrays = _evdyn.simulate(json.dumps(sc._data), rate_hz=float(rate_hz))
     result = json.loads(out)
     if as_numpy:
@@ -143,7 +215,7 @@ def simulate(scenario: ScenarioLike, rate_hz: float = 100.0, *, as_numpy: bool =
         return d
     import pandas as pd
 
-    df = pd.DataFrame(dict(zip(cols, arrays))).set_index("t")
+    df = pd.DataFrame(dict(zip(cols, arrays))).set_index("t_s")
     df.attrs["run"] = result
     return df
 
@@ -245,7 +317,26 @@ def sweep(
     import tempfile
 
     sc = _as_scenario(scenario)
-    ax = {k: _axis_text(v) for k, v in (axes or {}).items()}
+    if axes is not None and not isinstance(axes, dict):
+        raise ScenarioError(
+            f"axes: expected a dict of axis name to values (e.g. {{\"mu\": \"0.3..1.0\"}}), got {type(axes).__name__} {axes!r}",
+            "axes",
+        )
+    ax = {_text("axes", k): _axis_text(v) for k, v in (axes or {}).items()}
+    jobs = None if jobs is None else _count("jobs", jobs, 1, 4096)
+    samples = None if samples is None else _count("samples", samples, 1)
+    seed = _count("seed", seed, 0)
+    shard = _shard(shard)
+    for name, v in (("record", record), ("format", format), ("encoding", encoding), ("summary_format", summary_format)):
+        _text(name, v)
+    if not isinstance(resume, bool):
+        raise ScenarioError(f"resume: expected True or False, got {resume!r}", "resume")
+    if zip is not None and (
+        not isinstance(zip, (list, tuple)) or not all(isinstance(z, (list, tuple)) and all(isinstance(a, str) for a in z) for z in zip)
+    ):
+        raise ScenarioError(f"zip: expected a list of lists of axis names (e.g. [[\"mu\", \"speed\"]]), got {zip!r}", "zip")
+    if out_dir is not None and not isinstance(out_dir, (str, os.PathLike)):
+        raise ScenarioError(f"out_dir: expected a path, got {type(out_dir).__name__}", "out_dir")
     tmp = None
     if out_dir is None:
         tmp = tempfile.TemporaryDirectory(prefix="evdyn-sweep-")
@@ -255,7 +346,7 @@ def sweep(
     try:
         report, names, columns = _evdyn.sweep(
             json.dumps(sc._data), ax, out_dir=out, zip=[list(z) for z in (zip or [])], samples=samples,
-            seed=seed, shard=tuple(shard) if shard else None, jobs=jobs, record=record,
+            seed=seed, shard=shard, jobs=jobs, record=record,
             format=format, encoding=encoding, summary_format=summary_format, resume=resume,
         )
         report = json.loads(report)
@@ -308,16 +399,17 @@ def read_sweep(path: Union[str, os.PathLike]):
 
 def read_run(path: Union[str, os.PathLike]):
     """Loads one run's time series (``.mcap`` or ``.csv`` as the CLI wrote it) into a
-    DataFrame indexed by ``t`` [s] with the CSV column names; for MCAP files the resolved
+    DataFrame indexed by ``t_s`` [s] with the CSV column names (``yaw_rate_deg_s``, ``ay_m_s2``,
+    ``X_m``, ``Fz_FL_N``, ...; the same in every format); for MCAP files the resolved
     scenario (``attrs["scenario"]``, a dict), the metrics and the status come along."""
     import pandas as pd
 
     path = os.fspath(path)
     if path.endswith(".csv"):
-        df = pd.read_csv(path, **_exact_floats()).set_index("t")
+        df = pd.read_csv(path, **_exact_floats()).set_index("t_s")
         return df
     cols, arrays, scenario_yaml, metrics, status, error = _evdyn.read_run_mcap(path)
-    df = pd.DataFrame(dict(zip(cols, arrays))).set_index("t")
+    df = pd.DataFrame(dict(zip(cols, arrays))).set_index("t_s")
     df.attrs["scenario"] = json.loads(_evdyn.normalize(scenario_yaml)) if scenario_yaml else None
     df.attrs["metrics"] = {k: (bool(v) if k == "unstable" else (None if v != v else v)) for k, v in metrics}
     df.attrs["status"] = status
