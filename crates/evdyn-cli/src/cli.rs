@@ -12,7 +12,7 @@ use evdyn_scenario::sweep::{
     self, manifest, AxisTexts, ExecOptions, Plan, RecordMode, Sampling, SeriesFormat, SummaryFormat, AXES,
 };
 use evdyn_scenario::timeseries::CsvSeries;
-use evdyn_scenario::{bundled, run, Metrics, Scenario};
+use evdyn_scenario::{bundled, run, Scenario};
 
 use crate::table;
 
@@ -432,7 +432,7 @@ fn run_one(args: RunArgs) -> Result<u8> {
     if args.json {
         writeln!(stdout, "{}", serde_json::to_string(&out)?)?;
     } else {
-        print_table(&mut stdout, &sc, &out.metrics)?;
+        crate::report::print(&mut stdout, &sc, &out.metrics, &out.extras)?;
         writeln!(
             stdout,
             "\ninitial state: {} ({} iterations, residual {:.1e}); {} steps, {} rhs; {:.2} ms wall",
@@ -445,25 +445,6 @@ fn run_one(args: RunArgs) -> Result<u8> {
         )?;
     }
     Ok(0)
-}
-
-fn print_table(w: &mut impl Write, sc: &Scenario, m: &Metrics) -> Result<()> {
-    let fault = match &sc.fault {
-        Some(f) => format!("{} on {:?} at {} s", f.kind.as_str(), f.wheels, f.onset_s),
-        None => "none".into(),
-    };
-    writeln!(w, "{}  (fault: {fault})", sc.name)?;
-    let json = serde_json::to_value(m)?;
-    for name in Metrics::NAMES {
-        let v = &json[name];
-        let cell = match v {
-            serde_json::Value::Number(n) => format!("{:>12.6}", n.as_f64().unwrap_or(f64::NAN)),
-            serde_json::Value::Null => format!("{:>12}", "-"),
-            other => format!("{other:>12}"),
-        };
-        writeln!(w, "  {name:<24}{cell}")?;
-    }
-    Ok(())
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize)> {
@@ -646,15 +627,15 @@ fn dry_run(plan: &Plan, record: RecordMode, format: SeriesFormat, encoding: Enco
     }
     writeln!(
         o,
-        "estimated time: {:.1} s on {jobs} thread(s) ({:.2} ms per run)",
-        per_run * plan.len() as f64 / jobs as f64,
-        per_run * 1e3
+        "estimated time: {} on {jobs} thread(s) ({} ms per run)",
+        table::duration(per_run * plan.len() as f64 / jobs as f64),
+        table::sig(per_run * 1e3, 3)
     )?;
     writeln!(
         o,
-        "estimated output: {:.1} MB ({files} time-series files of ~{:.0} kB)",
-        bytes as f64 / 1e6,
-        file_bytes as f64 / 1e3
+        "estimated output: {} ({files} time-series files of ~{})",
+        table::bytes(bytes as f64),
+        table::bytes(file_bytes as f64)
     )?;
     Ok(0)
 }
@@ -672,7 +653,7 @@ impl Progress {
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = indicatif::ProgressBar::new(total as u64);
             b.set_style(
-                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {per_sec}  ETA {eta}")
+                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} rows  {per_sec}  ETA {eta}")
                     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
             b
@@ -688,10 +669,11 @@ impl Progress {
         match &self.bar {
             Some(b) => b.set_position(done as u64),
             None => {
-                if self.last.elapsed().as_secs_f64() >= 2.0 || done == total {
+                // the last rate is the summary line's (one rows/s figure at the end)
+                if self.last.elapsed().as_secs_f64() >= 2.0 && done < total {
                     let el = self.start.elapsed().as_secs_f64();
                     eprintln!(
-                        "evdyn sweep: {done}/{total} runs, {:.0} runs/s, {el:.1} s",
+                        "evdyn sweep: {done}/{total} rows, {:.0} rows/s, {el:.1} s",
                         done as f64 / el.max(1e-9)
                     );
                     self.last = std::time::Instant::now();

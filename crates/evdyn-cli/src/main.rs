@@ -5,6 +5,7 @@
 //! interrupted.
 
 mod cli;
+mod report;
 mod table;
 
 use std::process::ExitCode;

@@ -1,7 +1,8 @@
 //! The terminal summary of a sweep, built from the result rows as they pass (never from
 //! re-reading the summary file): the first faulty rows with the axes that vary and the key
-//! metrics at 4 significant digits with units in the header, the worst lateral deviation,
-//! and the rows that are not ok.
+//! metrics at 4 significant digits with units in the header, failed and infeasible rows
+//! with their reason, the largest lateral deviation (magnitude and side), and the rows that
+//! are not ok.
 
 use std::io::{self, Write};
 
@@ -14,18 +15,62 @@ const SHOWN: usize = 20;
 
 /// A number as people read it: 4 significant digits (scientific outside 1e-3..1e6).
 pub fn sig4(v: f64) -> String {
+    sig(v, 4)
+}
+
+/// `v` with `digits` significant digits (scientific outside 1e-3..1e6); zero (also -0.0)
+/// is `0`, and a value that rounds to zero never shows a minus sign.
+pub fn sig(v: f64, digits: usize) -> String {
     if v == 0.0 {
         return "0".into();
     }
     if !v.is_finite() {
         return format!("{v}");
     }
-    let mag = v.abs().log10().floor() as i32;
-    if !(-3..6).contains(&mag) {
-        return format!("{v:.3e}");
+    let d = digits.max(1) as i32;
+    // the magnitude after rounding (9.99996 at 4 digits is 10.00)
+    let mut mag = v.abs().log10().floor() as i32;
+    let rounded: f64 = format!("{v:.*e}", (d - 1) as usize).parse().unwrap_or(v);
+    if rounded != 0.0 {
+        mag = rounded.abs().log10().floor() as i32;
     }
-    let decimals = (3 - mag).max(0) as usize;
-    format!("{v:.decimals$}")
+    if !(-3..6).contains(&mag) {
+        return format!("{v:.*e}", (d - 1) as usize);
+    }
+    let decimals = (d - 1 - mag).max(0) as usize;
+    let text = format!("{v:.decimals$}");
+    if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        return "0".into();
+    }
+    text
+}
+
+/// A duration for people: `42.0 s`, `12.5 min`, `3.2 h`, `4.1 days`.
+pub fn duration(s: f64) -> String {
+    if s < 60.0 {
+        format!("{} s", sig(s, 3))
+    } else if s < 3600.0 {
+        format!("{} min", sig(s / 60.0, 3))
+    } else if s < 86_400.0 * 2.0 {
+        format!("{} h", sig(s / 3600.0, 3))
+    } else {
+        format!("{} days", sig(s / 86_400.0, 3))
+    }
+}
+
+/// A size for people in decimal units: `512 B`, `3.40 kB`, `12.0 MB`, `1.50 GB`, `2.00 TB`.
+pub fn bytes(n: f64) -> String {
+    const UNITS: [&str; 5] = ["kB", "MB", "GB", "TB", "PB"];
+    if n < 1e3 {
+        return format!("{n:.0} B");
+    }
+    let mut v = n / 1e3;
+    let mut u = 0;
+    while v >= 1e3 && u + 1 < UNITS.len() {
+        v /= 1e3;
+        u += 1;
+    }
+    format!("{} {}", sig(v, 3), UNITS[u])
 }
 
 /// Distinct values per axis of a plan, in table order (for `--dry-run`).
@@ -72,7 +117,9 @@ pub struct TableSink {
     torque: bool,
     rows: Vec<Vec<String>>,
     worst: Option<(f64, String)>,
-    not_ok: Vec<(String, Status, String)>,
+    /// Per status that is not ok (failed, infeasible): the count and the first row's id and
+    /// reason (no per-row state: memory stays flat in the number of rows).
+    not_ok: [(usize, Option<(String, String)>); 2],
     faulty: usize,
 }
 
@@ -107,8 +154,11 @@ impl Sink for TableSink {
 
     fn row(&mut self, plan: &Plan, row: &Row) -> io::Result<()> {
         let task = plan.task(row.index);
-        if let Err(e) = &row.outcome {
-            self.not_ok.push((row.run_id.clone(), e.status, e.to_string()));
+        let reason = row.outcome.as_ref().err().map(ToString::to_string);
+        if let (Err(e), Some(why)) = (&row.outcome, &reason) {
+            let slot = &mut self.not_ok[usize::from(e.status == Status::Infeasible)];
+            slot.0 += 1;
+            slot.1.get_or_insert_with(|| (row.run_id.clone(), why.clone()));
         }
         let Some(f) = task.fault else { return Ok(()) };
         self.faulty += 1;
@@ -135,7 +185,10 @@ impl Sink for TableSink {
             }
             Err(_) => cells.extend(["-".to_string(), "-".to_string(), "-".to_string()]),
         }
-        cells.push(row.status().as_str().into());
+        cells.push(match &reason {
+            Some(why) => format!("{}: {why}", row.status().as_str()),
+            None => row.status().as_str().into(),
+        });
         self.rows.push(cells);
         Ok(())
     }
@@ -167,13 +220,20 @@ impl TableSink {
                     .iter()
                     .zip(&widths)
                     .enumerate()
-                    .map(|(i, (c, w))| if i < 2 { format!("{c:<w$}") } else { format!("{c:>w$}") })
+                    .map(|(i, (c, w))| {
+                        // text columns (fault, wheels, status) left, numbers right
+                        if i < 2 || i + 1 == cells.len() {
+                            format!("{c:<w$}")
+                        } else {
+                            format!("{c:>w$}")
+                        }
+                    })
                     .collect::<Vec<_>>()
                     .join("  ")
             };
-            writeln!(w, "{}", line(&self.header))?;
+            writeln!(w, "{}", line(&self.header).trim_end())?;
             for r in &self.rows {
-                writeln!(w, "{}", line(r))?;
+                writeln!(w, "{}", line(r).trim_end())?;
             }
             if self.faulty > self.rows.len() {
                 writeln!(
@@ -184,12 +244,22 @@ impl TableSink {
             }
         }
         if let Some((d, id)) = &self.worst {
-            writeln!(w, "largest |lat_dev_max_m|: {} m ({id})", sig4(*d))?;
+            let side = if *d > 0.0 {
+                "left of"
+            } else if *d < 0.0 {
+                "right of"
+            } else {
+                "on"
+            };
+            writeln!(
+                w,
+                "largest |lat_dev_max_m|: {} m, {side} the faultless path ({id})",
+                sig4(d.abs())
+            )?;
         }
-        for status in [Status::Failed, Status::Infeasible] {
-            let rows: Vec<_> = self.not_ok.iter().filter(|r| r.1 == status).collect();
-            if let Some((id, _, why)) = rows.first() {
-                writeln!(w, "{} {} row(s), e.g. {id}: {why}", rows.len(), status.as_str())?;
+        for (status, (n, first)) in [Status::Failed, Status::Infeasible].iter().zip(&self.not_ok) {
+            if let Some((id, why)) = first {
+                writeln!(w, "{n} {} row(s), e.g. {id}: {why}", status.as_str())?;
             }
         }
         Ok(())
@@ -198,7 +268,7 @@ impl TableSink {
 
 #[cfg(test)]
 mod tests {
-    use super::sig4;
+    use super::{sig, sig4};
 
     #[test]
     fn four_significant_digits() {
@@ -209,5 +279,17 @@ mod tests {
         assert_eq!(sig4(12345.6), "12346");
         assert_eq!(sig4(1.5e-5), "1.500e-5");
         assert_eq!(sig4(0.0), "0");
+        assert_eq!(sig4(-0.0), "0");
+        assert_eq!(super::duration(42.0), "42.0 s");
+        assert_eq!(super::duration(750.0), "12.5 min");
+        assert_eq!(super::duration(5.0 * 3600.0), "5.00 h");
+        assert_eq!(super::duration(10.0 * 86_400.0), "10.0 days");
+        assert_eq!(super::bytes(512.0), "512 B");
+        assert_eq!(super::bytes(2.5e9), "2.50 GB");
+        assert_eq!(super::bytes(3.2e12), "3.20 TB");
+        assert_eq!(sig4(9.99996), "10.00");
+        assert_eq!(sig(21.333397, 6), "21.3334");
+        assert_eq!(sig(-2.5e-7, 6), "-2.50000e-7");
+        assert_eq!(sig(1.683, 6), "1.68300");
     }
 }

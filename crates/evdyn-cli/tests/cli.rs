@@ -15,7 +15,7 @@ fn run_prints_the_paper_cornering_metrics() {
         .args(["run", "scenarios/paper/cornering.yaml"])
         .assert()
         .success()
-        .stdout(predicate::str::contains("yaw_rate_1s_deg_s").and(predicate::str::contains("21.3333")));
+        .stdout(predicate::str::contains("yaw_rate_1s_deg_s").and(predicate::str::contains("21.3334 deg/s")));
 }
 
 #[test]
@@ -58,7 +58,7 @@ fn run_out_writes_time_series_atomically() {
     assert!(lines
         .next()
         .unwrap()
-        .starts_with("t,yaw_rate_deg_s,ay,beta_deg,X,Y,psi_deg,v,ax,delta_deg"));
+        .starts_with("t_s,yaw_rate_deg_s,ay_m_s2,beta_deg,X_m,Y_m,psi_deg,v_m_s,ax_m_s2,delta_deg"));
     assert_eq!(lines.count(), 401);
     assert!(dir.path().join("paper_ripple_rl_twin.csv").exists());
     assert!(dir.path().join("paper_ripple_rl_metrics.json").exists());
@@ -129,4 +129,150 @@ fn impossible_run_is_a_failed_run_not_a_crash() {
         .assert()
         .code(1)
         .stderr(predicate::str::contains("no steady state"));
+}
+
+/// What `evdyn run` prints: the metrics of the scenario's kind with units, no table of zeros,
+/// no Rust `Debug` text, no `-0.000000`, grid times as the grid says them.
+#[test]
+fn run_prints_what_matters_for_the_kind() {
+    let text = |args: &[&str]| {
+        let out = evdyn().args(args).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let clean = |t: &str| {
+        for bad in ["-0.000", "List(", "Mapping", "Some(", "0.000000", "00000000"] {
+            assert!(!t.contains(bad), "{bad:?} in\n{t}");
+        }
+    };
+    let braking = text(&["run", "braking"]);
+    clean(&braking);
+    for want in [
+        "(braking)",
+        "stopping time",
+        "stopping distance",
+        "a_x at t = 1 s",
+        " s\n",
+        " m\n",
+    ] {
+        assert!(braking.contains(want), "{want:?} in\n{braking}");
+    }
+    assert!(
+        !braking.contains("lat_dev_1s_m"),
+        "a faultless run has no twin differences:\n{braking}"
+    );
+    let accel = text(&["run", "acceleration"]);
+    clean(&accel);
+    assert!(accel.contains("time to 100 km/h") && accel.contains("km/h"), "{accel}");
+    let fault = text(&["run", "paper/brake_rl"]);
+    clean(&fault);
+    assert!(
+        fault.contains("fault: brake on RL from 0 s, 255 N m at the wheel"),
+        "{fault}"
+    );
+    assert!(
+        fault.contains("lat_dev_1s_m") && fault.contains("dyaw_rate_1s_deg_s"),
+        "{fault}"
+    );
+    // a lane exit on the 1 ms grid prints as a decimal of the grid
+    let json: serde_json::Value = serde_json::from_str(&text(&["run", "paper/brake_rl", "--json"])).unwrap();
+    if let Some(t) = json["metrics"]["lane_exit_s"].as_f64() {
+        assert_eq!(format!("{t:?}"), format!("{:?}", (t * 1000.0).round() / 1000.0));
+    }
+    let corner = text(&["run", "paper/cornering"]);
+    clean(&corner);
+    assert!(
+        corner.contains("yaw rate drift") && !corner.contains("lane_exit_s"),
+        "{corner}"
+    );
+}
+
+/// An error names its field once (`road.mu: road.mu: ...` was printed).
+#[test]
+fn errors_name_the_field_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.yaml");
+    for (yaml, field) in [
+        ("road:\n  mu: 0.0\n", "road.mu"),
+        ("vehicle:\n  mass_kg: -1\n", "vehicle.mass_kg"),
+        ("fault: {kind: brake, wheels: [XL]}\n", "fault.wheels"),
+        ("road: {mu: [1, 2]}\n", "road.mu"),
+        ("fault: {kind: brake, wheels: {a: 1}}\n", "fault.wheels"),
+        ("road: {mu_per_wheel: [1, 2]}\n", "road.mu_per_wheel"),
+    ] {
+        std::fs::write(&p, yaml).unwrap();
+        let out = evdyn().arg("run").arg(&p).output().unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.matches(field).count(), 1, "{err}");
+        for bad in ["List(", "Mapping", "Sequence", "untagged enum", "fault: "] {
+            assert!(!err.contains(bad), "{err}");
+        }
+    }
+}
+
+/// The sweep's terminal output: infeasible rows with their reason, the largest deviation as
+/// a magnitude and side, one rows/s figure.
+#[test]
+fn sweep_terminal_output_reads_well() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = evdyn()
+        .args([
+            "sweep", "--fault", "brake", "--wheels", "RL,RR", "--mu", "0.2,1.0", "--speed", "13.9,24", "--record",
+            "summary", "--out",
+        ])
+        .arg(dir.path().join("s"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let (stdout, stderr) = (
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    );
+    let all = format!("{stdout}{stderr}");
+    assert!(stdout.contains("infeasible: no steady state"), "{stdout}");
+    let largest = stdout
+        .lines()
+        .find(|l| l.starts_with("largest |lat_dev_max_m|: "))
+        .unwrap();
+    assert!(
+        !largest.contains(": -") && largest.contains("of the faultless path"),
+        "{largest}"
+    );
+    assert_eq!(
+        all.matches("rows/s").count() + all.matches("runs/s").count(),
+        1,
+        "{all}"
+    );
+    assert!(stdout.contains("speed [m/s]"), "{stdout}");
+    let dry = evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "brake,ripple",
+            "--wheels",
+            "RL,RR,FL,FR",
+            "--torque",
+            "50..300/40",
+            "--mu",
+            "0.2..1.0/50",
+            "--speed",
+            "10..30/50",
+            "--record",
+            "all",
+            "--dry-run",
+            "--out",
+        ])
+        .arg(dir.path().join("d"))
+        .output()
+        .unwrap();
+    assert!(dry.status.success());
+    let dry = String::from_utf8(dry.stdout).unwrap();
+    // 410,000 runs: minutes or hours, never thousands of seconds
+    let time = dry.lines().find(|l| l.starts_with("estimated time: ")).unwrap();
+    let mut words = time["estimated time: ".len()..].split(' ');
+    let (value, unit) = (words.next().unwrap().parse::<f64>().unwrap(), words.next().unwrap());
+    assert!(["min", "h", "days"].contains(&unit) && value < 1000.0, "{time}");
+    let size = dry.lines().find(|l| l.starts_with("estimated output: ")).unwrap();
+    assert!(size.contains(" GB ") || size.contains(" TB "), "{size}");
 }

@@ -108,12 +108,32 @@ fn summaries_are_byte_identical_to_before_the_redesign() {
         let got = sweep(&dir.path().join(name), args);
         let mut want = std::fs::read_to_string(Path::new(PINNED).join(format!("{name}.csv"))).unwrap();
         if *name == "d" {
-            // the one intended change: no steady state is `infeasible`, not `failed`
+            // an intended change: no steady state is `infeasible`, not `failed`
             assert!(want.contains(",failed,no steady state"));
             want = want.replace(",failed,no steady state", ",infeasible,no steady state");
         }
+        // an intended change: `lane_exit_s` counts grid steps of 1 ms (1.683, not
+        // 1.6830000000000003); every other cell is unchanged
+        want = lane_exit_on_grid(&want);
         assert!(got == want, "pinned sweep {name} differs");
     }
+}
+
+/// A pinned summary with each `lane_exit_s` cell rounded to the 1 ms metric grid.
+fn lane_exit_on_grid(csv: &str) -> String {
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    let col = header.split(',').position(|c| c == "lane_exit_s").unwrap();
+    let mut out = format!("{header}\n");
+    for line in lines {
+        let mut cells: Vec<String> = line.split(',').map(str::to_string).collect();
+        if let Ok(v) = cells[col].parse::<f64>() {
+            cells[col] = format!("{:?}", (v * 1000.0).round() / 1000.0);
+        }
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
 }
 
 #[test]

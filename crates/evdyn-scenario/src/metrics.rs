@@ -348,6 +348,11 @@ pub struct Extras {
 #[allow(missing_docs)]
 pub struct Snapshot {
     pub t_s: f64,
+    /// CG position X, Y at that instant [m] (a braking run's distance starts here).
+    #[serde(default)]
+    pub x_m: f64,
+    #[serde(default)]
+    pub y_m: f64,
     pub yaw_rate_deg_s: f64,
     pub ay_m_s2: f64,
     pub beta_deg: f64,
@@ -363,6 +368,8 @@ impl Snapshot {
     fn of(r: &Record) -> Self {
         Snapshot {
             t_s: r.t_s,
+            x_m: r.x_m,
+            y_m: r.y_m,
             yaw_rate_deg_s: math::rad_to_deg(r.yaw_rate_rad_s),
             ay_m_s2: r.ay_m_s2,
             beta_deg: math::rad_to_deg(r.beta_rad),
@@ -387,6 +394,17 @@ pub fn nearest_index(t0: f64, dt: f64, len: usize, t: f64) -> usize {
     } else {
         lo
     }
+}
+
+/// The time from `t` to grid point `k` of the grid t0 + k dt [s], counted in grid steps
+/// and divided by the grid rate, so that 1683 steps of 1 ms are exactly the double nearest
+/// 1.683 (not the 1.6830000000000003 of subtracting two grid times); `None` when `t` is not
+/// a grid point or the rate is not a whole number of points per second.
+pub fn grid_interval_s(t0: f64, dt: f64, k: usize, t: f64) -> Option<f64> {
+    let rate = (1.0 / dt).round();
+    let kf = (t - t0) / dt;
+    let on_grid = (kf - kf.round()).abs() <= 1e-6 && ((1.0 / dt) - rate).abs() <= 1e-9 * rate;
+    on_grid.then(|| (k as f64 - kf.round()) / rate)
 }
 
 /// A record sink and its decimation: every n-th grid point goes to the sink.
@@ -578,7 +596,8 @@ impl Observer for MetricObserver<'_, '_> {
                 m.lat_dev_max_m = dlat;
             }
             if m.lane_exit_s.is_none() && dlat.abs() > self.lane_half_width_m {
-                m.lane_exit_s = Some(rec.t_s - self.t_fault);
+                m.lane_exit_s =
+                    Some(grid_interval_s(self.t0, self.dt, k, self.t_fault).unwrap_or(rec.t_s - self.t_fault));
             }
         }
         // 10.4 records over the whole run
@@ -609,5 +628,24 @@ impl Observer for MetricObserver<'_, '_> {
         }
         self.end = [rec.t_s, rec.x_m, rec.y_m, rec.psi_rad, rec.v_m_s];
         ControlFlow::Continue(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::grid_interval_s;
+
+    /// Grid times since the onset print as the grid says: 1683 steps of 1 ms from an onset
+    /// at 0 s on a grid from -1 s are 1.683, not -1 + 2683 * 0.001 - 0.
+    #[test]
+    fn grid_intervals_are_exact_decimals() {
+        assert_eq!(
+            format!("{:?}", grid_interval_s(-1.0, 1e-3, 2683, 0.0).unwrap()),
+            "1.683"
+        );
+        assert_ne!(format!("{:?}", (-1.0 + 2683.0 * 1e-3) - 0.0), "1.683");
+        assert_eq!(format!("{:?}", grid_interval_s(-1.0, 1e-3, 1910, 0.5).unwrap()), "0.41");
+        assert_eq!(grid_interval_s(-1.0, 1e-3, 2000, 0.0005), None);
+        assert_eq!(grid_interval_s(0.0, 0.3e-3, 10, 0.0), None);
     }
 }

@@ -532,6 +532,26 @@ impl Scenario {
                 msg.truncate(i);
             }
             let field = if field == "." { String::new() } else { field };
+            // serde_yaml_ng may start the message with the path too (`road.mu: invalid
+            // type ...`); the error prints the field once
+            if let Some((head, rest)) = msg.split_once(": ") {
+                if !field.is_empty() && field.starts_with(head) {
+                    msg = rest.to_string();
+                }
+            }
+            // serde's words for the untagged enums of this schema, in the user's terms
+            for (rust, user) in [
+                (
+                    "data did not match any variant of untagged enum WheelList",
+                    "expected wheels as a list ([RL, RR]) or joined (RL+RR)",
+                ),
+                (
+                    "data did not match any variant of untagged enum Wheels4",
+                    "expected one number or four [FL, FR, RL, RR]",
+                ),
+            ] {
+                msg = msg.replace(rust, user);
+            }
             attach(ScenarioError {
                 path: None,
                 line: loc.as_ref().map(|l| l.line()),
