@@ -4,8 +4,9 @@
 //! share one twin (computed by whichever worker needs it first; the others wait for it, never
 //! recompute it). Workers write their own run files (atomically) and hand finished rows to the
 //! single writer (the calling thread), which passes them to the sinks strictly in plan order
-//! through a small reorder buffer. Nothing holds all runs in memory; results do not depend on
-//! the thread count or the slicing.
+//! through a reorder buffer bounded by how far a worker may start ahead of the writer
+//! (`AHEAD_ROWS`). Nothing holds all runs in memory; results do not depend on the thread
+//! count or the slicing.
 //!
 //! Resumability: the CSV journal ([`super::sink::CsvJournal`]) is always a prefix of the final
 //! summary. On cancellation (Ctrl-C, SIGTERM) workers finish the row in hand and stop; the
@@ -182,6 +183,48 @@ fn units(plan: &Plan, resumed: usize, jobs: usize) -> (Vec<Unit>, usize) {
 
 /// A message from a worker to the writer.
 type Done = Result<Row, std::io::Error>;
+
+/// How far (in rows) a worker may start ahead of the writer: the bound of the reorder buffer
+/// besides the units already in hand. A slow unit (a trim near the friction limit that falls
+/// back to a long pre-roll) would otherwise let the other workers fill the buffer with every
+/// row of the sweep.
+const AHEAD_ROWS: usize = 1024;
+
+/// The writer's progress (the next row it needs), shared with the workers: a worker waits
+/// before starting a unit that lies more than [`AHEAD_ROWS`] ahead of it. The unit holding
+/// the writer's next row is always in hand (units are taken in plan order) and never waits,
+/// so this cannot deadlock.
+struct Gate {
+    expect: std::sync::Mutex<usize>,
+    moved: std::sync::Condvar,
+}
+
+impl Gate {
+    fn new(expect: usize) -> Self {
+        Gate {
+            expect: std::sync::Mutex::new(expect),
+            moved: std::sync::Condvar::new(),
+        }
+    }
+
+    /// The writer has written every row before `expect`.
+    fn advance(&self, expect: usize) {
+        *self.expect.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = expect;
+        self.moved.notify_all();
+    }
+
+    /// Waits until row `lo` is within reach of the writer (or `stop`).
+    fn wait_for(&self, lo: usize, stop: &dyn Fn() -> bool) {
+        let mut e = self.expect.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        while lo > *e + AHEAD_ROWS && !stop() {
+            e = self
+                .moved
+                .wait_timeout(e, std::time::Duration::from_millis(20))
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .0;
+        }
+    }
+}
 
 struct Worker<'a> {
     plan: &'a Plan,
@@ -403,10 +446,11 @@ pub fn execute(
         .map_err(std::io::Error::other)?;
     let (tx, rx) = mpsc::channel::<Done>();
     let mut io_result: std::io::Result<()> = Ok(());
+    let gate = Gate::new(resumed);
     pool.in_place_scope(|s| {
         for _ in 0..jobs {
             let tx = tx.clone();
-            let (next, work, shared, failed_io) = (&next, &work, &shared, &failed_io);
+            let (next, work, shared, failed_io, gate) = (&next, &work, &shared, &failed_io, &gate);
             s.spawn(move |_| {
                 let mut w = Worker {
                     plan,
@@ -417,6 +461,7 @@ pub fn execute(
                 while !stop() {
                     let u = next.fetch_add(1, Ordering::Relaxed);
                     let Some(unit) = work.get(u) else { break };
+                    gate.wait_for(unit.lo, &stop);
                     if !w.unit(unit, shared, &stop, &tx) {
                         break;
                     }
@@ -463,6 +508,9 @@ pub fn execute(
                 expect += 1;
                 wrote = true;
             }
+            if wrote {
+                gate.advance(expect);
+            }
             if wrote && io_result.is_ok() {
                 io_result = journal.flush();
                 for s in sinks.iter_mut() {
@@ -496,6 +544,30 @@ mod tests {
     use super::*;
     use crate::sweep::{axis::AxisTexts, plan::Sampling};
     use crate::Scenario;
+
+    /// A worker may start at most `AHEAD_ROWS` rows ahead of the writer: the reorder buffer
+    /// is bounded however slow one unit is (no per-row state piles up).
+    #[test]
+    fn workers_wait_for_the_writer() {
+        let gate = Gate::new(0);
+        let never = || false;
+        gate.wait_for(AHEAD_ROWS, &never); // within reach: returns at once
+        let started = AtomicBool::new(false);
+        std::thread::scope(|s| {
+            let h = s.spawn(|| {
+                gate.wait_for(AHEAD_ROWS + 10, &never);
+                started.store(true, Ordering::SeqCst);
+            });
+            // the writer has not moved: the worker cannot have passed the gate
+            assert!(!started.load(Ordering::SeqCst));
+            gate.advance(10);
+            h.join().unwrap();
+        });
+        assert!(started.load(Ordering::SeqCst));
+        // a stop request releases a waiting worker
+        let stop = || true;
+        gate.wait_for(usize::MAX / 2, &stop);
+    }
 
     #[test]
     fn units_cover_the_rows_once_and_cut_only_few_large_groups() {
