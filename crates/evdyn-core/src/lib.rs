@@ -6,8 +6,8 @@
 //! spin, motor torque/power limits, a speed PI controller and fault models; fixed-step RK4
 //! and adaptive Dormand–Prince 5(4) integrators.
 //!
-//! The physics follows the normative specification `MODEL.md` (equations, sign conventions,
-//! parameters); section numbers in the docs refer to it.
+//! The physics is documented in the repository's `docs/model.md`, included here as the
+//! [`model`] module (equations, sign conventions, parameters, metrics, numerics).
 //!
 //! ## Units, frames, signs
 //! - SI everywhere (m, s, kg, N, N m, rad, rad/s). Degrees only at the user's edge (other crates).
@@ -50,6 +50,8 @@ pub mod integrate;
 pub mod lanes;
 pub mod maneuver;
 pub mod math;
+#[doc = include_str!("../../../docs/model.md")]
+pub mod model {}
 pub mod params;
 pub mod record;
 pub mod simulate;
