@@ -689,13 +689,12 @@ mod tests {
 
     fn records() -> Vec<Record> {
         (0..5)
-            .map(|k| {
-                let mut r = Record::default();
-                r.t_s = -1.0 + 0.01 * f64::from(k);
-                r.x_m = f64::from(k);
-                r.y_m = 0.5 * f64::from(k);
-                r.psi_rad = 0.1 * f64::from(k);
-                r
+            .map(|k| Record {
+                t_s: -1.0 + 0.01 * f64::from(k),
+                x_m: f64::from(k),
+                y_m: 0.5 * f64::from(k),
+                psi_rad: 0.1 * f64::from(k),
+                ..Record::default()
             })
             .collect()
     }
