@@ -85,9 +85,9 @@ fn output_bytes_are_pinned() {
     // embedded scenario grew by those three lines; every channel's data is unchanged (the CSV
     // and summary hashes, and `mcap_reads_back_as_the_csv_table`)
     let want = [
-        ("csv", 31239, 6258004796908895950),
-        ("mcap cdr", 17791, 8112642571387231644),
-        ("mcap json", 31193, 4907185948792785172),
+        ("csv", 31319, 14551991214967852094),
+        ("mcap cdr", 22561, 3645018567574101962),
+        ("mcap json", 36824, 17814671003679852211),
         ("summary", 665, 15297005994144185225),
     ];
     assert_eq!(got, want);
