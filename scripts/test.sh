@@ -18,6 +18,12 @@ cargo build -p evdyn-core --no-default-features
 step "release CLI (used by the Python tests)"
 cargo build --release -p evdyn-cli
 step "Rust tests"
+# the report's browser test needs headless Chromium (Debian package chromium); it fails, not
+# skips, without it here
+if ! command -v chromium >/dev/null 2>&1; then
+  apt-get update -qq && apt-get install -y -qq chromium >/dev/null
+fi
+export EVDYN_REQUIRE_BROWSER=1
 if command -v cargo-nextest >/dev/null 2>&1; then
   cargo nextest run --workspace --no-fail-fast
   cargo test --workspace --doc

@@ -85,3 +85,5 @@ pub fn run_from(veh: &Vehicle<Hsri>, x0: &State, cfg: &RunConfig) -> Result<(Col
 pub fn rel(a: f64, b: f64, floor: f64) -> f64 {
     (a - b).abs() / b.abs().max(floor)
 }
+
+pub mod validation;

@@ -13,3 +13,4 @@ mod rk45_split;
 mod scenarios;
 mod steady_verdict;
 mod symmetry;
+mod validation;

@@ -40,6 +40,12 @@ pub enum Command {
     /// Join the outputs of `--shard i/n` sweeps into one summary.
     #[command(after_help = "Example:\n  evdyn merge part0 part1 part2 --out study")]
     Merge(MergeArgs),
+    /// Write one self-contained HTML page for a sweep directory: definition, status counts,
+    /// heatmaps of a metric, the worst runs against their twins, infeasible and failed rows.
+    #[command(
+        after_help = "Examples:\n  evdyn report results\n  evdyn report big --metric yaw_rate_1s_deg_s --x mu --y speed --worst 8 --out big.html"
+    )]
+    Report(ReportArgs),
     /// List the bundled scenario files.
     Scenarios,
 }
@@ -286,6 +292,29 @@ pub struct MergeArgs {
     pub out: PathBuf,
 }
 
+/// `evdyn report`.
+#[derive(clap::Args, Debug)]
+pub struct ReportArgs {
+    /// A sweep's output directory.
+    pub dir: PathBuf,
+    /// Where the page goes (default DIR/report.html).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The metric of the heatmaps and of the worst runs (a summary column).
+    #[arg(long, default_value = evdyn_scenario::report::DEFAULT_METRIC)]
+    pub metric: String,
+    /// The heatmaps' x axis (an axis flag name such as mu or speed, or a summary column;
+    /// default: the axis with the most values).
+    #[arg(long)]
+    pub x: Option<String>,
+    /// The heatmaps' y axis (default: the axis with the most values after x).
+    #[arg(long)]
+    pub y: Option<String>,
+    /// How many of the worst runs to plot against their twins.
+    #[arg(long, default_value_t = evdyn_scenario::report::DEFAULT_WORST)]
+    pub worst: usize,
+}
+
 /// Integrator choice on the command line.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum IntegratorArg {
@@ -378,6 +407,17 @@ pub fn execute(cli: Cli) -> Result<u8> {
                 dirs.len(),
                 args.out.join("summary.csv").display()
             );
+            Ok(0)
+        }
+        Command::Report(args) => {
+            let opts = evdyn_scenario::report::ReportOptions {
+                metric: args.metric,
+                x: args.x,
+                y: args.y,
+                worst: args.worst,
+            };
+            let out = evdyn_scenario::report::write(&args.dir, args.out.as_deref(), &opts)?;
+            eprintln!("report -> {}", out.display());
             Ok(0)
         }
     }

@@ -50,6 +50,16 @@ impl From<evdyn_scenario::sweep::StudyError> for PyEvdynErr {
     }
 }
 
+impl From<evdyn_scenario::report::ReportError> for PyEvdynErr {
+    fn from(e: evdyn_scenario::report::ReportError) -> Self {
+        use evdyn_scenario::report::ReportError as R;
+        match e {
+            R::Input(m) => PyEvdynErr::Scenario(ScenarioError::new("report", m)),
+            R::Io(m) => PyEvdynErr::Io(m),
+        }
+    }
+}
+
 impl From<ScenarioError> for PyEvdynErr {
     fn from(e: ScenarioError) -> Self {
         PyEvdynErr::Scenario(e)

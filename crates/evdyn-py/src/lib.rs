@@ -263,6 +263,31 @@ fn manifest_json(dir: &str) -> PyResult<String> {
     serde_json::to_string(&m).map_err(|e| EvdynError::new_err(e.to_string()))
 }
 
+/// Writes the HTML report of a sweep directory (`evdyn report`); returns the page's path.
+#[pyfunction]
+#[pyo3(signature = (dir, *, out = None, metric = evdyn_scenario::report::DEFAULT_METRIC.to_string(), x = None, y = None, worst = evdyn_scenario::report::DEFAULT_WORST))]
+fn report(
+    py: Python<'_>,
+    dir: &str,
+    out: Option<String>,
+    metric: String,
+    x: Option<String>,
+    y: Option<String>,
+    worst: usize,
+) -> PyResult<String> {
+    let opts = evdyn_scenario::report::ReportOptions { metric, x, y, worst };
+    let path = py
+        .detach(|| {
+            evdyn_scenario::report::write(
+                std::path::Path::new(dir),
+                out.as_deref().map(std::path::Path::new),
+                &opts,
+            )
+        })
+        .map_err(PyEvdynErr::from)?;
+    Ok(path.display().to_string())
+}
+
 /// The built-in sweep axes of the axis table: (name, aliases, unit, help, level).
 #[pyfunction]
 fn axes() -> Vec<(
@@ -305,5 +330,6 @@ fn _evdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(axes, m)?)?;
     m.add_function(wrap_pyfunction!(read_run_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(manifest_json, m)?)?;
+    m.add_function(wrap_pyfunction!(report, m)?)?;
     Ok(())
 }

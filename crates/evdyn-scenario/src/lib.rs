@@ -11,6 +11,7 @@ pub mod locate;
 pub mod mcap_out;
 pub mod mcap_write;
 pub mod metrics;
+pub mod report;
 pub mod run;
 pub mod schema;
 pub mod sweep;

@@ -28,6 +28,7 @@ __all__ = [
     "metric_names",
     "read_run",
     "read_sweep",
+    "report",
     "run",
     "simulate",
     "sweep",
@@ -304,6 +305,28 @@ def read_sweep(path: Union[str, os.PathLike]):
     df.attrs["manifest"] = json.loads(_evdyn.manifest_json(path))
     df.attrs["out_dir"] = path
     return df
+
+
+def report(
+    path: Union[str, os.PathLike],
+    *,
+    out: Union[str, os.PathLike, None] = None,
+    metric: str = "lat_dev_max_m",
+    x: Optional[str] = None,
+    y: Optional[str] = None,
+    worst: int = 5,
+) -> str:
+    """Writes the self-contained HTML report of a sweep directory (``evdyn report``: the
+    same code) to ``out`` (default ``<path>/report.html``) and returns its path. Raises
+    :class:`ScenarioError` for a directory without a sweep or an unknown metric or axis."""
+    return _evdyn.report(
+        os.fspath(path),
+        out=None if out is None else os.fspath(out),
+        metric=metric,
+        x=x,
+        y=y,
+        worst=worst,
+    )
 
 
 def read_run(path: Union[str, os.PathLike]):

@@ -61,5 +61,16 @@ def axes() -> list[dict[str, Any]]:
 def read_sweep(path: str | os.PathLike[str]) -> Any:
     """A sweep directory's summary DataFrame, manifest in attrs["manifest"]."""
 
+def report(
+    path: str | os.PathLike[str],
+    *,
+    out: str | os.PathLike[str] | None = None,
+    metric: str = "lat_dev_max_m",
+    x: str | None = None,
+    y: str | None = None,
+    worst: int = 5,
+) -> str:
+    """Writes the sweep's HTML report (evdyn report); returns its path."""
+
 def read_run(path: str | os.PathLike[str]) -> Any:
     """One run's time series (.mcap or .csv) as a DataFrame indexed by t [s]."""
