@@ -57,6 +57,20 @@ pub fn sig(v: f64, digits: usize) -> String {
     }
 }
 
+/// Drops trailing zeros of a decimal fraction (`21.33000` is `21.33`).
+fn trimmed(s: &str) -> String {
+    if s.contains('.') && !s.contains('e') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// A Markdown table cell (pipes escaped).
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
 /// How an error is measured.
 #[derive(Clone, Copy, Debug)]
 enum Err {
@@ -73,7 +87,7 @@ fn numeric(quantity: impl Into<String>, want: f64, source: &'static str, got: f6
     };
     Check {
         quantity: quantity.into(),
-        expected: sig(want, 7),
+        expected: trimmed(&sig(want, 7)),
         source,
         measured: sig(got, 9),
         error: sig(e, 2),
@@ -585,12 +599,12 @@ pub fn markdown(sections: &[Section], cases: &[PaperCase]) -> String {
         for c in &s.checks {
             md.push_str(&format!(
                 "| {} | {} | {} | {} | {} | {} | {} |\n",
-                c.quantity,
-                c.expected,
-                c.source,
-                c.measured,
-                c.error,
-                c.tolerance,
+                cell(&c.quantity),
+                cell(&c.expected),
+                cell(c.source),
+                cell(&c.measured),
+                cell(&c.error),
+                cell(&c.tolerance),
                 if c.pass { "yes" } else { "**no**" }
             ));
         }
