@@ -36,6 +36,12 @@ pub fn axis_counts(plan: &Plan) -> Vec<(String, usize)> {
         vals.dedup();
         vals.len()
     };
+    // group values are counted as numbers (a 1e6-point axis: no strings), `None` as one value
+    let group_count = |k: usize| {
+        let vals = plan.groups.iter().filter_map(|g| g.values[k]);
+        let none = plan.groups.iter().any(|g| g.values[k].is_none());
+        evdyn_scenario::sweep::axes::distinct(vals).len() + usize::from(none)
+    };
     let faults: Vec<_> = plan.groups.iter().flat_map(|g| g.faults.iter().copied()).collect();
     let mut g_k = 0;
     for d in AXES {
@@ -48,17 +54,16 @@ pub fn axis_counts(plan: &Plan) -> Vec<(String, usize)> {
                 .map(|t| format!("{t:?}"))
                 .collect(),
             AxisKind::Group(_) => {
-                let k = g_k;
                 g_k += 1;
-                plan.groups.iter().map(|g| format!("{:?}", g.values[k])).collect()
+                out.push((format!("--{}", d.name), group_count(g_k - 1)));
+                continue;
             }
         };
         let flag = format!("--{}", d.name);
         out.push((flag, distinct(&mut vals)));
     }
     for (k, p) in plan.param_axes() {
-        let mut vals: Vec<String> = plan.groups.iter().map(|g| format!("{:?}", g.values[k])).collect();
-        out.push((format!("--vary {p}"), distinct(&mut vals)));
+        out.push((format!("--vary {p}"), group_count(k)));
     }
     out
 }
@@ -129,8 +134,8 @@ impl Sink for TableSink {
         }
         match &row.outcome {
             Ok(m) => {
-                cells.push(sig4(m.dyaw_rate_1s_deg_s));
-                cells.push(sig4(m.lat_dev_1s_m));
+                cells.push(m.dyaw_rate_1s_deg_s.map_or("-".into(), sig4));
+                cells.push(m.lat_dev_1s_m.map_or("-".into(), sig4));
                 cells.push(sig4(m.lat_dev_max_m));
             }
             Err(_) => cells.extend(["-".to_string(), "-".to_string(), "-".to_string()]),

@@ -29,6 +29,8 @@ pub enum PyEvdynErr {
     Run(RunError),
     /// An output directory or file problem.
     Io(String),
+    /// Ctrl-C before anything ran (while planning).
+    Interrupted,
 }
 
 impl From<evdyn_scenario::sweep::StudyError> for PyEvdynErr {
@@ -46,6 +48,7 @@ impl From<evdyn_scenario::sweep::StudyError> for PyEvdynErr {
             )),
             S::OutDir(o) => PyEvdynErr::Io(o.to_string()),
             S::Io(io) => PyEvdynErr::Io(io.to_string()),
+            S::Interrupted => PyEvdynErr::Interrupted,
         }
     }
 }
@@ -82,6 +85,7 @@ impl From<PyEvdynErr> for PyErr {
                 err
             }
             PyEvdynErr::Io(m) => pyo3::exceptions::PyOSError::new_err(m),
+            PyEvdynErr::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted while planning"),
         }
     }
 }

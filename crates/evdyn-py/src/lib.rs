@@ -160,8 +160,13 @@ fn sweep<'py>(
             })?,
         },
     };
-    // bad input is reported before anything runs, on the calling thread
-    study.plan().map_err(PyEvdynErr::from)?;
+    // inputs that change nothing (a torque axis without a brake fault): Python warnings
+    for w in evdyn_scenario::warning::study(&study, evdyn_scenario::warning::Given::default()) {
+        let msg = std::ffi::CString::new(w.to_string()).unwrap_or_default();
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
+    }
+    // planning (which reports bad input before anything runs) happens on the worker too, so
+    // that Ctrl-C stops a large plan as it stops the runs
     let cancel = Arc::new(AtomicBool::new(false));
     let worker = {
         let (study, cancel) = (study.clone(), cancel.clone());

@@ -39,7 +39,17 @@ pub fn tidy(v: f64) -> f64 {
     if v == 0.0 || !v.is_finite() {
         return v;
     }
-    format!("{v:.11e}").parse().unwrap_or(v)
+    // formatted on the stack (the hot path of a 1e7-point axis), parsed back
+    let mut buf = [0u8; 40];
+    let mut w: &mut [u8] = &mut buf;
+    if std::io::Write::write_fmt(&mut w, format_args!("{v:.11e}")).is_err() {
+        return v;
+    }
+    let len = 40 - w.len();
+    std::str::from_utf8(&buf[..len])
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(v)
 }
 
 fn number(axis: &str, text: &str, s: &str) -> Result<f64, AxisError> {
@@ -101,6 +111,14 @@ fn parse_item(axis: &str, text: &str, s: &str) -> Result<Item, AxisError> {
         if n == 0 {
             return Err(err(axis, text, "the point count must be >= 1"));
         }
+        if n == 1 {
+            // one evenly spaced point would be a alone: b would be dropped silently
+            return Err(err(
+                axis,
+                text,
+                "a range a..b/n needs n >= 2 points (for one value give a single number)",
+            ));
+        }
         (number(axis, text, b)?, RangeRule::Count(n))
     } else {
         (number(axis, text, rest)?, RangeRule::Count(8))
@@ -130,6 +148,19 @@ fn parse_item(axis: &str, text: &str, s: &str) -> Result<Item, AxisError> {
     Ok(Item::Range { a, b, rule })
 }
 
+/// The index of the last point of `a..b:step` and whether it is b itself (b on the grid
+/// within 1e-9 relative).
+fn step_last(a: f64, b: f64, step: f64) -> (usize, bool) {
+    let kf = (b - a) / step;
+    let k_round = kf.round();
+    let on_grid = (a + k_round * step - b).abs() <= 1e-9 * b.abs().max(f64::MIN_POSITIVE);
+    if on_grid {
+        (k_round as usize, true)
+    } else {
+        (kf.floor() as usize, false)
+    }
+}
+
 /// The most points one range may expand to (checked before expansion).
 pub const MAX_AXIS_POINTS: usize = 10_000_000;
 
@@ -147,44 +178,70 @@ pub fn parse_items(axis: &str, text: &str) -> Result<Vec<Item>, AxisError> {
 impl Item {
     /// The points of this item.
     pub fn points(&self) -> Vec<f64> {
+        self.points_until(&|| false).unwrap_or_default()
+    }
+
+    /// The points of this item, or `None` soon after `stop()` turns true (checked every
+    /// 65,536 points, so that a 1e7-point range can be abandoned on Ctrl-C).
+    pub fn points_until(&self, stop: &dyn Fn() -> bool) -> Option<Vec<f64>> {
+        let n = self.count();
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            if k % 65_536 == 0 && k > 0 && stop() {
+                return None;
+            }
+            out.push(self.point(k));
+        }
+        Some(out)
+    }
+
+    /// Number of points.
+    fn count(&self) -> usize {
         match *self {
-            Item::Point(v) => vec![v],
+            Item::Point(_) => 1,
+            Item::Range {
+                rule: RangeRule::Count(n),
+                ..
+            } => n,
+            Item::Range {
+                a,
+                b,
+                rule: RangeRule::Step(step),
+            } => {
+                let (last, _) = step_last(a, b, step);
+                last + 1
+            }
+        }
+    }
+
+    /// Point `k` (< [`Item::count`]).
+    fn point(&self, k: usize) -> f64 {
+        match *self {
+            Item::Point(v) => v,
             Item::Range {
                 a,
                 b,
                 rule: RangeRule::Count(n),
             } => {
                 if n == 1 {
-                    return vec![a];
+                    a
+                } else if k + 1 == n {
+                    b
+                } else {
+                    tidy(a + k as f64 * (b - a) / (n - 1) as f64)
                 }
-                (0..n)
-                    .map(|k| {
-                        if k + 1 == n {
-                            b
-                        } else {
-                            tidy(a + k as f64 * (b - a) / (n - 1) as f64)
-                        }
-                    })
-                    .collect()
             }
             Item::Range {
                 a,
                 b,
                 rule: RangeRule::Step(step),
             } => {
-                let kf = (b - a) / step;
-                let k_round = kf.round();
-                let on_grid = (a + k_round * step - b).abs() <= 1e-9 * b.abs().max(f64::MIN_POSITIVE);
-                let last = if on_grid { k_round as usize } else { kf.floor() as usize };
-                (0..=last)
-                    .map(|k| {
-                        if on_grid && k == last {
-                            b
-                        } else {
-                            tidy(a + k as f64 * step)
-                        }
-                    })
-                    .collect()
+                let (last, on_grid) = step_last(a, b, step);
+                if on_grid && k == last {
+                    b
+                } else {
+                    tidy(a + k as f64 * step)
+                }
             }
         }
     }
@@ -198,7 +255,31 @@ impl Item {
     }
 }
 
-/// Expands an axis into its points, checking each with `check` (which returns a reason).
+/// The distinct values of `values` in first-seen order (`0.0` and `-0.0` are one value, as
+/// under `==`): O(n) for a strictly increasing sequence (one range), O(n log n) otherwise.
+pub fn distinct(values: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    let v: Vec<f64> = values.into_iter().collect();
+    if v.windows(2).all(|w| w[0] < w[1]) {
+        return v;
+    }
+    // sort positions by value (ties by position), keep the first of each run of equal values
+    let key = |x: f64| if x == 0.0 { 0.0 } else { x };
+    let mut idx: Vec<usize> = (0..v.len()).collect();
+    idx.sort_unstable_by(|&a, &b| key(v[a]).total_cmp(&key(v[b])).then(a.cmp(&b)));
+    let mut keep = vec![false; v.len()];
+    let mut prev: Option<f64> = None;
+    for &i in &idx {
+        if prev != Some(v[i]) {
+            keep[i] = true;
+        }
+        prev = Some(v[i]);
+    }
+    v.into_iter().zip(keep).filter_map(|(x, k)| k.then_some(x)).collect()
+}
+
+/// Expands an axis into its distinct points, checking each with `check` (which returns a
+/// reason): the ends of every range first (so that a large range with a bad end is refused
+/// before it is expanded), then every point.
 ///
 /// # Errors
 /// A malformed axis or a value `check` rejects.
@@ -207,18 +288,23 @@ pub fn parse_values(
     text: &str,
     check: impl Fn(f64) -> Option<&'static str>,
 ) -> Result<Vec<f64>, AxisError> {
-    let mut out: Vec<f64> = Vec::new();
-    for item in parse_items(axis, text)? {
+    let items = parse_items(axis, text)?;
+    let checked = |v: f64| match check(v) {
+        Some(reason) => Err(err(axis, text, format!("{v}: {reason}"))),
+        None => Ok(v),
+    };
+    for item in &items {
+        let (lo, hi) = item.bounds();
+        checked(lo)?;
+        checked(hi)?;
+    }
+    let mut points = Vec::new();
+    for item in &items {
         for v in item.points() {
-            if let Some(reason) = check(v) {
-                return Err(err(axis, text, format!("{v}: {reason}")));
-            }
-            if !out.contains(&v) {
-                out.push(v);
-            }
+            points.push(checked(v)?);
         }
     }
-    Ok(out)
+    Ok(distinct(points))
 }
 
 /// Parses `--wheels RL,RR,RL+RR` (each item one fault on those wheels at once).
@@ -281,6 +367,19 @@ mod tests {
         assert_eq!(vals("0.5"), vec![0.5]);
         assert_eq!(vals("1,1,2"), vec![1.0, 2.0]);
         assert_eq!(vals("0..1/2,5"), vec![0.0, 1.0, 5.0]);
+        assert_eq!(vals("-0,0,1,0.5..1/2"), vec![-0.0, 1.0, 0.5]);
+    }
+
+    #[test]
+    fn range_ends_are_checked_before_the_range_is_expanded() {
+        let calls = std::cell::Cell::new(0usize);
+        let e = parse_values("mu", "0..1/1000000", |v| {
+            calls.set(calls.get() + 1);
+            (v <= 0.0).then_some("must be > 0")
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("0: must be > 0"), "{e}");
+        assert_eq!(calls.get(), 1, "refused at the first end, nothing expanded");
     }
 
     #[test]
@@ -291,6 +390,7 @@ mod tests {
             ("0..1:0", "step must be > 0"),
             ("0..1:-1", "step must be > 0"),
             ("0..1/0", "point count"),
+            ("0.2..0.8/1", "n >= 2"),
             ("", "no values"),
             ("a..1", "not a number"),
             ("1,,2", "empty value"),

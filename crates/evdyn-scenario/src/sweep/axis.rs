@@ -42,7 +42,8 @@ pub enum IdFormat {
 /// A built-in group axis: a number with a physical effect.
 #[derive(Clone, Copy, Debug)]
 pub struct GroupAxis {
-    /// Range rule for each value (`Err(reason)`), checked before anything runs.
+    /// Range rule for each value (`Err(reason)`), checked before anything runs. An interval:
+    /// the ends of a range decide for all its points (a range is not expanded to check it).
     pub check: fn(f64) -> Result<(), &'static str>,
     /// The base scenario's value (in the axis unit).
     pub base: fn(&Scenario) -> f64,

@@ -56,6 +56,9 @@ pub enum StudyError {
     /// I/O while running.
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// Cancelled (Ctrl-C) while the plan was made, before anything ran.
+    #[error("interrupted while planning (nothing was run)")]
+    Interrupted,
     /// A point of the plan does not resolve.
     #[error("sweep point {run_id}: {error}")]
     Point {
@@ -73,13 +76,25 @@ impl Study {
     /// # Errors
     /// Bad base, axis or point.
     pub fn plan(&self) -> Result<Plan, StudyError> {
+        self.plan_cancellable(&AtomicBool::new(false))
+    }
+
+    /// [`Study::plan`], giving up with [`StudyError::Interrupted`] soon after `cancel` is set
+    /// (Ctrl-C while a large plan is expanded and checked).
+    ///
+    /// # Errors
+    /// Bad base, axis or point; `Interrupted`.
+    pub fn plan_cancellable(&self, cancel: &AtomicBool) -> Result<Plan, StudyError> {
         self.base.resolve()?;
-        let full = Plan::new(&self.base, &self.axes, self.sampling)?;
+        let full =
+            Plan::new_cancellable(&self.base, &self.axes, self.sampling, cancel)?.ok_or(StudyError::Interrupted)?;
         let plan = match self.shard {
             Some((i, n)) => full.shard(i, n),
             None => full,
         };
-        plan.validate()?;
+        if !plan.validate_cancellable(cancel)? {
+            return Err(StudyError::Interrupted);
+        }
         Ok(plan)
     }
 
@@ -111,7 +126,24 @@ impl Study {
         sinks: &mut [&mut dyn Sink],
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<(Plan, SweepReport), StudyError> {
-        let plan = self.plan()?;
+        let plan = self.plan_cancellable(cancel)?;
+        self.run_planned(plan, resume, command_line, cancel, sinks, progress)
+    }
+
+    /// [`Study::run`] with the plan already made by [`Study::plan`] (which it must come
+    /// from), so that a caller that showed or checked the plan does not make it twice.
+    ///
+    /// # Errors
+    /// As [`Study::run`].
+    pub fn run_planned(
+        &self,
+        plan: Plan,
+        resume: bool,
+        command_line: &[String],
+        cancel: &AtomicBool,
+        sinks: &mut [&mut dyn Sink],
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<(Plan, SweepReport), StudyError> {
         let def = self.definition();
         let dir = &self.exec.out_dir;
         let _lock = manifest::lock(dir)?;

@@ -13,6 +13,7 @@
 //! fault to a clone of the twin. The user-edge scenario of a row is only built for the file
 //! it is attached to ([`Plan::row_scenario`]).
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use evdyn_core::{Fault, FaultKind, WheelSet};
@@ -144,15 +145,7 @@ struct BaseContext {
 fn points(items: &Option<Vec<Item>>, default: f64) -> Vec<f64> {
     match items {
         None => vec![default],
-        Some(items) => {
-            let mut out: Vec<f64> = Vec::new();
-            for v in items.iter().flat_map(Item::points) {
-                if !out.contains(&v) {
-                    out.push(v);
-                }
-            }
-            out
-        }
+        Some(items) => axes::distinct(items.iter().flat_map(Item::points)),
     }
 }
 
@@ -168,10 +161,9 @@ fn value_items(
         text: t.into(),
         reason: format!("{v}: {r}"),
     };
+    // the axis rules are intervals ([`axis::GroupAxis::check`]), so the ends of a range
+    // decide for all its points: nothing is expanded to check them
     for it in &items {
-        for v in it.points() {
-            check(v).map_err(|r| bad(v, r))?;
-        }
         let (lo, hi) = it.bounds();
         for v in [lo, hi] {
             check(v).map_err(|r| bad(v, r))?;
@@ -205,6 +197,22 @@ impl Plan {
     /// torque, unknown wheel or fault kind, a bad parameter path or value), a fault axis
     /// without wheels, a bad zip.
     pub fn new(base: &Scenario, texts: &AxisTexts, sampling: Sampling) -> Result<Plan, AxisError> {
+        let never = AtomicBool::new(false);
+        Ok(Plan::new_cancellable(base, texts, sampling, &never)?.expect("never cancelled"))
+    }
+
+    /// [`Plan::new`], giving up with `Ok(None)` soon after `cancel` is set (Ctrl-C while a
+    /// large plan is expanded and checked).
+    ///
+    /// # Errors
+    /// As [`Plan::new`].
+    pub fn new_cancellable(
+        base: &Scenario,
+        texts: &AxisTexts,
+        sampling: Sampling,
+        cancel: &AtomicBool,
+    ) -> Result<Option<Plan>, AxisError> {
+        let cancelled = || cancel.load(Ordering::Relaxed);
         let base_spec = base.resolve().map_err(|e| axis_err("base", "", e.to_string()))?;
         // fault-level axes
         let kinds = match texts.axes.get("fault") {
@@ -292,44 +300,65 @@ impl Plan {
             });
         }
         let probe_value = base_value.as_ref().map(|_| param::to_value(&probe));
+        // every axis expanded once into its distinct values
+        let mut expanded: Vec<Option<Vec<f64>>> = Vec::with_capacity(items.len());
+        for its in &items {
+            expanded.push(match its {
+                None => None,
+                Some(its) => {
+                    let mut all = Vec::new();
+                    for it in its {
+                        let Some(p) = it.points_until(&cancelled) else {
+                            return Ok(None);
+                        };
+                        all.extend(p);
+                    }
+                    Some(axes::distinct(all))
+                }
+            });
+        }
         for (k, ax) in group_axes.iter().enumerate() {
-            let Some(its) = &items[k] else { continue };
+            let (Some(its), Some(points)) = (&items[k], &expanded[k]) else {
+                continue;
+            };
             let text = match ax {
                 GroupAxisRef::Builtin(i) => texts.get(&AXES[*i]).unwrap_or_default(),
                 GroupAxisRef::Param(p) => texts.vary[p].as_str(),
             };
-            let mut seen: Vec<f64> = Vec::new();
-            for it in its {
+            // the ends of every range first (the sample's bounds), then the distinct points
+            let ends = its.iter().flat_map(|it| {
                 let (lo, hi) = it.bounds();
-                for v in it.points().into_iter().chain([lo, hi]) {
-                    if seen.contains(&v) {
-                        continue;
-                    }
-                    seen.push(v);
-                    let checked = match ax {
-                        GroupAxisRef::Builtin(i) => {
-                            let mut s = probe.clone();
-                            (group_def(*i).edge)(&mut s, v);
-                            s.resolve().map(|_| ())
-                        }
-                        GroupAxisRef::Param(p) => {
-                            let pv = probe_value.as_ref().expect("set with parameter axes");
-                            param::apply(pv, &[(p, v)]).and_then(|s| s.resolve().map(|_| ()))
-                        }
-                    };
-                    checked.map_err(|e| {
-                        let field = if e.field.is_empty() {
-                            ax.name().to_string()
-                        } else {
-                            e.field
-                        };
-                        let flag = match ax {
-                            GroupAxisRef::Builtin(_) => ax.name().to_string(),
-                            GroupAxisRef::Param(p) => format!("vary {p}"),
-                        };
-                        axis_err(&flag, text, format!("{v}: {field}: {}", e.reason))
-                    })?;
+                [lo, hi]
+            });
+            let values = axes::distinct(ends.chain(points.iter().copied()));
+            // a built-in axis's edge setter overwrites only its own fields
+            let mut s = probe.clone();
+            for (n, v) in values.into_iter().enumerate() {
+                if n % 1024 == 0 && cancelled() {
+                    return Ok(None);
                 }
+                let checked = match ax {
+                    GroupAxisRef::Builtin(i) => {
+                        (group_def(*i).edge)(&mut s, v);
+                        s.resolve().map(|_| ())
+                    }
+                    GroupAxisRef::Param(p) => {
+                        let pv = probe_value.as_ref().expect("set with parameter axes");
+                        param::apply(pv, &[(p, v)]).and_then(|s| s.resolve().map(|_| ()))
+                    }
+                };
+                checked.map_err(|e| {
+                    let field = if e.field.is_empty() {
+                        ax.name().to_string()
+                    } else {
+                        e.field
+                    };
+                    let flag = match ax {
+                        GroupAxisRef::Builtin(_) => ax.name().to_string(),
+                        GroupAxisRef::Param(p) => format!("vary {p}"),
+                    };
+                    axis_err(&flag, text, format!("{v}: {field}: {}", e.reason))
+                })?;
             }
         }
 
@@ -358,7 +387,7 @@ impl Plan {
 
         let groups = match sampling {
             Sampling::Grid => {
-                let dims = grid_dims(&group_axes, &items, texts)?;
+                let dims = grid_dims(&group_axes, &expanded, texts)?;
                 let faults: Arc<[FaultPoint]> = faults_grid().into();
                 let n = dims
                     .iter()
@@ -375,7 +404,10 @@ impl Plan {
                 };
                 let mut groups = Vec::with_capacity(n);
                 let mut idx = vec![0usize; dims.len()];
-                for _ in 0..n {
+                for i in 0..n {
+                    if i % 4096 == 0 && cancelled() {
+                        return Ok(None);
+                    }
                     let mut values = defaults.clone();
                     for (d, &k) in dims.iter().zip(&idx) {
                         for (&a, &v) in d.axes.iter().zip(&d.points[k]) {
@@ -415,8 +447,21 @@ impl Plan {
                         "--zip applies to grids; a Latin-hypercube sample varies all axes jointly",
                     ));
                 }
+                // only a single range is sampled continuously; lists are drawn from, so
+                // without a range the sample repeats the same few runs
+                let continuous = |it: &Option<Vec<Item>>| matches!(it.as_deref(), Some([Item::Range { .. }]));
+                if !items.iter().chain([&torque]).any(continuous) {
+                    return Err(axis_err(
+                        "samples",
+                        &samples.to_string(),
+                        "a Latin-hypercube sample needs at least one axis given as a range a..b \
+                         (with only lists and single values it would repeat the same runs; drop \
+                         --samples to run the grid)",
+                    ));
+                }
                 let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
                 let mut dim = |items: &Option<Vec<Item>>, default: f64| -> Vec<f64> {
+                    let pts: Vec<f64> = items.iter().flatten().flat_map(Item::points).collect();
                     // one stratum per sample, strata shuffled independently per dimension
                     let mut perm: Vec<usize> = (0..samples).collect();
                     for i in (1..samples).rev() {
@@ -427,13 +472,10 @@ impl Plan {
                             let u = (p as f64 + rng.random::<f64>()) / samples as f64;
                             match items {
                                 None => default,
-                                Some(items) => {
-                                    let pts: Vec<f64> = items.iter().flat_map(Item::points).collect();
-                                    match items.as_slice() {
-                                        [Item::Range { a, b, .. }] => axes::tidy(a + u * (b - a)),
-                                        _ => pts[((u * pts.len() as f64) as usize).min(pts.len() - 1)],
-                                    }
-                                }
+                                Some(items) => match items.as_slice() {
+                                    [Item::Range { a, b, .. }] => axes::tidy(a + u * (b - a)),
+                                    _ => pts[((u * pts.len() as f64) as usize).min(pts.len() - 1)],
+                                },
                             }
                         })
                         .collect()
@@ -486,7 +528,7 @@ impl Plan {
             spec: base_spec,
             value: base_value,
         });
-        Ok(Plan::assemble(base.clone(), group_axes, groups, ctx))
+        Ok(Some(Plan::assemble(base.clone(), group_axes, groups, ctx)))
     }
 
     fn assemble(base: Scenario, group_axes: Vec<GroupAxisRef>, groups: Vec<Group>, ctx: Arc<BaseContext>) -> Plan {
@@ -708,21 +750,42 @@ impl Plan {
     /// # Errors
     /// The first row that does not resolve, with its id.
     pub fn validate(&self) -> Result<(), super::StudyError> {
+        self.validate_cancellable(&AtomicBool::new(false)).map(|_| ())
+    }
+
+    /// [`Plan::validate`], stopping with `Ok(false)` soon after `cancel` is set.
+    ///
+    /// # Errors
+    /// As [`Plan::validate`].
+    pub fn validate_cancellable(&self, cancel: &AtomicBool) -> Result<bool, super::StudyError> {
         let point = |run_id: String, e: ScenarioError| super::StudyError::Point {
             run_id,
             error: Box::new(e),
         };
         for g in 0..self.groups.len() {
+            if g % 1024 == 0 && cancel.load(Ordering::Relaxed) {
+                return Ok(false);
+            }
+            // without parameter axes a twin is the resolved base with checked values: it
+            // cannot fail, so only a group with faulty runs needs it built
+            if self.ctx.value.is_none() && self.groups[g].faults.is_empty() {
+                continue;
+            }
             let twin_task = self.task(self.group_start(g));
             let twin = self.twin_spec(g).map_err(|e| point(self.run_id(&twin_task), e))?;
             for (j, f) in self.groups[g].faults.iter().enumerate() {
-                let task = self.task(self.group_start(g) + 1 + j);
+                let task = Task {
+                    index: self.group_start(g) + 1 + j,
+                    group: g,
+                    values: &self.groups[g].values,
+                    fault: Some(f),
+                };
                 let id = || self.run_id(&task);
                 let spec = self.fault_spec(&twin, g, f).map_err(|e| point(id(), e))?;
                 crate::schema::check_rk4_spec(&spec).map_err(|e| point(id(), e))?;
             }
         }
-        Ok(())
+        Ok(true)
     }
 }
 
@@ -746,7 +809,7 @@ fn fault_spec_of(s: &Scenario, f: &FaultPoint, onset_s: f64) -> FaultSpec {
 /// place of its first member.
 fn grid_dims(
     group_axes: &[GroupAxisRef],
-    items: &[Option<Vec<Item>>],
+    items: &[Option<Vec<f64>>],
     texts: &AxisTexts,
 ) -> Result<Vec<Dim>, AxisError> {
     let pos_of = |name: &str| -> Option<usize> {
@@ -783,15 +846,12 @@ fn grid_dims(
         match zip_of[k] {
             None => dims.push(Dim {
                 axes: vec![k],
-                points: points(&Some(its.clone()), 0.0)
-                    .into_iter()
-                    .map(|v| vec![Some(v)])
-                    .collect(),
+                points: its.iter().map(|&v| vec![Some(v)]).collect(),
             }),
             Some(z) if !done[z] => {
                 done[z] = true;
                 let members: Vec<usize> = (0..group_axes.len()).filter(|&m| zip_of[m] == Some(z)).collect();
-                let cols: Vec<Vec<f64>> = members.iter().map(|&m| points(&items[m], 0.0)).collect();
+                let cols: Vec<&Vec<f64>> = members.iter().filter_map(|&m| items[m].as_ref()).collect();
                 let n = cols[0].len();
                 if let Some((m, c)) = members.iter().zip(&cols).find(|(_, c)| c.len() != n) {
                     return Err(axis_err(
