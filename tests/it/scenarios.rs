@@ -22,7 +22,7 @@ fn every_bundled_scenario_runs_with_finite_metrics() {
     for (name, _) in BUNDLED {
         let (out, recs) = run_collect(&spec(name));
         assert!(
-            out.metrics.yaw_rate_1s_deg_s.is_finite() && out.metrics.lat_dev_max_m.is_finite(),
+            out.metrics.yaw_rate_1s_deg_s.is_some_and(f64::is_finite) && out.metrics.lat_dev_max_m.is_finite(),
             "{name}"
         );
         assert!(recs.len() > 10, "{name}");

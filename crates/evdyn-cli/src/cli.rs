@@ -12,7 +12,7 @@ use evdyn_scenario::sweep::{
     self, manifest, AxisTexts, ExecOptions, Plan, RecordMode, Sampling, SeriesFormat, SummaryFormat, AXES,
 };
 use evdyn_scenario::timeseries::CsvSeries;
-use evdyn_scenario::{bundled, run, Metrics, Scenario};
+use evdyn_scenario::{bundled, run, warning, Metrics, Scenario};
 
 use crate::table;
 
@@ -142,10 +142,10 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub integrator: IntegratorOverride,
     /// Lane half-width for lane_exit_s (m).
-    #[arg(long = "lane-half-width")]
+    #[arg(long = "lane-half-width", allow_negative_numbers = true)]
     pub lane_half_width: Option<f64>,
     /// Side-slip limit for `unstable` (deg).
-    #[arg(long = "beta-limit")]
+    #[arg(long = "beta-limit", allow_negative_numbers = true)]
     pub beta_limit: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -157,14 +157,14 @@ pub struct SweepArgs {
     #[arg(long, value_enum, default_value = "all")]
     pub record: RecordArg,
     /// Time-series rate in Hz (must divide 1000; default: the scenario's record.rate_hz).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Time-series format.
     #[arg(long, value_enum, default_value = "mcap")]
     pub format: FormatArg,
-    /// MCAP message encoding.
-    #[arg(long, value_enum, default_value = "cdr")]
-    pub encoding: EncodingArg,
+    /// MCAP message encoding (default: cdr).
+    #[arg(long, value_enum)]
+    pub encoding: Option<EncodingArg>,
     /// Summary file format(s).
     #[arg(long, value_enum, default_value = "csv")]
     pub summary: SummaryArg,
@@ -302,14 +302,23 @@ pub struct IntegratorOverride {
     #[arg(long = "integrator", value_enum)]
     pub method: Option<IntegratorArg>,
     /// Override the RK4 step (s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Override the RK45 relative tolerance.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rtol: Option<f64>,
 }
 
 impl IntegratorOverride {
+    /// Which overrides were given (for the warnings about those a method does not use).
+    fn given(&self) -> warning::Given {
+        warning::Given {
+            dt: self.dt.is_some(),
+            rtol: self.rtol.is_some(),
+            encoding: false,
+        }
+    }
+
     /// Applies the overrides given.
     fn apply(&self, sc: &mut Scenario) {
         if let Some(m) = self.method {
@@ -336,7 +345,7 @@ pub struct RunArgs {
     #[command(flatten)]
     pub integrator: IntegratorOverride,
     /// Time-series rate in Hz (must divide 1000).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Write the time series (CSV, faulty run and twin) and metrics.json here.
     #[arg(long)]
@@ -390,6 +399,7 @@ fn run_one(args: RunArgs) -> Result<u8> {
         sc.record.rate_hz = r;
     }
     let spec = sc.resolve().map_err(|e| e.in_file(&args.scenario))?;
+    print_warnings(&warning::integrator(&sc, args.integrator.given()));
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
     }
@@ -445,6 +455,13 @@ fn run_one(args: RunArgs) -> Result<u8> {
         )?;
     }
     Ok(0)
+}
+
+/// Inputs that change nothing, on stderr (before any work).
+fn print_warnings(ws: &[warning::Warning]) {
+    for w in ws {
+        eprintln!("evdyn: warning: {w}");
+    }
 }
 
 fn print_table(w: &mut impl Write, sc: &Scenario, m: &Metrics) -> Result<()> {
@@ -515,7 +532,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         FormatArg::Mcap => SeriesFormat::Mcap,
         FormatArg::Csv => SeriesFormat::Csv,
     };
-    let encoding = match a.encoding {
+    let encoding = match a.encoding.unwrap_or(EncodingArg::Cdr) {
         EncodingArg::Cdr => Encoding::Cdr,
         EncodingArg::Json => Encoding::Json,
     };
@@ -541,21 +558,34 @@ fn sweep(a: SweepArgs) -> Result<u8> {
             },
         },
     };
-    let plan = study.plan()?;
-    if a.dry_run {
-        return dry_run(&plan, record, format, encoding, jobs);
-    }
-    let argv: Vec<String> = std::env::args().collect();
+    print_warnings(&warning::study(
+        &study,
+        warning::Given {
+            encoding: a.encoding.is_some(),
+            ..a.integrator.given()
+        },
+    ));
     let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     {
         let c = cancel.clone();
         ctrlc::set_handler(move || c.store(true, std::sync::atomic::Ordering::Relaxed))
             .context("cannot install the Ctrl-C handler")?;
     }
+    let plan = match study.plan_cancellable(&cancel) {
+        Err(sweep::StudyError::Interrupted) => {
+            eprintln!("interrupted while planning; nothing was run");
+            return Ok(130);
+        }
+        plan => plan?,
+    };
+    if a.dry_run {
+        return dry_run(&plan, record, format, encoding, jobs);
+    }
+    let argv: Vec<String> = std::env::args().collect();
     let start = std::time::Instant::now();
     let mut progress = Progress::new(plan.len());
     let mut table = table::TableSink::default();
-    let (_, report) = study.run(a.resume, &argv, &cancel, &mut [&mut table], &mut |done, total| {
+    let (_, report) = study.run_planned(plan, a.resume, &argv, &cancel, &mut [&mut table], &mut |done, total| {
         progress.update(done, total)
     })?;
     progress.finish();

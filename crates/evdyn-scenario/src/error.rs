@@ -31,6 +31,19 @@ impl ScenarioError {
         }
     }
 
+    /// Refuses YAML text nested deeper than [`crate::yaml_depth::MAX_YAML_DEPTH`] (before it
+    /// is parsed), with the line and column where it got too deep.
+    ///
+    /// # Errors
+    /// Too deep.
+    pub fn check_yaml_depth(src: &str) -> Result<(), ScenarioError> {
+        crate::yaml_depth::check(src).map_err(|e| ScenarioError {
+            line: Some(e.line),
+            column: Some(e.column),
+            ..ScenarioError::new("", e.to_string())
+        })
+    }
+
     /// The same error, attributed to `path`.
     #[must_use]
     pub fn in_file(mut self, path: impl Into<PathBuf>) -> Self {

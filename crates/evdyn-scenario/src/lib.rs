@@ -15,6 +15,8 @@ pub mod run;
 pub mod schema;
 pub mod sweep;
 pub mod timeseries;
+pub mod warning;
+pub mod yaml_depth;
 
 pub use error::{RunError, ScenarioError};
 pub use metrics::{Extras, Metrics, TwinTrack};

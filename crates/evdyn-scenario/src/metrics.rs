@@ -197,30 +197,32 @@ impl TwinTrack {
     }
 }
 
-/// The run metrics of MODEL.md 10.3, under exactly its names and units.
+/// The run metrics of MODEL.md 10.3, under exactly its names and units. A metric taken at
+/// a time after the run's end (`*_1s` when t_fault + 1 s > t1, `lat_dev_2s_m` likewise, or a
+/// run stopped before) is empty (`None`), never the value at the end.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[allow(missing_docs)]
 pub struct Metrics {
-    pub yaw_rate_1s_deg_s: f64,
-    pub ay_1s_m_s2: f64,
-    pub beta_1s_deg: f64,
-    pub v_1s_m_s: f64,
+    pub yaw_rate_1s_deg_s: Option<f64>,
+    pub ay_1s_m_s2: Option<f64>,
+    pub beta_1s_deg: Option<f64>,
+    pub v_1s_m_s: Option<f64>,
     #[serde(rename = "alpha_FL_1s_deg")]
-    pub alpha_fl_1s_deg: f64,
+    pub alpha_fl_1s_deg: Option<f64>,
     #[serde(rename = "alpha_FR_1s_deg")]
-    pub alpha_fr_1s_deg: f64,
+    pub alpha_fr_1s_deg: Option<f64>,
     #[serde(rename = "alpha_RL_1s_deg")]
-    pub alpha_rl_1s_deg: f64,
+    pub alpha_rl_1s_deg: Option<f64>,
     #[serde(rename = "alpha_RR_1s_deg")]
-    pub alpha_rr_1s_deg: f64,
-    pub alpha_front_1s_deg: f64,
-    pub alpha_rear_1s_deg: f64,
-    pub dyaw_rate_1s_deg_s: f64,
-    pub lat_dev_1s_m: f64,
+    pub alpha_rr_1s_deg: Option<f64>,
+    pub alpha_front_1s_deg: Option<f64>,
+    pub alpha_rear_1s_deg: Option<f64>,
+    pub dyaw_rate_1s_deg_s: Option<f64>,
+    pub lat_dev_1s_m: Option<f64>,
     pub lat_dev_2s_m: Option<f64>,
     pub lat_dev_max_m: f64,
-    pub off_lat_1s_m: f64,
-    pub off_lon_1s_m: f64,
+    pub off_lat_1s_m: Option<f64>,
+    pub off_lon_1s_m: Option<f64>,
     pub beta_peak_deg: f64,
     pub ay_peak_m_s2: f64,
     pub dyaw_rate_peak_deg_s: f64,
@@ -256,28 +258,35 @@ const fn num(name: &'static str, get: fn(&Metrics) -> f64) -> MetricColumn {
     }
 }
 
+const fn opt(name: &'static str, get: fn(&Metrics) -> Option<f64>) -> MetricColumn {
+    MetricColumn {
+        name,
+        cell: MetricCell::Optional(get),
+    }
+}
+
 /// The metrics in contract order (the summary's column order): the one table the summary
 /// cells, the MCAP `/metrics` schema and messages and their read-back derive from.
 pub const METRIC_COLUMNS: [MetricColumn; 21] = [
-    num("yaw_rate_1s_deg_s", |m| m.yaw_rate_1s_deg_s),
-    num("ay_1s_m_s2", |m| m.ay_1s_m_s2),
-    num("beta_1s_deg", |m| m.beta_1s_deg),
-    num("v_1s_m_s", |m| m.v_1s_m_s),
-    num("alpha_FL_1s_deg", |m| m.alpha_fl_1s_deg),
-    num("alpha_FR_1s_deg", |m| m.alpha_fr_1s_deg),
-    num("alpha_RL_1s_deg", |m| m.alpha_rl_1s_deg),
-    num("alpha_RR_1s_deg", |m| m.alpha_rr_1s_deg),
-    num("alpha_front_1s_deg", |m| m.alpha_front_1s_deg),
-    num("alpha_rear_1s_deg", |m| m.alpha_rear_1s_deg),
-    num("dyaw_rate_1s_deg_s", |m| m.dyaw_rate_1s_deg_s),
-    num("lat_dev_1s_m", |m| m.lat_dev_1s_m),
+    opt("yaw_rate_1s_deg_s", |m| m.yaw_rate_1s_deg_s),
+    opt("ay_1s_m_s2", |m| m.ay_1s_m_s2),
+    opt("beta_1s_deg", |m| m.beta_1s_deg),
+    opt("v_1s_m_s", |m| m.v_1s_m_s),
+    opt("alpha_FL_1s_deg", |m| m.alpha_fl_1s_deg),
+    opt("alpha_FR_1s_deg", |m| m.alpha_fr_1s_deg),
+    opt("alpha_RL_1s_deg", |m| m.alpha_rl_1s_deg),
+    opt("alpha_RR_1s_deg", |m| m.alpha_rr_1s_deg),
+    opt("alpha_front_1s_deg", |m| m.alpha_front_1s_deg),
+    opt("alpha_rear_1s_deg", |m| m.alpha_rear_1s_deg),
+    opt("dyaw_rate_1s_deg_s", |m| m.dyaw_rate_1s_deg_s),
+    opt("lat_dev_1s_m", |m| m.lat_dev_1s_m),
     MetricColumn {
         name: "lat_dev_2s_m",
         cell: MetricCell::Optional(|m| m.lat_dev_2s_m),
     },
     num("lat_dev_max_m", |m| m.lat_dev_max_m),
-    num("off_lat_1s_m", |m| m.off_lat_1s_m),
-    num("off_lon_1s_m", |m| m.off_lon_1s_m),
+    opt("off_lat_1s_m", |m| m.off_lat_1s_m),
+    opt("off_lon_1s_m", |m| m.off_lon_1s_m),
     num("beta_peak_deg", |m| m.beta_peak_deg),
     num("ay_peak_m_s2", |m| m.ay_peak_m_s2),
     num("dyaw_rate_peak_deg_s", |m| m.dyaw_rate_peak_deg_s),
@@ -398,7 +407,7 @@ pub struct MetricObserver<'a, 'b> {
     t0: f64,
     dt: f64,
     t_fault: f64,
-    k_e: usize,
+    k_e: Option<usize>,
     k_2: Option<usize>,
     lane_half_width_m: f64,
     beta_limit_rad: f64,
@@ -438,13 +447,14 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
         sink: Option<(DecimatedSink<'b>, u64)>,
     ) -> Self {
         let len = (((t1 - t0) / dt).round() as usize) + 1;
-        let t2 = t_fault + 2.0;
+        // the instants of the `*_1s` and `*_2s` metrics; after t1 they stay empty
+        let (t1_after, t2) = (t_fault + 1.0, t_fault + 2.0);
         MetricObserver {
             twin,
             t0,
             dt,
             t_fault,
-            k_e: nearest_index(t0, dt, len, t_fault + 1.0),
+            k_e: (t1_after <= t1 + 1e-9 * dt.max(1.0)).then(|| nearest_index(t0, dt, len, t1_after)),
             k_2: (t2 <= t1 + 1e-9 * dt.max(1.0)).then(|| nearest_index(t0, dt, len, t2)),
             lane_half_width_m,
             beta_limit_rad,
@@ -512,7 +522,7 @@ impl Observer for MetricObserver<'_, '_> {
             .as_ref()
             .is_some_and(|(_, every)| self.may_end_early || (k as u64).is_multiple_of(*every) || k >= self.k_last);
         let full = sink_due
-            || k == self.k_e
+            || Some(k) == self.k_e
             || k >= self.k_last
             || (self.x.at_fault.is_none() && t >= self.t_fault - margin)
             || (self.x.ax_1s_m_s2.is_none() && (t - 1.0).abs() <= margin);
@@ -531,7 +541,7 @@ impl Observer for MetricObserver<'_, '_> {
         // d_lat, offsets against the twin
         let twin_at = self.twin.filter(|t| k < t.t_s.len());
         let dlat = match self.twin {
-            Some(tw) if after_fault || k == self.k_e => {
+            Some(tw) if after_fault || Some(k) == self.k_e => {
                 if self.hint == 0 && k > 0 {
                     self.hint = k.min(tw.xy_m.len().saturating_sub(2));
                 }
@@ -543,28 +553,32 @@ impl Observer for MetricObserver<'_, '_> {
         };
         self.last_dlat = dlat;
         let dr = twin_at.map_or(0.0, |t| rec.yaw_rate_rad_s - t.r_rad_s[k]);
-        if k == self.k_e {
+        if Some(k) == self.k_e {
             let m = &mut self.m;
-            m.yaw_rate_1s_deg_s = deg(rec.yaw_rate_rad_s);
-            m.ay_1s_m_s2 = rec.ay_m_s2;
-            m.beta_1s_deg = deg(rec.beta_rad);
-            m.v_1s_m_s = rec.v_m_s;
+            m.yaw_rate_1s_deg_s = Some(deg(rec.yaw_rate_rad_s));
+            m.ay_1s_m_s2 = Some(rec.ay_m_s2);
+            m.beta_1s_deg = Some(deg(rec.beta_rad));
+            m.v_1s_m_s = Some(rec.v_m_s);
             let a = rec.wheels.0.map(|w| deg(w.alpha_relaxed_rad));
-            m.alpha_fl_1s_deg = a[0];
-            m.alpha_fr_1s_deg = a[1];
-            m.alpha_rl_1s_deg = a[2];
-            m.alpha_rr_1s_deg = a[3];
-            m.alpha_front_1s_deg = 0.5 * (a[0] + a[1]);
-            m.alpha_rear_1s_deg = 0.5 * (a[2] + a[3]);
-            m.dyaw_rate_1s_deg_s = deg(dr);
-            m.lat_dev_1s_m = dlat;
+            m.alpha_fl_1s_deg = Some(a[0]);
+            m.alpha_fr_1s_deg = Some(a[1]);
+            m.alpha_rl_1s_deg = Some(a[2]);
+            m.alpha_rr_1s_deg = Some(a[3]);
+            m.alpha_front_1s_deg = Some(0.5 * (a[0] + a[1]));
+            m.alpha_rear_1s_deg = Some(0.5 * (a[2] + a[3]));
+            m.dyaw_rate_1s_deg_s = Some(deg(dr));
+            m.lat_dev_1s_m = Some(dlat);
+            // a run without a twin is its own: offsets 0
+            let (mut off_lat, mut off_lon) = (0.0, 0.0);
             if let Some(t) = twin_at {
                 let [qx, qy] = t.xy_m[k];
                 let (dx, dy) = (rec.x_m - qx, rec.y_m - qy);
                 let (s, c) = math::sin_cos(t.psi_rad[k]);
-                m.off_lat_1s_m = -dx * s + dy * c;
-                m.off_lon_1s_m = dx * c + dy * s;
+                off_lat = -dx * s + dy * c;
+                off_lon = dx * c + dy * s;
             }
+            m.off_lat_1s_m = Some(off_lat);
+            m.off_lon_1s_m = Some(off_lon);
         }
         if Some(k) == self.k_2 {
             self.m.lat_dev_2s_m = Some(dlat);

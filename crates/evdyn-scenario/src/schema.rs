@@ -502,6 +502,46 @@ fn prefixed(prefix: &str, r: Result<(), ParamError>) -> Result<(), ScenarioError
     })
 }
 
+/// The longest run (`time.end_s - time.start_s`) and pre-roll (`initial.duration_s`) \[s\]: a
+/// bound on the work and memory of one run (the twin's track and the metric grid hold one
+/// entry per 1 ms; about 0.3 kB each, so a run of this length holds on the order of 100 MB
+/// while it runs). Fault studies last seconds; a stop from top speed on ice lasts under a
+/// minute.
+pub const MAX_RUN_DURATION_S: f64 = 300.0;
+
+/// The steering lock: the largest road-wheel angle |delta| \[deg\] (a steering-wheel angle
+/// is checked against it times `vehicle.steering_ratio`: 759 deg with the paper's 74/3.9).
+/// Beyond it the single-track kinematics leave the range a passenger car reaches.
+pub const MAX_ROAD_WHEEL_ANGLE_DEG: f64 = 40.0;
+
+/// The smallest RK4 step \[s\] (`integrator.dt`, `initial.dt`): with [`MAX_RUN_DURATION_S`],
+/// at most 3e7 steps per run.
+pub const MIN_RK4_DT_S: f64 = 1e-5;
+
+/// The largest RK4 step \[s\].
+pub const MAX_RK4_DT_S: f64 = 0.01;
+
+/// An RK4 step: in [[`MIN_RK4_DT_S`], [`MAX_RK4_DT_S`]] and, below 1 ms, a whole fraction of
+/// the 1 ms metric grid (records are taken on that grid).
+fn check_rk4_dt(field: &str, dt: f64) -> Result<(), ScenarioError> {
+    if !(dt.is_finite() && (MIN_RK4_DT_S..=MAX_RK4_DT_S).contains(&dt)) {
+        return Err(ScenarioError::new(
+            field,
+            format!("{dt} is out of range: must be in [{MIN_RK4_DT_S}, {MAX_RK4_DT_S}] s"),
+        ));
+    }
+    if dt < METRIC_DT_S {
+        let m = (METRIC_DT_S / dt).round();
+        if (m * dt - METRIC_DT_S).abs() > 1e-9 * METRIC_DT_S {
+            return Err(ScenarioError::new(
+                field,
+                format!("{dt} s does not divide the 1 ms metric grid (1 ms / dt must be a whole number, e.g. 0.0005)"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn finite(field: &str, v: f64) -> Result<f64, ScenarioError> {
     if v.is_finite() {
         Ok(v)
@@ -516,12 +556,24 @@ impl Scenario {
     /// # Errors
     /// Syntax, type, unknown-field and range errors, each with line and field.
     pub fn from_yaml_str(src: &str, path: Option<&Path>) -> Result<Scenario, ScenarioError> {
-        let de = serde_yaml_ng::Deserializer::from_str(src);
-        let parsed: Result<Scenario, _> = serde_path_to_error::deserialize(de);
         let attach = |e: ScenarioError| match path {
             Some(p) => e.in_file(p),
             None => e,
         };
+        ScenarioError::check_yaml_depth(src).map_err(attach)?;
+        let blank = src.lines().all(|l| {
+            let l = l.trim();
+            l.is_empty() || l.starts_with('#') || l == "---"
+        });
+        if path.is_some() && blank {
+            // an empty file would run the default scenario: almost surely not what was meant
+            return Err(attach(ScenarioError::new(
+                "",
+                "the file is empty (no scenario fields); write at least one, e.g. copy a bundled scenario (evdyn scenarios)",
+            )));
+        }
+        let de = serde_yaml_ng::Deserializer::from_str(src);
+        let parsed: Result<Scenario, _> = serde_path_to_error::deserialize(de);
         let scenario = parsed.map_err(|e| {
             let field = e.path().to_string();
             let inner = e.into_inner();
@@ -609,6 +661,7 @@ impl Scenario {
             road_friction: mu,
         };
         maneuver.validate().map_err(|e| self.maneuver_error(e))?;
+        self.check_within_vehicle()?;
         let fault = match &self.fault {
             None => None,
             Some(f) => Some(self.resolve_fault(f)?),
@@ -623,15 +676,34 @@ impl Scenario {
                 format!("{t1} must be after time.start_s = {t0}"),
             ));
         }
+        if t1 - t0 > MAX_RUN_DURATION_S {
+            return Err(ScenarioError::new(
+                "time.end_s",
+                format!(
+                    "a run lasts at most {MAX_RUN_DURATION_S} s (here {} s from time.start_s = {t0} to {t1})",
+                    t1 - t0
+                ),
+            ));
+        }
+        // the fault (or the reference time of a faultless run) must happen during the run:
+        // an onset outside it would read as a harmless fault
+        let (onset_field, onset) = match &fault {
+            Some(f) => ("fault.onset_s", f.onset_s),
+            None => (
+                "metrics.fault_time_s",
+                finite("metrics.fault_time_s", self.metrics.fault_time_s)?,
+            ),
+        };
+        if !(t0..t1).contains(&onset) {
+            return Err(ScenarioError::new(
+                onset_field,
+                format!("{onset} s is outside the run: must be in [time.start_s, time.end_s) = [{t0}, {t1}) s"),
+            ));
+        }
         let i = &self.integrator;
         let method = match i.method {
             MethodName::Rk4 => {
-                if !(i.dt.is_finite() && i.dt > 0.0 && i.dt <= 0.01) {
-                    return Err(ScenarioError::new(
-                        "integrator.dt",
-                        format!("{} is out of range: must be in (0, 0.01] s", i.dt),
-                    ));
-                }
+                check_rk4_dt("integrator.dt", i.dt)?;
                 Method::Rk4 { dt_s: i.dt }
             }
             MethodName::Rk45 => {
@@ -656,18 +728,13 @@ impl Scenario {
             InitialMethodName::Trim => Initial::Trim,
             InitialMethodName::Preroll => {
                 let (d, dt) = (self.initial.duration_s, self.initial.dt);
-                if !(d.is_finite() && d > 0.0) {
+                if !(d.is_finite() && d > 0.0 && d <= MAX_RUN_DURATION_S) {
                     return Err(ScenarioError::new(
                         "initial.duration_s",
-                        format!("{d} is out of range: must be > 0"),
+                        format!("{d} is out of range: must be in (0, {MAX_RUN_DURATION_S}] s"),
                     ));
                 }
-                if !(dt.is_finite() && dt > 0.0 && dt <= 0.01) {
-                    return Err(ScenarioError::new(
-                        "initial.dt",
-                        format!("{dt} is out of range: must be in (0, 0.01] s"),
-                    ));
-                }
+                check_rk4_dt("initial.dt", dt)?;
                 Initial::PreRoll {
                     duration_s: d,
                     dt_s: dt,
@@ -735,6 +802,47 @@ impl Scenario {
             s.field = field;
         }
         s
+    }
+
+    /// The vehicle's top speed \[m/s\]: the motor's maximum speed through the gear to the
+    /// wheel, n_max / i_g * r (8000 rpm / 7 * 0.3 m = 35.9 m/s with the defaults).
+    pub fn top_speed_m_s(&self) -> f64 {
+        let v = &self.vehicle;
+        v.motor_max_speed_rad_s() / v.gear_ratio * v.wheel_radius_m
+    }
+
+    /// Refuses a reference speed at or above the top speed and a steering-wheel angle beyond
+    /// the lock ([`MAX_ROAD_WHEEL_ANGLE_DEG`] at the road wheels), which the model cannot
+    /// reach (the run would fail later with a less clear reason).
+    fn check_within_vehicle(&self) -> Result<(), ScenarioError> {
+        let m = &self.maneuver;
+        let top = self.top_speed_m_s();
+        if m.speed_m_s >= top {
+            let v = &self.vehicle;
+            return Err(ScenarioError::new(
+                "maneuver.speed_m_s",
+                format!(
+                    "{} m/s is not below the vehicle's top speed {top:.4} m/s (motor {} rpm / gear ratio {} * wheel radius {} m)",
+                    m.speed_m_s, v.motor_max_speed_rpm, v.gear_ratio, v.wheel_radius_m
+                ),
+            ));
+        }
+        let lock_deg = MAX_ROAD_WHEEL_ANGLE_DEG * self.vehicle.steering_ratio;
+        let (field, angle_deg) = match m.steer {
+            SteerSpec::Constant { angle_deg } => ("maneuver.steer.angle_deg", angle_deg),
+            SteerSpec::Sine { amplitude_deg, .. } => ("maneuver.steer.amplitude_deg", amplitude_deg),
+        };
+        if angle_deg.abs() > lock_deg {
+            return Err(ScenarioError::new(
+                field,
+                format!(
+                    "{angle_deg} deg at the steering wheel is beyond the lock: at most {lock_deg:.4} deg \
+                     ({MAX_ROAD_WHEEL_ANGLE_DEG} deg at the road wheels * steering ratio {})",
+                    self.vehicle.steering_ratio
+                ),
+            ));
+        }
+        Ok(())
     }
 
     pub(crate) fn resolve_fault(&self, f: &FaultSpec) -> Result<Fault, ScenarioError> {

@@ -81,11 +81,13 @@ fn output_bytes_are_pinned() {
         ("mcap json", o.json.len(), fnv1a(&o.json)),
         ("summary", o.summary.len(), fnv1a(o.summary.as_bytes())),
     ];
+    // issue 9 item 10: this run ends 0.3 s after the fault, so its `*_1s` metrics are empty
+    // (they were the values at the run end); the time series are unchanged
     let want = [
         ("csv", 31239, 6258004796908895950),
-        ("mcap cdr", 17641, 14395532940227896207),
-        ("mcap json", 31043, 13916556970340507349),
-        ("summary", 665, 15297005994144185225),
+        ("mcap cdr", 17590, 1005027099834199266),
+        ("mcap json", 30943, 12566379591538388439),
+        ("summary", 406, 5292552233443298151),
     ];
     assert_eq!(got, want);
 }

@@ -75,6 +75,7 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
     }
     let text =
         std::fs::read_to_string(file).map_err(|e| ScenarioError::new("", format!("cannot read: {e}")).in_file(file))?;
+    ScenarioError::check_yaml_depth(&text).map_err(|e| e.in_file(file))?;
     let is_sweep = text.lines().any(|l| l.starts_with("axes:") || l.starts_with("base:"));
     if !is_sweep {
         return Ok(plain(Scenario::from_yaml_str(&text, Some(file))?));

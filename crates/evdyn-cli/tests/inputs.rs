@@ -1,0 +1,292 @@
+//! Issue 9, items 6-13: inputs that hung, aborted or misled are refused before any work
+//! (rc 2, naming the field or flag), driving the real binary. Wall-time bounds on planning
+//! are measured in `benches/plan_1e6.sh`, not asserted here.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::Stdio;
+use std::time::Duration;
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+
+fn evdyn() -> Command {
+    let mut c = Command::cargo_bin("evdyn").unwrap();
+    c.current_dir(ROOT);
+    c
+}
+
+fn scenario_file(dir: &Path, name: &str, yaml: &str) -> String {
+    let p = dir.join(name);
+    std::fs::File::create(&p).unwrap().write_all(yaml.as_bytes()).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+/// Item 6: a range whose end is out of range is refused before it is expanded (100 million
+/// points took 36 s and 785 MB before mu = 0 was refused).
+#[test]
+fn i6_bad_range_end_is_refused_before_expansion() {
+    evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--mu",
+            "0..1/9000000",
+            "--dry-run",
+        ])
+        .timeout(Duration::from_secs(20))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--mu").and(predicate::str::contains("0: ")));
+}
+
+/// Item 6: Ctrl-C (SIGINT) while a large plan is checked stops it with rc 130, saying that
+/// nothing ran.
+#[test]
+fn i6_ctrl_c_during_planning_stops_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("evdyn"))
+        .current_dir(ROOT)
+        .args(["sweep", "--mu", "0.01..1/5000000", "--record", "summary", "--out"])
+        .arg(dir.path().join("o"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(i32::try_from(child.id()).unwrap()),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .unwrap();
+    let start = std::time::Instant::now();
+    let out = loop {
+        if let Some(_status) = child.try_wait().unwrap() {
+            break child.wait_with_output().unwrap();
+        }
+        assert!(start.elapsed() < Duration::from_secs(30), "planning ignored Ctrl-C");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let err = String::from_utf8_lossy(&out.stderr);
+    // either our handler (130 with the message) or, before it was installed, the signal
+    assert!(
+        out.status.code() == Some(130) || out.status.code().is_none(),
+        "{:?} {err}",
+        out.status
+    );
+    if out.status.code() == Some(130) {
+        assert!(err.contains("nothing was run"), "{err}");
+    }
+    assert!(!dir.path().join("o").join("summary.csv").exists());
+}
+
+/// Item 7: a run length beyond the documented bound is refused at load, naming the field.
+#[test]
+fn i7_overlong_runs_are_refused_at_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = scenario_file(dir.path(), "long.yaml", "time: {start_s: -1.0, end_s: 1e9}\n");
+    evdyn()
+        .args(["run", &f])
+        .timeout(Duration::from_secs(20))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("time.end_s").and(predicate::str::contains("at most 300 s")));
+    let f = scenario_file(dir.path(), "pre.yaml", "initial: {method: preroll, duration_s: 1e9}\n");
+    evdyn()
+        .args(["run", &f])
+        .timeout(Duration::from_secs(20))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("initial.duration_s"));
+}
+
+/// Item 8: deep YAML nesting is refused before parsing (100,000 brackets took > 60 s).
+#[test]
+fn i8_deep_yaml_nesting_is_refused_before_parsing() {
+    let dir = tempfile::tempdir().unwrap();
+    let deep = format!("vehicle: {}{}\n", "[".repeat(100_000), "]".repeat(100_000));
+    let f = scenario_file(dir.path(), "deep.yaml", &deep);
+    evdyn()
+        .args(["run", &f])
+        .timeout(Duration::from_secs(20))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("deep.yaml:1:").and(predicate::str::contains("nesting deeper than 64")));
+    let sweep = format!("base: paper/cornering\naxes: {{mu: {}}}\n", "[".repeat(100_000));
+    let f = scenario_file(dir.path(), "deep_sweep.yaml", &sweep);
+    evdyn()
+        .args(["sweep", &f, "--dry-run"])
+        .timeout(Duration::from_secs(20))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("nesting deeper"));
+}
+
+/// Item 9: a tiny RK4 step is bad input naming `integrator.dt`; negative option values
+/// reach the range check instead of clap's "unexpected argument".
+#[test]
+fn i9_tiny_and_negative_steps_are_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = scenario_file(dir.path(), "tiny.yaml", "integrator: {method: rk4, dt: 5e-324}\n");
+    evdyn()
+        .args(["run", &f])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("integrator.dt").and(predicate::str::contains("output_dt_s").not()));
+    evdyn()
+        .args(["run", "paper/brake_rl", "--dt", "0.0003"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("integrator.dt").and(predicate::str::contains("1 ms metric grid")));
+    for cmd in [["run", "paper/brake_rl"].as_slice(), ["sweep", "--dry-run"].as_slice()] {
+        evdyn().args(cmd).args(["--dt", "-0.001"]).assert().code(2).stderr(
+            predicate::str::contains("integrator.dt").and(predicate::str::contains("unexpected argument").not()),
+        );
+    }
+    evdyn()
+        .args(["sweep", "--dry-run", "--lane-half-width", "-1"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("metrics.lane_half_width_m"));
+}
+
+/// Item 10: fault onsets outside [t0, t1) are refused, naming the field (scenario) or the
+/// flag (axis); a `*_1s` metric whose instant lies after the run end is empty.
+#[test]
+fn i10_fault_onsets_outside_the_run_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for onset in ["10", "3.0", "-1e20"] {
+        let f = scenario_file(
+            dir.path(),
+            "late.yaml",
+            &format!("fault: {{kind: brake, wheels: [RL], onset_s: {onset}}}\ntime: {{start_s: -1.0, end_s: 3.0}}\n"),
+        );
+        evdyn()
+            .args(["run", &f])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("fault.onset_s").and(predicate::str::contains("outside the run")));
+    }
+    evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--fault-time",
+            "0,10",
+            "--dry-run",
+        ])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--fault-time").and(predicate::str::contains("outside the run")));
+    // an onset 0.5 s before the end: the 1 s and 2 s metrics are empty, not the end's values
+    let f = scenario_file(
+        dir.path(),
+        "late_ok.yaml",
+        "fault: {kind: brake, wheels: [RL], onset_s: 2.5}\ntime: {start_s: -1.0, end_s: 3.0}\n",
+    );
+    let out = evdyn()
+        .args(["run", &f, "--json"])
+        .assert()
+        .code(0)
+        .get_output()
+        .stdout
+        .clone();
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    for m in [
+        "yaw_rate_1s_deg_s",
+        "dyaw_rate_1s_deg_s",
+        "lat_dev_1s_m",
+        "off_lat_1s_m",
+        "lat_dev_2s_m",
+    ] {
+        assert!(v["metrics"][m].is_null(), "{m}: {}", v["metrics"][m]);
+    }
+    assert!(v["metrics"]["lat_dev_max_m"].as_f64().unwrap().abs() > 0.0);
+}
+
+/// Item 11: a Latin-hypercube sample without a range axis is refused.
+#[test]
+fn i11_samples_need_a_range_axis() {
+    evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL,RR",
+            "--mu",
+            "0.5,0.8",
+            "--samples",
+            "50",
+            "--dry-run",
+        ])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--samples").and(predicate::str::contains("range a..b")));
+    evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--mu",
+            "0.5..0.8",
+            "--samples",
+            "5",
+            "--dry-run",
+        ])
+        .assert()
+        .code(0);
+}
+
+/// Item 12: `a..b/1` would drop b silently: refused.
+#[test]
+fn i12_single_point_ranges_are_refused() {
+    evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--mu",
+            "0.2..0.8/1",
+            "--dry-run",
+        ])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--mu").and(predicate::str::contains("n >= 2")));
+}
+
+/// Item 13: a speed above the motor's top speed and a steering-wheel angle beyond the lock
+/// get a clear reason before running.
+#[test]
+fn i13_inputs_beyond_the_vehicle_are_refused() {
+    evdyn()
+        .args(["sweep", "--speed", "10,40", "--dry-run"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("maneuver.speed_m_s").and(predicate::str::contains("top speed 35.9")));
+    let dir = tempfile::tempdir().unwrap();
+    let f = scenario_file(
+        dir.path(),
+        "fast.yaml",
+        "maneuver: {speed_m_s: 37.0, steer: {kind: constant, angle_deg: 0.0}}\nvehicle: {motor_max_speed_rpm: 12000}\n",
+    );
+    // the bound follows the vehicle: 12000 rpm / 7 * 0.3 m = 53.9 m/s
+    evdyn().args(["run", &f]).assert().code(0);
+    evdyn()
+        .args(["sweep", "--steer-deg", "74,2000", "--dry-run"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("maneuver.steer.angle_deg").and(predicate::str::contains("lock")));
+}

@@ -1,0 +1,130 @@
+//! Inputs that are accepted but change nothing (an RK4 step given to RK45, a brake torque
+//! axis without a brake fault, ...): found here as data, printed by the CLI on stderr and
+//! raised by Python as `UserWarning`s. The library itself prints nothing.
+
+use std::fmt;
+
+use crate::schema::{FaultKindName, MethodName, Scenario};
+use crate::sweep::axes;
+use crate::sweep::{SeriesFormat, Study};
+
+/// An input that has no effect, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Warning {
+    /// The field or option as the user wrote it (`integrator.rtol`, `--torque`).
+    pub field: String,
+    /// Why it has no effect.
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} is ignored: {}", self.field, self.message)
+    }
+}
+
+/// The options a caller set explicitly on top of the scenario (a flag or keyword given, not
+/// a default), which the scenario cannot tell.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Given {
+    /// An RK4 step (`--dt`).
+    pub dt: bool,
+    /// An RK45 tolerance (`--rtol`).
+    pub rtol: bool,
+    /// An MCAP message encoding (`--encoding`).
+    pub encoding: bool,
+}
+
+/// Integrator options that the scenario's integrator does not use.
+pub fn integrator(sc: &Scenario, given: Given) -> Vec<Warning> {
+    let mut out = Vec::new();
+    match sc.integrator.method {
+        MethodName::Rk45 if given.dt => out.push(Warning {
+            field: "--dt".into(),
+            message: "the integrator is rk45 (adaptive); the step applies to rk4".into(),
+        }),
+        MethodName::Rk4 if given.rtol => out.push(Warning {
+            field: "--rtol".into(),
+            message: "the integrator is rk4 (fixed step); the tolerance applies to rk45".into(),
+        }),
+        _ => {}
+    }
+    out
+}
+
+/// Everything of a study that has no effect: [`integrator`] options, an encoding with CSV
+/// files, a torque axis with no brake fault.
+pub fn study(s: &Study, given: Given) -> Vec<Warning> {
+    let mut out = integrator(&s.base, given);
+    if given.encoding && s.exec.format == SeriesFormat::Csv {
+        out.push(Warning {
+            field: "--encoding".into(),
+            message: "time series are written as CSV; the encoding applies to MCAP".into(),
+        });
+    }
+    if s.axes.axes.contains_key("torque") {
+        let kinds = match s.axes.axes.get("fault") {
+            Some(t) => axes::parse_faults(t).unwrap_or_default(),
+            None => s.base.fault.iter().map(|f| f.kind).collect(),
+        };
+        if !kinds.contains(&FaultKindName::Brake) {
+            out.push(Warning {
+                field: "--torque".into(),
+                message: "the sweep has no brake fault; the torque applies to brake faults only".into(),
+            });
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::{AxisTexts, ExecOptions, RecordMode, Sampling, SummaryFormat};
+
+    fn study_with(axes: &[(&str, &str)], format: SeriesFormat) -> Study {
+        let mut a = AxisTexts::default();
+        for (k, v) in axes {
+            a.set(k, (*v).to_string()).unwrap();
+        }
+        Study {
+            base: Scenario::default(),
+            axes: a,
+            sampling: Sampling::Grid,
+            shard: None,
+            exec: ExecOptions {
+                out_dir: "unused".into(),
+                jobs: None,
+                record: RecordMode::Summary,
+                format,
+                encoding: crate::mcap_out::Encoding::Cdr,
+                summary: SummaryFormat::Csv,
+            },
+        }
+    }
+
+    #[test]
+    fn ignored_inputs_are_named() {
+        let all = Given {
+            dt: true,
+            rtol: true,
+            encoding: true,
+        };
+        let s = study_with(
+            &[("fault", "ripple,open"), ("wheels", "RL"), ("torque", "100")],
+            SeriesFormat::Csv,
+        );
+        let fields: Vec<String> = study(&s, all).into_iter().map(|w| w.field).collect();
+        assert_eq!(fields, ["--rtol", "--encoding", "--torque"]);
+        let s = study_with(
+            &[("fault", "brake,open"), ("wheels", "RL"), ("torque", "100")],
+            SeriesFormat::Mcap,
+        );
+        assert!(study(&s, Given::default()).is_empty());
+        let mut sc = Scenario::default();
+        sc.integrator.method = MethodName::Rk45;
+        let w = integrator(&sc, all);
+        assert_eq!(w.len(), 1);
+        assert!(w[0].to_string().starts_with("--dt is ignored: the integrator is rk45"));
+    }
+}
