@@ -290,3 +290,45 @@ fn i13_inputs_beyond_the_vehicle_are_refused() {
         .code(2)
         .stderr(predicate::str::contains("maneuver.steer.angle_deg").and(predicate::str::contains("lock")));
 }
+
+/// Item 12: inputs that change nothing get a warning on stderr (the run still happens); an
+/// empty scenario file is refused instead of running the default case.
+#[test]
+fn i12_ignored_inputs_warn_and_empty_files_are_refused() {
+    evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "ripple",
+            "--wheels",
+            "RL",
+            "--torque",
+            "100",
+            "--dry-run",
+        ])
+        .assert()
+        .code(0)
+        .stderr(predicate::str::contains("warning: --torque is ignored"));
+    evdyn()
+        .args(["sweep", "--dry-run", "--format", "csv", "--encoding", "json"])
+        .assert()
+        .code(0)
+        .stderr(predicate::str::contains("warning: --encoding is ignored"));
+    evdyn()
+        .args(["run", "paper/brake_rl", "--rtol", "1e-8"])
+        .assert()
+        .code(0)
+        .stderr(predicate::str::contains("warning: --rtol is ignored"));
+    evdyn()
+        .args(["run", "paper/brake_rl", "--integrator", "rk45", "--dt", "0.0005"])
+        .assert()
+        .code(0)
+        .stderr(predicate::str::contains("warning: --dt is ignored"));
+    let dir = tempfile::tempdir().unwrap();
+    let f = scenario_file(dir.path(), "empty.yaml", "# nothing yet\n\n");
+    evdyn()
+        .args(["run", &f])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("empty.yaml").and(predicate::str::contains("the file is empty")));
+}

@@ -373,13 +373,13 @@ mod tests {
     #[test]
     fn range_ends_are_checked_before_the_range_is_expanded() {
         let calls = std::cell::Cell::new(0usize);
-        let e = parse_values("mu", "0..1/1000000", |v| {
+        let e = parse_values("mu", "0.01..2/1000000", |v| {
             calls.set(calls.get() + 1);
-            (v <= 0.0).then_some("must be > 0")
+            (v > 1.5).then_some("must be <= 1.5")
         })
         .unwrap_err();
-        assert!(e.to_string().contains("0: must be > 0"), "{e}");
-        assert_eq!(calls.get(), 1, "refused at the first end, nothing expanded");
+        assert!(e.to_string().contains("2: must be <= 1.5"), "{e}");
+        assert_eq!(calls.get(), 2, "refused at the upper end, nothing expanded");
     }
 
     #[test]
