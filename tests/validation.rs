@@ -513,7 +513,8 @@ fn signed(quantity: String, sign: f64, got: f64) -> Check {
 /// The paper's fault cases against the expected directions of MODEL.md 12.3.
 pub fn paper_scenarios(cases: &[PaperCase]) -> Section {
     let mut checks = Vec::new();
-    let metric = |c: &PaperCase, f: fn(&Metrics) -> f64| f(&c.metrics);
+    // an empty 1 s metric (the run ends earlier) is NaN and fails its check
+    let metric = |c: &PaperCase, f: fn(&Metrics) -> Option<f64>| f(&c.metrics).unwrap_or(f64::NAN);
     for c in cases {
         let side = if c.name.ends_with("_rl") { 1.0 } else { -1.0 };
         let short = c.name.trim_start_matches("paper/");
@@ -539,7 +540,8 @@ pub fn paper_scenarios(cases: &[PaperCase]) -> Section {
     }
     let find = |n: &str| cases.iter().find(|c| c.name == n);
     if let (Some(b), Some(r)) = (find("paper/brake_rl"), find("paper/ripple_rl")) {
-        let ratio = r.metrics.dyaw_rate_1s_deg_s.abs() / b.metrics.dyaw_rate_1s_deg_s.abs();
+        let d1 = |m: &Metrics| m.dyaw_rate_1s_deg_s.unwrap_or(f64::NAN).abs();
+        let ratio = d1(&r.metrics) / d1(&b.metrics);
         checks.push(Check {
             quantity: "|yaw-rate change| ripple RL / brake RL at 1 s".into(),
             expected: "< 1".into(),

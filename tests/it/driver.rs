@@ -48,7 +48,7 @@ fn reference_values_of_15_7() {
     let out = run(&spec("driver/circle"), None, None).unwrap();
     close(out.metrics.lat_dev_max_m, 0.251725, "15.2 lat_dev_max_m");
     // the window is a freeze of the constant twin steering: r at t_f + 1 s is 8.1's
-    close(out.metrics.yaw_rate_1s_deg_s, 23.099456, "15.2 r(t_f + 1 s)");
+    close(out.metrics.yaw_rate_1s_deg_s.unwrap(), 23.099456, "15.2 r(t_f + 1 s)");
 }
 
 /// Without a fault the trim is an equilibrium of the closed loop (§13.5): the bias makes the
@@ -139,8 +139,8 @@ fn driver_runs_mirror_left_and_right_faults() {
     let same = |a: f64, b: f64, what: &str| assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-3), "{what}: {a} {b}");
     same(l.metrics.lat_dev_max_m, -r.metrics.lat_dev_max_m, "lat_dev_max_m");
     same(
-        l.metrics.yaw_rate_1s_deg_s,
-        -r.metrics.yaw_rate_1s_deg_s,
+        l.metrics.yaw_rate_1s_deg_s.unwrap(),
+        -r.metrics.yaw_rate_1s_deg_s.unwrap(),
         "yaw_rate_1s_deg_s",
     );
     same(
@@ -173,7 +173,8 @@ fn rk45_agrees_with_rk4_on_driver_runs() {
         let rk45 = run(&s, None, None).unwrap();
         let (a, b) = (&rk4.metrics, &rk45.metrics);
         assert!((a.lat_dev_max_m - b.lat_dev_max_m).abs() < 1e-5, "{name}: {a:?} {b:?}");
-        assert!((a.yaw_rate_1s_deg_s - b.yaw_rate_1s_deg_s).abs() < 1e-7 * a.yaw_rate_1s_deg_s.abs().max(1.0));
+        let (ra, rb) = (a.yaw_rate_1s_deg_s.unwrap(), b.yaw_rate_1s_deg_s.unwrap());
+        assert!((ra - rb).abs() < 1e-7 * ra.abs().max(1.0), "{name}: {ra} {rb}");
         let (da, db) = (driver(&rk4), driver(&rk45));
         assert!((da.lat_dev_react_max_m - db.lat_dev_react_max_m).abs() < 1e-5, "{name}");
         assert!((da.steer_peak_deg - db.steer_peak_deg).abs() < 1e-5, "{name}");

@@ -81,14 +81,14 @@ fn output_bytes_are_pinned() {
         ("mcap json", o.json.len(), fnv1a(&o.json)),
         ("summary", o.summary.len(), fnv1a(o.summary.as_bytes())),
     ];
-    // MCAP re-pinned when the vehicle gained its body geometry (body_width_m, overhangs): the
-    // embedded scenario grew by those three lines; every channel's data is unchanged (the CSV
-    // and summary hashes, and `mcap_reads_back_as_the_csv_table`)
+    // MCAP re-pinned when the vehicle gained its body geometry (body_width_m, overhangs) and
+    // the unit-named columns; issue 9 item 10: this run ends 0.3 s after the fault, so its `*_1s` metrics are empty
+    // (they were the values at the run end); the time series are unchanged
     let want = [
-        ("csv", 31319, 14551991214967852094),
-        ("mcap cdr", 22561, 3645018567574101962),
-        ("mcap json", 36824, 17814671003679852211),
-        ("summary", 665, 15297005994144185225),
+        ("csv", 31239, 6258004796908895950),
+        ("mcap cdr", 17590, 1005027099834199266),
+        ("mcap json", 30943, 12566379591538388439),
+        ("summary", 406, 5292552233443298151),
     ];
     assert_eq!(got, want);
 }
