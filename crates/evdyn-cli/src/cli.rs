@@ -14,7 +14,7 @@ use evdyn_scenario::sweep::{
 use evdyn_scenario::timeseries::CsvSeries;
 use evdyn_scenario::{bundled, run, Metrics, Scenario};
 
-use crate::table;
+use crate::{bench, compare, table};
 
 /// Batch fault studies of a four-wheel-drive electric vehicle.
 #[derive(Parser, Debug)]
@@ -42,6 +42,12 @@ pub enum Command {
     Merge(MergeArgs),
     /// List the bundled scenario files.
     Scenarios,
+    /// Compare two sweeps run by run id against per-metric tolerances (exit 1 when over).
+    #[command(after_help = compare::COMPARE_HELP)]
+    Compare(compare::CompareArgs),
+    /// Measure this machine: realtime factor of one run, rows/s of a short sweep on all
+    /// cores (stored for `evdyn sweep --dry-run`).
+    Bench(bench::BenchArgs),
 }
 
 const SWEEP_HELP: &str = "\
@@ -369,6 +375,8 @@ pub fn execute(cli: Cli) -> Result<u8> {
         }
         Command::Run(args) => run_one(args),
         Command::Sweep(args) => sweep(*args),
+        Command::Compare(args) => compare::run(&args),
+        Command::Bench(args) => bench::run(&args),
         Command::Merge(args) => {
             let dirs: Vec<&Path> = args.dirs.iter().map(PathBuf::as_path).collect();
             let argv: Vec<String> = std::env::args().collect();
@@ -644,12 +652,24 @@ fn dry_run(plan: &Plan, record: RecordMode, format: SeriesFormat, encoding: Enco
     for (name, n) in table::axis_counts(plan) {
         writeln!(o, "  {name:<24} {n} value(s)")?;
     }
-    writeln!(
-        o,
-        "estimated time: {:.1} s on {jobs} thread(s) ({:.2} ms per run)",
-        per_run * plan.len() as f64 / jobs as f64,
-        per_run * 1e3
-    )?;
+    match bench::load() {
+        // the sweep rate `evdyn bench` measured here, scaled to the threads asked for (no
+        // gain assumed beyond the bench's own)
+        Some((fig, path)) => writeln!(
+            o,
+            "estimated time: {:.1} s on {jobs} thread(s) (evdyn bench: {:.0} rows/s on {} thread(s), from {})",
+            plan.len() as f64 / (fig.rows_per_s * jobs.min(fig.jobs) as f64 / fig.jobs as f64),
+            fig.rows_per_s,
+            fig.jobs,
+            path.display()
+        )?,
+        None => writeln!(
+            o,
+            "estimated time: {:.1} s on {jobs} thread(s) ({:.2} ms per run, timed once now; `evdyn bench` measures a sweep rate)",
+            per_run * plan.len() as f64 / jobs as f64,
+            per_run * 1e3
+        )?,
+    }
     writeln!(
         o,
         "estimated output: {:.1} MB ({files} time-series files of ~{:.0} kB)",

@@ -4,7 +4,9 @@
 //! `--strict` some row not `ok`; the rest still written), 2 usage or I/O error, 130
 //! interrupted.
 
+mod bench;
 mod cli;
+mod compare;
 mod table;
 
 use std::process::ExitCode;

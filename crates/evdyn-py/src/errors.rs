@@ -50,6 +50,17 @@ impl From<evdyn_scenario::sweep::StudyError> for PyEvdynErr {
     }
 }
 
+impl From<evdyn_scenario::compare::CompareError> for PyEvdynErr {
+    fn from(e: evdyn_scenario::compare::CompareError) -> Self {
+        use evdyn_scenario::compare::CompareError as C;
+        match e {
+            C::Read { .. } => PyEvdynErr::Io(e.to_string()),
+            C::Tolerance { .. } => PyEvdynErr::Scenario(ScenarioError::new("tol", e.to_string())),
+            C::Axes { .. } | C::Disjoint { .. } => PyEvdynErr::Scenario(ScenarioError::new("axes", e.to_string())),
+        }
+    }
+}
+
 impl From<ScenarioError> for PyEvdynErr {
     fn from(e: ScenarioError) -> Self {
         PyEvdynErr::Scenario(e)

@@ -285,6 +285,23 @@ fn axes() -> Vec<(
         .collect()
 }
 
+/// Compares two sweeps (directories or summary files) by run id against `tol` texts
+/// (`METRIC=ABS[,REL%]`, as the CLI's `--tol`); returns the comparison in `format` (`json`,
+/// `text`, `markdown` or `junit`).
+#[pyfunction]
+#[pyo3(signature = (base, new, *, tol = Vec::new(), format = "json"))]
+fn compare(py: Python<'_>, base: &str, new: &str, tol: Vec<String>, format: &str) -> PyResult<String> {
+    use evdyn_scenario::compare::{self, render};
+    let fmt = render::Format::parse(format).ok_or_else(|| {
+        pyo3::exceptions::PyValueError::new_err(format!("format {format:?}: json, text, markdown or junit"))
+    })?;
+    let tol = compare::Tolerances::parse(&tol).map_err(PyEvdynErr::from)?;
+    let c = py
+        .detach(|| compare::compare_paths(std::path::Path::new(base), std::path::Path::new(new), &tol))
+        .map_err(PyEvdynErr::from)?;
+    render::render(&c, fmt).map_err(EvdynError::new_err)
+}
+
 /// The metric names of MODEL.md 10.3, in contract order.
 #[pyfunction]
 fn metric_names() -> Vec<&'static str> {
@@ -305,5 +322,6 @@ fn _evdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(axes, m)?)?;
     m.add_function(wrap_pyfunction!(read_run_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(manifest_json, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
     Ok(())
 }

@@ -6,6 +6,7 @@
 #![deny(missing_docs)]
 
 pub mod bundled;
+pub mod compare;
 pub mod error;
 pub mod locate;
 pub mod mcap_out;

@@ -25,6 +25,7 @@ __all__ = [
     "axes",
     "SimulationError",
     "bundled_scenarios",
+    "compare",
     "metric_names",
     "read_run",
     "read_sweep",
@@ -304,6 +305,41 @@ def read_sweep(path: Union[str, os.PathLike]):
     df.attrs["manifest"] = json.loads(_evdyn.manifest_json(path))
     df.attrs["out_dir"] = path
     return df
+
+
+def _tol_text(metric: str, v: Any) -> str:
+    if isinstance(v, str):
+        return f"{metric}={v}"
+    if isinstance(v, (tuple, list)):
+        if len(v) != 2:
+            raise ScenarioError(f"tol[{metric!r}]: expected (abs, rel_percent), got {v!r}", "tol")
+        return f"{metric}={float(v[0])!r},{float(v[1])!r}%"
+    return f"{metric}={float(v)!r}"
+
+
+def compare(
+    base: Union[str, os.PathLike],
+    new: Union[str, os.PathLike],
+    tol: Optional[Dict[str, Any]] = None,
+    *,
+    format: str = "dict",
+):
+    """Compares two sweeps (output directories, ``summary.csv`` or ``summary.parquet``) row by
+    row, matched by run id; the same code as ``evdyn compare``.
+
+    ``tol`` maps a metric name (or ``"*"`` for every metric) to its tolerance: a number
+    (absolute, in the metric's unit), a pair ``(abs, rel_percent)`` or the CLI's text
+    ``"ABS,REL%"`` (``"inf"`` ignores the metric). A change is within tolerance when ``|new - base| <= abs + rel * |base|``;
+    the default is 1e-12 absolute plus 1e-9 relative. Returns a dict (``passed``, ``matched``,
+    ``metrics`` with each metric's largest absolute and relative change and the rows over
+    tolerance, ``status_changes``, ``only_base``, ``only_new``; infinite changes are ``None``),
+    or the ``text``, ``markdown``, ``json`` or ``junit`` form as a string. Raises
+    ``ScenarioError`` for sweeps of other axes or a bad tolerance, ``OSError`` for a missing or
+    unreadable summary."""
+    texts = [_tol_text(k, v) for k, v in (tol or {}).items()]
+    fmt = "json" if format == "dict" else format
+    out = _evdyn.compare(os.fspath(base), os.fspath(new), tol=texts, format=fmt)
+    return json.loads(out) if format == "dict" else out
 
 
 def read_run(path: Union[str, os.PathLike]):

@@ -63,3 +63,12 @@ def read_sweep(path: str | os.PathLike[str]) -> Any:
 
 def read_run(path: str | os.PathLike[str]) -> Any:
     """One run's time series (.mcap or .csv) as a DataFrame indexed by t [s]."""
+
+def compare(
+    base: str | os.PathLike[str],
+    new: str | os.PathLike[str],
+    tol: Dict[str, Any] | None = None,
+    *,
+    format: str = "dict",
+) -> Any:
+    """Compares two sweeps by run id (as `evdyn compare`): a dict, or the text/markdown/json/junit form."""
