@@ -25,6 +25,9 @@ else
   cargo test --workspace
 fi
 
+step "instruction counts (callgrind; ./scripts/instructions.sh --update re-baselines)"
+./scripts/instructions.sh
+
 step "Python wheel"
 VENV=.venv
 if [ ! -x "$VENV/bin/python" ]; then
