@@ -57,7 +57,7 @@ fn bench_prints_both_figures_and_dry_run_uses_the_stored_one() {
         .success()
         .stdout(predicate::str::contains("runs: 24"))
         .stdout(predicate::str::contains(
-            "estimated time: 0.5 s on 1 thread(s) (evdyn bench: 100 rows/s on 2 thread(s), from",
+            "estimated time: 0.480 s on 1 thread(s) (evdyn bench: 100 rows/s on 2 thread(s), from",
         ))
         .stdout(predicate::str::contains("bench.json"));
 }

@@ -85,9 +85,9 @@ fn output_bytes_are_pinned() {
     // the unit-named columns; issue 9 item 10: this run ends 0.3 s after the fault, so its `*_1s` metrics are empty
     // (they were the values at the run end); the time series are unchanged
     let want = [
-        ("csv", 31239, 6258004796908895950),
-        ("mcap cdr", 17590, 1005027099834199266),
-        ("mcap json", 30943, 12566379591538388439),
+        ("csv", 31319, 14551991214967852094),
+        ("mcap cdr", 22495, 7533536760277446807),
+        ("mcap json", 36698, 4838647808063360500),
         ("summary", 406, 5292552233443298151),
     ];
     assert_eq!(got, want);
