@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Cost of the initial steady state (MODEL.md 8.0) of a feasible and of an infeasible operating
+# Cost of the initial steady state (docs/model.md §8.0) of a feasible and of an infeasible operating
 # point: right-hand-side calls (counted by a tire wrapper in examples/steady_cost.rs) and
 # callgrind instruction counts of the whole process (the machine is shared: no wall time).
 #   bash benches/steady_cost.sh

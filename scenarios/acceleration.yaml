@@ -1,7 +1,7 @@
-# MODEL.md 8.4(f): full-power acceleration from 1 m/s, PI off from t0, open-loop torque
+# docs/model.md §8.4(f): full-power acceleration from 1 m/s, PI off from t0, open-loop torque
 # 1000 N m on all motors (saturated by the motor map: 45 N m, 12 kW, 8000 rpm).
 name: acceleration
-description: Full-power acceleration, motor-map check (MODEL.md 8.4f)
+description: Full-power acceleration, motor-map check (docs/model.md §8.4f)
 maneuver:
   speed_m_s: 1.0
   steer: {kind: constant, angle_deg: 0.0}

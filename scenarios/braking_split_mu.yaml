@@ -1,7 +1,7 @@
-# MODEL.md 8.3(e): straight braking from 100 km/h. PI off at t = 0 (open-loop torque 0),
+# docs/model.md §8.3(e): straight braking from 100 km/h. PI off at t = 0 (open-loop torque 0),
 # friction brakes ramp to (520, 520, 350, 350) N m over 0.2 s; the run ends below 5 m/s.
 name: braking_split_mu
-description: Straight split-mu braking from 100 km/h, left dry, right mu 0.5 (MODEL.md 8.3e)
+description: Straight split-mu braking from 100 km/h, left dry, right mu 0.5 (docs/model.md §8.3e)
 maneuver:
   speed_m_s: 27.77777777777778
   steer: {kind: constant, angle_deg: 0.0}

@@ -1,6 +1,6 @@
 //! Helpers shared by the physics validation suite (`tests/it`).
 //!
-//! Builds vehicles for the MODEL.md scenarios directly from the core, independent of the
+//! Builds vehicles for the docs/model.md scenarios directly from the core, independent of the
 //! scenario files, and collects records.
 
 #![allow(clippy::result_large_err)]

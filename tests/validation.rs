@@ -113,13 +113,13 @@ fn deg(rad: f64) -> f64 {
     math::rad_to_deg(rad)
 }
 
-/// MODEL.md 12.1: the paper's faultless steady cornering (8.1(a)) at t = 0.
+/// docs/model.md §12.1: the paper's faultless steady cornering (8.1(a)) at t = 0.
 pub fn calibration() -> Section {
     let veh = vehicle(Maneuver::default(), None);
     let x0 = steady::initial_state(&veh, -1.0, steady::Initial::Trim).unwrap().x;
     let (rec, _) = run_from(&veh, &x0, &config(-1.0, 0.5, RK4_1MS)).unwrap();
     let r0 = rec.at(0.0);
-    let src = "MODEL.md 12.1 (source paper)";
+    let src = "docs/model.md §12.1 (source paper)";
     Section {
         title: "Calibration target (the paper's steady cornering)",
         setup: "Faultless steady cornering of 8.1(a) (74 deg steering wheel, 13.9 m/s, mu 1) at t = 0 after the Newton trim, RK4 at 1 ms.",
@@ -145,14 +145,14 @@ pub fn calibration() -> Section {
     }
 }
 
-/// MODEL.md 12.2: the implementation check values, the drift over the faultless run and the
+/// docs/model.md §12.2: the implementation check values, the drift over the faultless run and the
 /// load sum.
 pub fn implementation() -> Section {
     let veh = vehicle(Maneuver::default(), None);
     let ss = steady::initial_state(&veh, -1.0, steady::Initial::DEFAULT_PREROLL).unwrap();
     let (rec, _) = run_from(&veh, &ss.x, &config(-1.0, 3.0, RK4_1MS)).unwrap();
     let r0 = rec.at(0.0);
-    let src = "MODEL.md 12.2";
+    let src = "docs/model.md §12.2";
     // 1e-5 relative, or 1e-5 deg for angles
     let mut checks = vec![
         numeric(
@@ -200,7 +200,7 @@ pub fn implementation() -> Section {
     checks.push(numeric(
         "sum of wheel loads (N)",
         p.mass_kg * GRAVITY_M_S2,
-        "m g (MODEL.md 12.2)",
+        "m g (docs/model.md §12.2)",
         sum,
         Err::Abs(1e-6),
     ));
@@ -332,7 +332,7 @@ pub fn convergence() -> Section {
             checks.push(Check {
                 quantity: format!("error ratio of {q}, dt {label}"),
                 expected: "16".into(),
-                source: "MODEL.md 11.3 (order 4)",
+                source: "docs/model.md §11.3 (order 4)",
                 measured: sig(ratio, 4),
                 error: sig(ratio - 16.0, 2),
                 tolerance: "ratio in [12, 24]".into(),
@@ -359,7 +359,7 @@ pub fn rk45_vs_rk4() -> Section {
     let (b, _) = run_from(&veh, &x0, &config(-1.0, 3.0, Method::Rk45 { tol, h_max_s: 0.0 })).unwrap();
     let times = [0.5, 1.0, 2.0, 3.0];
     let worst = |f: &dyn Fn(&Record, &Record) -> f64| times.iter().map(|&t| f(a.at(t), b.at(t))).fold(0.0, f64::max);
-    let src = "MODEL.md 11.2";
+    let src = "docs/model.md §11.2";
     let checks = vec![
         below(
             "yaw rate, largest relative difference",
@@ -402,7 +402,7 @@ pub fn mirror_symmetry() -> Section {
     let (b, _) = run(&right, &cfg).unwrap();
     let worst = |f: &dyn Fn(&Record, &Record) -> f64| a.0.iter().zip(&b.0).map(|(x, y)| f(x, y)).fold(0.0, f64::max);
     let scaled = |d: f64, x: f64| d / x.abs().max(1.0);
-    let src = "MODEL.md 12.3";
+    let src = "docs/model.md §12.3";
     let checks = vec![
         below(
             "r, a_y, beta, Y, psi: largest |left + right| (scaled)",
@@ -467,7 +467,7 @@ pub struct PaperCase {
     pub twin: Vec<Record>,
 }
 
-/// The paper's fault cases (MODEL.md 8.1).
+/// The paper's fault cases (docs/model.md §8.1).
 pub const PAPER_CASES: [&str; 5] = [
     "paper/brake_rl",
     "paper/brake_rr",
@@ -502,7 +502,7 @@ fn signed(quantity: String, sign: f64, got: f64) -> Check {
     Check {
         quantity,
         expected: if sign > 0.0 { "> 0" } else { "< 0" }.into(),
-        source: "MODEL.md 12.3",
+        source: "docs/model.md §12.3",
         measured: sig(got, 6),
         error: "-".into(),
         tolerance: "sign".into(),
@@ -510,7 +510,7 @@ fn signed(quantity: String, sign: f64, got: f64) -> Check {
     }
 }
 
-/// The paper's fault cases against the expected directions of MODEL.md 12.3.
+/// The paper's fault cases against the expected directions of docs/model.md §12.3.
 pub fn paper_scenarios(cases: &[PaperCase]) -> Section {
     let mut checks = Vec::new();
     // an empty 1 s metric (the run ends earlier) is NaN and fails its check
@@ -545,7 +545,7 @@ pub fn paper_scenarios(cases: &[PaperCase]) -> Section {
         checks.push(Check {
             quantity: "|yaw-rate change| ripple RL / brake RL at 1 s".into(),
             expected: "< 1".into(),
-            source: "MODEL.md 12.3",
+            source: "docs/model.md §12.3",
             measured: sig(ratio, 4),
             error: "-".into(),
             tolerance: "< 1".into(),
@@ -554,7 +554,7 @@ pub fn paper_scenarios(cases: &[PaperCase]) -> Section {
     }
     Section {
         title: "The paper's fault cases",
-        setup: "The bundled scenarios paper/brake_rl, brake_rr, ripple_rl, ripple_rr and open_rl (fault at t = 0 in the steady cornering), each against its faultless twin; directions of MODEL.md 12.3.",
+        setup: "The bundled scenarios paper/brake_rl, brake_rr, ripple_rl, ripple_rr and open_rl (fault at t = 0 in the steady cornering), each against its faultless twin; directions of docs/model.md §12.3.",
         checks,
     }
 }

@@ -1,4 +1,4 @@
-//! RHS calls of the initial steady state (MODEL.md 8.0) per operating point, counted by a
+//! RHS calls of the initial steady state (docs/model.md §8.0) per operating point, counted by a
 //! tire wrapper (one front-axle call per right-hand side). `steady_cost MU V DEG` prints one
 //! point; without arguments, the issue-8 comparison points. Also: a Newton trim from a
 //! friction-limited guess (r = min(v tan(delta)/l, 0.9 mu g / v)), for the spec question.

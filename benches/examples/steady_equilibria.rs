@@ -1,4 +1,4 @@
-//! Classifies operating points at constant steer by the MODEL.md 8.0 verdict and, for the
+//! Classifies operating points at constant steer by the docs/model.md §8.0 verdict and, for the
 //! infeasible ones, by what the model has there: Newton ([`steady::trim_from`]) from the
 //! pre-roll state after 1, 2, .. 24 s; if it converges, the largest real part of the
 //! eigenvalues of the 14-state Jacobian at that equilibrium (negative: a stable steady state

@@ -1,7 +1,7 @@
-# MODEL.md 8.1(b): steady cornering, brake fault on RR at t = 0 (255 N m at the wheel,
+# docs/model.md §8.1(b): steady cornering, brake fault on RR at t = 0 (255 N m at the wheel,
 # i.e. T_f = -255/7 N m at the motor).
 name: paper/brake_rr
-description: Brake fault on RR during steady cornering (MODEL.md 8.1b)
+description: Brake fault on RR during steady cornering (docs/model.md §8.1b)
 maneuver:
   speed_m_s: 13.9
   steer: {kind: constant, angle_deg: 74.0}

@@ -1,7 +1,7 @@
-# MODEL.md 8.1(a): faultless steady cornering, the paper's calibration case and the twin of
+# docs/model.md §8.1(a): faultless steady cornering, the paper's calibration case and the twin of
 # every faulty cornering run. 74 deg steering wheel (3.9 deg road wheel) at 13.9 m/s, dry road.
 name: paper/cornering
-description: Faultless steady cornering (MODEL.md 8.1a)
+description: Faultless steady cornering (docs/model.md §8.1a)
 maneuver:
   speed_m_s: 13.9
   steer: {kind: constant, angle_deg: 74.0}

@@ -1,6 +1,6 @@
-# MODEL.md 8.1: steady cornering, open-circuit fault on RL at t = 0.
+# docs/model.md §8.1: steady cornering, open-circuit fault on RL at t = 0.
 name: paper/open_rl
-description: Open-circuit fault on RL during steady cornering (MODEL.md 8.1)
+description: Open-circuit fault on RL during steady cornering (docs/model.md §8.1)
 maneuver:
   speed_m_s: 13.9
   steer: {kind: constant, angle_deg: 74.0}

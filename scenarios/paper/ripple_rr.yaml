@@ -1,6 +1,6 @@
-# MODEL.md 8.1(c): steady cornering, torque ripple on RR at t = 0 (P = 0.05 s, T_min = -2 N m).
+# docs/model.md §8.1(c): steady cornering, torque ripple on RR at t = 0 (P = 0.05 s, T_min = -2 N m).
 name: paper/ripple_rr
-description: Torque ripple on RR during steady cornering (MODEL.md 8.1c)
+description: Torque ripple on RR during steady cornering (docs/model.md §8.1c)
 maneuver:
   speed_m_s: 13.9
   steer: {kind: constant, angle_deg: 74.0}

@@ -1,4 +1,4 @@
-//! MODEL.md 12.1 (paper target) and 12.2 (implementation check) for the faultless steady
+//! docs/model.md §12.1 (paper target) and 12.2 (implementation check) for the faultless steady
 //! cornering of 8.1(a), plus trim == pre-roll.
 
 use evdyn_core::{state, steady, Maneuver, Method, PerWheel};
@@ -102,6 +102,6 @@ fn trim_equals_settled_preroll_on_dry_road() {
 
 #[test]
 fn trim_equals_settled_preroll_at_mu_0_3() {
-    // near the friction limit the pre-roll settles slowly (MODEL.md 8.0): e-folding ~6 s
+    // near the friction limit the pre-roll settles slowly (docs/model.md §8.0): e-folding ~6 s
     trim_equals_preroll(0.3, 300.0);
 }

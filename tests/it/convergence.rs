@@ -1,4 +1,4 @@
-//! RK4 convergence order on the paper's brake-fault cornering (MODEL.md 11.3), and RK45 at
+//! RK4 convergence order on the paper's brake-fault cornering (docs/model.md §11.3), and RK45 at
 //! tight tolerance against RK4 at 1 ms (11.2).
 
 use evdyn_core::{steady, Maneuver, Method, Tolerances, Wheel};

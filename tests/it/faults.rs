@@ -1,4 +1,4 @@
-//! Qualitative fault behaviour of MODEL.md 12.3, exactness of the zero-depth ripple and the
+//! Qualitative fault behaviour of docs/model.md §12.3, exactness of the zero-depth ripple and the
 //! stuck-torque latch, on the paper's steady cornering.
 
 use evdyn_core::{steady, Fault, FaultKind, Maneuver, Method, Record, RippleMin, Wheel, WheelSet};

@@ -1,4 +1,4 @@
-//! Physics validation of evdyn-core against MODEL.md targets, analytic results and symmetries.
+//! Physics validation of evdyn-core against docs/model.md targets, analytic results and symmetries.
 //! One test binary (ripgrep/nalgebra style).
 
 mod calibration;

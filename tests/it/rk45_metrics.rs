@@ -1,4 +1,4 @@
-//! RK45 metrics on the 1 ms metric grid (MODEL.md 10.3, 11.2): a_y from the dense-output
+//! RK45 metrics on the 1 ms metric grid (docs/model.md §10.3, 11.2): a_y from the dense-output
 //! derivative of v_y instead of a fresh right-hand side keeps the metrics within the 11.2
 //! tolerances of RK4 at 1 ms.
 
@@ -61,7 +61,7 @@ fn numbers(m: &Metrics) -> Vec<(&'static str, f64)> {
     ]
 }
 
-/// The tolerance of MODEL.md 11.2 (at rtol 1e-9) on metric `name` of value `y`: 1e-7
+/// The tolerance of docs/model.md §11.2 (at rtol 1e-9) on metric `name` of value `y`: 1e-7
 /// relative on r and a_y, 1e-7 deg on beta and slip angles, 1e-5 m on d_lat and the offsets.
 fn tolerance_11_2(name: &str, y: f64) -> f64 {
     if name.starts_with("yaw_rate") || name.starts_with("dyaw") || name.starts_with("ay_") {

@@ -1,4 +1,4 @@
-//! The bundled scenario files of MODEL.md 8 run and behave as 10.4 implies; the windowed
+//! The bundled scenario files of docs/model.md §8 run and behave as 10.4 implies; the windowed
 //! lateral-deviation search equals the full search on them.
 
 use evdyn_core::{drive::torque_limit_nm, math, Record, VehicleParams};

@@ -1,4 +1,4 @@
-//! MODEL.md 8.0 / 10.3: the verdict of [`steady::initial_state`] (feasible or `no steady
+//! docs/model.md §8.0 / 10.3: the verdict of [`steady::initial_state`] (feasible or `no steady
 //! state`) against the full normative procedure, computed independently here: the Newton
 //! trim from the guess of 8.0 step 1, else the RK4 pre-roll at 1 ms checked every 20 s up to
 //! 120 s. Any shortcut in `initial_state` (a certificate that decides infeasibility early)
@@ -29,7 +29,7 @@ fn point(mu: f64, v: f64, steer_deg: f64) -> Vehicle {
     )
 }
 
-/// The full procedure of MODEL.md 8.0, step by step, without `initial_state`.
+/// The full procedure of docs/model.md §8.0, step by step, without `initial_state`.
 fn full_procedure(veh: &Vehicle) -> Option<State> {
     if let Ok(t) = steady::trim(veh, T0) {
         return Some(t.x);

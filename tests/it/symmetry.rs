@@ -1,4 +1,4 @@
-//! Mirror symmetry (MODEL.md 12.3): a left turn with a fault on a left wheel mirrors a right
+//! Mirror symmetry (docs/model.md §12.3): a left turn with a fault on a left wheel mirrors a right
 //! turn with the fault on the corresponding right wheel.
 
 use evdyn_core::{Maneuver, Method, Wheel};

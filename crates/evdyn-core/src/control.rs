@@ -1,4 +1,4 @@
-//! Speed PI controller with conditional-integration anti-windup (MODEL.md 7.2).
+//! Speed PI controller with conditional-integration anti-windup (docs/model.md §7.2).
 //!
 //! ```text
 //! e = v_ref - hypot(v_x, v_y),  T_c = K_p e + z  (same command to all four motors)

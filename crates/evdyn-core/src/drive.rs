@@ -1,4 +1,4 @@
-//! PMSM drive: torque limit behind the reduction gear (MODEL.md 7.1).
+//! PMSM drive: torque limit behind the reduction gear (docs/model.md §7.1).
 //!
 //! ```text
 //! omega_m = i_g * omega_wheel,  w = |omega_m|

@@ -100,7 +100,7 @@ pub enum SimError {
     /// Integration failed.
     #[error(transparent)]
     Integrate(#[from] IntegrateError),
-    /// No initial steady state could be found (MODEL.md 8.0).
+    /// No initial steady state could be found (docs/model.md §8.0).
     #[error("no steady state (residual {residual:e} after {method})")]
     NoSteadyState {
         /// Largest remaining derivative of v_x, v_y, r, omega_i, alpha'_i \[SI\].

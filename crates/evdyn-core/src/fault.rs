@@ -1,4 +1,4 @@
-//! Machine fault models (MODEL.md 7.4): what the faulty motor's torque becomes.
+//! Machine fault models (docs/model.md §7.4): what the faulty motor's torque becomes.
 //!
 //! For a wheel in the fault's set and times at or after the onset, the motor torque T_m is
 //! replaced:
@@ -26,7 +26,7 @@ pub enum RippleMin {
         /// T_min [N m].
         torque_nm: f64,
     },
-    /// `T_min = fraction * T_max(i_g omega)` at each instant (MODEL.md's alternative reading:
+    /// `T_min = fraction * T_max(i_g omega)` at each instant (docs/model.md's alternative reading:
     /// `fraction = -0.1`, "-10 % of the machine's maximum torque in this operating point").
     FractionOfLimit {
         /// Fraction of the instantaneous torque limit [-].
@@ -46,7 +46,7 @@ pub enum FaultKind {
     /// A constant motor torque T_f [N m] (negative brakes; not limited by T_max).
     /// Use [`FaultKind::brake_at_wheel`] to give it as a positive wheel torque.
     Brake {
-        /// Motor torque T_f [N m] (MODEL.md default -255/7).
+        /// Motor torque T_f [N m] (docs/model.md default -255/7).
         motor_torque_nm: f64,
     },
     /// A raised-cosine torque ripple between T_dem (maximum) and a minimum.
@@ -63,7 +63,7 @@ pub enum FaultKind {
 }
 
 impl RippleMin {
-    /// MODEL.md's alternative reading of the ripple minimum [-]: -10 % of the instantaneous
+    /// docs/model.md's alternative reading of the ripple minimum [-]: -10 % of the instantaneous
     /// torque limit (the default of [`RippleMin::FractionOfLimit`]).
     pub const MODEL_LIMIT_FRACTION: f64 = -0.1;
     /// A ripple minimum equal to the demand [-]: zero depth, the faultless run (the default
@@ -74,9 +74,9 @@ impl RippleMin {
 impl FaultKind {
     /// The paper's brake fault: 255 N m at the wheel.
     pub const PAPER_BRAKE_WHEEL_TORQUE_NM: f64 = 255.0;
-    /// The paper's ripple period P \[s\] (MODEL.md 7.4: 0.05 s).
+    /// The paper's ripple period P \[s\] (docs/model.md §7.4: 0.05 s).
     pub const PAPER_RIPPLE_PERIOD_S: f64 = 0.05;
-    /// The paper's ripple minimum T_min [N m] (MODEL.md 7.4: -2 N m motor torque).
+    /// The paper's ripple minimum T_min [N m] (docs/model.md §7.4: -2 N m motor torque).
     pub const PAPER_RIPPLE_MIN_TORQUE_NM: f64 = -2.0;
 
     /// A brake fault given as a positive braking torque magnitude at the wheel [N m]:

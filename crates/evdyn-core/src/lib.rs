@@ -38,7 +38,7 @@
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
-// Integration errors carry the whole 17-state vector (MODEL.md 11.4 asks for the offending
+// Integration errors carry the whole 17-state vector (docs/model.md §11.4 asks for the offending
 // state); they are returned once per failed run, so their size does not matter.
 #![allow(clippy::result_large_err)]
 

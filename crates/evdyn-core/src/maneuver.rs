@@ -1,11 +1,11 @@
-//! Scenario inputs as functions of time (MODEL.md 3, 7.2, 8) and the step-wise switching rule.
+//! Scenario inputs as functions of time (docs/model.md §3, 7.2, 8) and the step-wise switching rule.
 //!
 //! Inputs with a discontinuity in time (fault onset, PI switch-off, brake-ramp corners, the
 //! ends of a sine steer) define **breakpoints**. The run driver integrates segment by segment
 //! between breakpoints, and each segment uses one [`Phase`]: the model that holds on the open
 //! interval after the segment's start. The phase is decided by comparing breakpoint values with
 //! the segment's start *breakpoint value*, never a computed stage time, so a grid time such as
-//! `0.5000000000000001` can never switch a model one step late (MODEL.md 7.4, 11.3).
+//! `0.5000000000000001` can never switch a model one step late (docs/model.md §7.4, 11.3).
 
 use crate::driver::{Driver, DriverMode};
 use crate::error::{ParamError, SimError};
@@ -63,7 +63,7 @@ pub struct Maneuver {
 }
 
 impl Default for Maneuver {
-    /// The paper's steady cornering (MODEL.md 8.1): [`Maneuver::PAPER_STEERING_WHEEL_DEG`]
+    /// The paper's steady cornering (docs/model.md §8.1): [`Maneuver::PAPER_STEERING_WHEEL_DEG`]
     /// at [`Maneuver::PAPER_SPEED_M_S`] on dry road ([`Maneuver::DRY_ROAD_FRICTION`]).
     fn default() -> Self {
         Maneuver {
@@ -87,11 +87,11 @@ pub const ROAD_FRICTION_FIELDS: [&str; 4] = ["road.mu_FL", "road.mu_FR", "road.m
 pub const MAX_ROAD_FRICTION: f64 = 1.5;
 
 impl Maneuver {
-    /// Speed command of the paper's manoeuvres [m/s] (MODEL.md 8.1: 13.9 m/s = 50 km/h).
+    /// Speed command of the paper's manoeuvres [m/s] (docs/model.md §8.1: 13.9 m/s = 50 km/h).
     pub const PAPER_SPEED_M_S: f64 = 13.9;
-    /// Steering-wheel angle of the paper's steady cornering \[deg\] (MODEL.md 8.1: 74 deg).
+    /// Steering-wheel angle of the paper's steady cornering \[deg\] (docs/model.md §8.1: 74 deg).
     pub const PAPER_STEERING_WHEEL_DEG: f64 = 74.0;
-    /// Road friction coefficient of a dry road [-] (MODEL.md 8.1: 1.0).
+    /// Road friction coefficient of a dry road [-] (docs/model.md §8.1: 1.0).
     pub const DRY_ROAD_FRICTION: f64 = 1.0;
 
     /// Checks the inputs. Field names are the scenario file's dotted paths, except the
@@ -225,7 +225,7 @@ pub struct Switch {
     pub t_s: f64,
 }
 
-/// Every switch time of `maneuver`, `fault` and `driver` (MODEL.md 11.3, 13.1) in source
+/// Every switch time of `maneuver`, `fault` and `driver` (docs/model.md §11.3, 13.1) in source
 /// order (fault onset, PI switch-off, brake start and end, sine start and end, the end of the
 /// driver's reaction window after the onset), `None` for absent inputs. Duplicates are kept.
 pub fn switch_times(
@@ -293,7 +293,7 @@ pub struct Breakpoints {
 }
 
 impl Breakpoints {
-    /// Collects the breakpoints of `maneuver`, `fault` and `driver` (MODEL.md 11.3, 13.1),
+    /// Collects the breakpoints of `maneuver`, `fault` and `driver` (docs/model.md §11.3, 13.1),
     /// sorted.
     pub fn new(maneuver: &Maneuver, fault: Option<&Fault>, driver: Option<&Driver>) -> Self {
         let mut b = Breakpoints {
@@ -357,7 +357,7 @@ impl Phase {
         }
     }
 
-    /// The pre-roll phase (MODEL.md 8.0): inputs as at `t0`, no fault, PI always active.
+    /// The pre-roll phase (docs/model.md §8.0): inputs as at `t0`, no fault, PI always active.
     pub fn preroll(maneuver: &Maneuver, t0_s: f64) -> Phase {
         Phase {
             fault_active: false,

@@ -171,7 +171,7 @@ pub fn fmin(a: f64, b: f64) -> f64 {
     }
 }
 
-/// `clamp(a, lo, hi) = min(max(a, lo), hi)` exactly as MODEL.md section 2 defines it
+/// `clamp(a, lo, hi) = min(max(a, lo), hi)` exactly as docs/model.md §2 defines it
 /// (no panic when `lo > hi`, unlike `f64::clamp`).
 #[inline(always)]
 pub fn clamp(a: f64, lo: f64, hi: f64) -> f64 {
@@ -182,7 +182,7 @@ pub fn clamp(a: f64, lo: f64, hi: f64) -> f64 {
 ///
 /// `Fast` (default) uses exact rewrites and short series that agree with libm to rounding
 /// (a few 1e-16 relative): [`atan_fast`], [`tan_fast`], `sqrt(x^2 + y^2)` for `hypot`.
-/// `Literal` calls libm exactly as MODEL.md writes the equations; it exists to show (in the
+/// `Literal` calls libm exactly as docs/model.md writes the equations; it exists to show (in the
 /// test suite) that `Fast` moves no output by more than 1e-9 relative.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum MathMode {

@@ -1,6 +1,6 @@
-//! Vehicle parameters of MODEL.md section 9 (Mitsubishi i-MiEV class), with validation.
+//! Vehicle parameters of docs/model.md §9 (Mitsubishi i-MiEV class), with validation.
 //!
-//! Every field is SI; the name carries the unit. Defaults are the MODEL.md values; the
+//! Every field is SI; the name carries the unit. Defaults are the docs/model.md values; the
 //! "calibrated" ones (l_F, cornering stiffnesses) hit the source paper's steady cornering.
 
 use crate::error::ParamError;
@@ -114,7 +114,7 @@ impl Default for VehicleParams {
     }
 }
 
-/// Gravity g [m/s^2], exactly as MODEL.md section 2 fixes it.
+/// Gravity g [m/s^2], exactly as docs/model.md §2 fixes it.
 pub const GRAVITY_M_S2: f64 = 9.81;
 
 /// Checks `value` is finite and satisfies `ok`, else names `field` and `rule`.
@@ -139,7 +139,7 @@ pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<(), ParamE
 }
 
 impl VehicleParams {
-    /// Checks every field against the ranges of MODEL.md section 9.
+    /// Checks every field against the ranges of docs/model.md §9.
     ///
     /// # Errors
     /// The first invalid field, by name, with its value and the rule it breaks.
@@ -194,12 +194,12 @@ impl VehicleParams {
         self.wheelbase_m - self.cg_to_front_m
     }
 
-    /// Static load of one front wheel F_z0,F = m g l_R / (2 l) \[N\] (MODEL.md 5.1).
+    /// Static load of one front wheel F_z0,F = m g l_R / (2 l) \[N\] (docs/model.md §5.1).
     pub fn static_load_front_n(&self) -> f64 {
         self.mass_kg * GRAVITY_M_S2 * self.cg_to_rear_m() / (2.0 * self.wheelbase_m)
     }
 
-    /// Static load of one rear wheel F_z0,R = m g l_F / (2 l) \[N\] (MODEL.md 5.1).
+    /// Static load of one rear wheel F_z0,R = m g l_F / (2 l) \[N\] (docs/model.md §5.1).
     pub fn static_load_rear_n(&self) -> f64 {
         self.mass_kg * GRAVITY_M_S2 * self.cg_to_front_m / (2.0 * self.wheelbase_m)
     }

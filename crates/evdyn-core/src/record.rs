@@ -1,4 +1,4 @@
-//! The output record of MODEL.md 10.1 and the observer that receives records.
+//! The output record of docs/model.md §10.1 and the observer that receives records.
 
 use core::ops::ControlFlow;
 
@@ -7,7 +7,7 @@ use crate::state::PerWheel;
 /// Per-wheel outputs at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct WheelRecord {
-    /// Relaxed slip angle alpha' (state) \[rad\], sign of MODEL.md 2 (positive: force to the left).
+    /// Relaxed slip angle alpha' (state) \[rad\], sign of docs/model.md §2 (positive: force to the left).
     pub alpha_relaxed_rad: f64,
     /// Kinematic slip angle alpha (6.1) \[rad\].
     pub alpha_kinematic_rad: f64,
@@ -51,7 +51,7 @@ impl WheelRecord {
     };
 }
 
-/// Everything MODEL.md 10.1 lists at one time, evaluated from the right-hand side at (t, x).
+/// Everything docs/model.md §10.1 lists at one time, evaluated from the right-hand side at (t, x).
 /// SI units, angles in rad (files convert at the edge).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Record {
@@ -99,13 +99,13 @@ pub struct Record {
 /// How much of the next record an observer needs ([`Observer::next_record`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum RecordDetail {
-    /// Every field, from a right-hand-side evaluation at the record's (t, x) (MODEL.md 10.1).
+    /// Every field, from a right-hand-side evaluation at the record's (t, x) (docs/model.md §10.1).
     #[default]
     Full,
     /// The body fields only: everything that follows from the state and its time derivative
     /// (t, steering, v, v_x, v_y, beta, r, X, Y, psi, F_W, z, roll, pitch; a_x and a_y from
     /// the derivative; per wheel alpha' and omega). The other wheel fields are NaN. Where the
-    /// derivative is interpolated (RK45 dense output, MODEL.md 10.3) this costs no
+    /// derivative is interpolated (RK45 dense output, docs/model.md §10.3) this costs no
     /// right-hand side; drivers may still hand out a full record.
     Body,
 }

@@ -2,19 +2,19 @@
 //! breakpoints, and hands output records on a fixed grid to an [`Observer`].
 //!
 //! Records are computed by evaluating the right-hand side at the grid point in the phase of
-//! the step that starts there (MODEL.md 10.1, 7.4). With RK4 the grid points are step points
+//! the step that starts there (docs/model.md §10.1, 7.4). With RK4 the grid points are step points
 //! (the record's evaluation doubles as the step's first stage, so recording is nearly free);
 //! with RK45 they come from dense output, so recording never perturbs the integration. An
 //! observer that needs only the body fields of a record ([`RecordDetail::Body`]) gets them
 //! at RK45's dense grid points from the dense-output state and its derivative, without a
-//! right-hand side (MODEL.md 10.3: a_y from the derivative of v_y).
+//! right-hand side (docs/model.md §10.3: a_y from the derivative of v_y).
 //!
-//! Decisions where MODEL.md leaves a choice:
+//! Decisions where docs/model.md leaves a choice:
 //! - RK4: every breakpoint inside (t0, t1) must lie on the step grid `t0 + k dt` (within
 //!   1e-6 of a step, [`crate::integrate::rk4_step_index`]); otherwise the run is rejected
 //!   with [`SimError::OffGrid`], naming the input field, rather than silently shifted. The output grid spacing must be a multiple of dt; a spacing smaller
 //!   than dt is raised to dt.
-//! - The stop condition (`stop_below_speed_m_s`, MODEL.md 8.3) is checked at every RK4 step
+//! - The stop condition (`stop_below_speed_m_s`, docs/model.md §8.3) is checked at every RK4 step
 //!   point, and at every output grid point for RK45. The point where the run stops is always
 //!   recorded.
 //! - A stuck fault latches T_dem from the state at the start of the first faulted segment
@@ -38,7 +38,7 @@ use crate::vehicle::{PhasedVehicle, Vehicle};
 pub enum Method {
     /// Fixed-step classic RK4.
     Rk4 {
-        /// Step \[s\] (MODEL.md reference: 1e-3; braking and acceleration 2e-4).
+        /// Step \[s\] (docs/model.md reference: 1e-3; braking and acceleration 2e-4).
         dt_s: f64,
     },
     /// Adaptive Dormand–Prince 5(4).
@@ -59,7 +59,7 @@ pub struct RunConfig {
     pub t1_s: f64,
     /// Integrator.
     pub method: Method,
-    /// Spacing of the output grid \[s\] (the metric grid of MODEL.md 10.3: 1e-3).
+    /// Spacing of the output grid \[s\] (the metric grid of docs/model.md §10.3: 1e-3).
     pub output_dt_s: f64,
     /// End the run at the first grid point where hypot(v_x, v_y) falls below this [m/s].
     pub stop_below_speed_m_s: Option<f64>,
@@ -707,7 +707,7 @@ fn run_rk45<T: TireModel, O: Observer>(
         Start::Resume(s, tape) => {
             let mut rk = s.rk;
             rk.stats = StepStats::default();
-            // the records before the split, made as this run makes them (MODEL.md 10.3)
+            // the records before the split, made as this run makes them (docs/model.md §10.3)
             let mut seg = usize::MAX;
             let mut phase = phase_at(veh, drv, t0, t0, &s.x, None);
             for p in tape {
@@ -832,7 +832,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                 }
                 let flow = match dv {
                     Some(dv) if body => {
-                        // MODEL.md 10.3: a_y (and a_x) from the dense-output derivative
+                        // docs/model.md §10.3: a_y (and a_x) from the dense-output derivative
                         veh.body_record_into(tg, &xg, dv, &phase, drv, &mut rec);
                         records += 1;
                         if obs.on_record(&rec) == ControlFlow::Break(()) || below(&xg, stop) {

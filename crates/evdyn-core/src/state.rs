@@ -1,4 +1,4 @@
-//! The state vector of MODEL.md sections 3 and 13.1, wheel names and per-wheel arrays.
+//! The state vector of docs/model.md §§3 and 13.1, wheel names and per-wheel arrays.
 //!
 //! | index | symbol | meaning | unit |
 //! |---|---|---|---|
@@ -54,7 +54,7 @@ pub const AX_LT: usize = 14;
 pub const AY_LT: usize = 15;
 /// Index of the PI integral state z [N m].
 pub const Z: usize = 16;
-/// Index of the driver's steering-wheel angle delta_H \[rad\] (MODEL.md 13.1).
+/// Index of the driver's steering-wheel angle delta_H \[rad\] (docs/model.md §13.1).
 pub const DELTA_H: usize = 17;
 
 /// Short names of the states, in index order (for error messages and files).

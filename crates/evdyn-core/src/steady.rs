@@ -1,4 +1,4 @@
-//! The initial steady state of MODEL.md 8.0: the normative RK4 pre-roll and a Newton trim
+//! The initial steady state of docs/model.md §8.0: the normative RK4 pre-roll and a Newton trim
 //! that reaches the same state (to ~1e-12) at a small fraction of the cost.
 //!
 //! Both start from the guess of 8.0 step 1 and use the pre-roll model: inputs frozen at t0,
@@ -8,7 +8,7 @@
 //! damped Newton with a forward-difference Jacobian. A state is steady when the derivatives of
 //! v_x, v_y, r, omega_i and alpha'_i are all below [`STEADY_TOLERANCE`].
 //!
-//! Decision (MODEL.md leaves the choice open): [`Initial::Trim`] is the default; if the
+//! Decision (docs/model.md leaves the choice open): [`Initial::Trim`] is the default; if the
 //! trim does not converge, or converges to a state the pre-roll cannot reach (PI integral
 //! beyond its anti-windup limit), it falls back to the pre-roll, which is extended in 20 s
 //! chunks up to 120 s until steady. Neither reaching steadiness is `NoSteadyState`.
@@ -47,10 +47,10 @@ use crate::state::{self, State, Wheel};
 use crate::tire::TireModel;
 use crate::vehicle::{PhasedVehicle, Vehicle};
 
-/// Largest derivative of v_x, v_y, r, omega_i, alpha'_i \[SI\] of a steady state (MODEL.md 8.0).
+/// Largest derivative of v_x, v_y, r, omega_i, alpha'_i \[SI\] of a steady state (docs/model.md §8.0).
 pub const STEADY_TOLERANCE: f64 = 1e-9;
 
-/// Longest pre-roll before giving up \[s\] (MODEL.md 8.0).
+/// Longest pre-roll before giving up \[s\] (docs/model.md §8.0).
 pub const MAX_PREROLL_S: f64 = 120.0;
 
 /// How to find the initial steady state.
@@ -60,17 +60,17 @@ pub enum Initial {
     Trim,
     /// RK4 pre-roll of `duration_s` at `dt_s` (extended in `duration_s` chunks up to 120 s).
     PreRoll {
-        /// Pre-roll length T_pre \[s\] (MODEL.md default 20).
+        /// Pre-roll length T_pre \[s\] (docs/model.md default 20).
         duration_s: f64,
-        /// Pre-roll step dt_pre \[s\] (MODEL.md default 1e-3).
+        /// Pre-roll step dt_pre \[s\] (docs/model.md default 1e-3).
         dt_s: f64,
     },
 }
 
-/// Length of the normative pre-roll T_pre \[s\] (MODEL.md 8.0: 20 s).
+/// Length of the normative pre-roll T_pre \[s\] (docs/model.md §8.0: 20 s).
 pub const PREROLL_DURATION_S: f64 = 20.0;
 
-/// Step of the normative pre-roll dt_pre \[s\] (MODEL.md 8.0: 1 ms).
+/// Step of the normative pre-roll dt_pre \[s\] (docs/model.md §8.0: 1 ms).
 pub const PREROLL_DT_S: f64 = 1e-3;
 
 impl Initial {
@@ -118,7 +118,7 @@ fn preroll_system<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> PhasedVehicle<'_
     }
 }
 
-/// The initial guess of MODEL.md 8.0 step 1.
+/// The initial guess of docs/model.md §8.0 step 1.
 pub fn initial_guess<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> State {
     let p = veh.params();
     let m = veh.maneuver();
@@ -174,7 +174,7 @@ fn reset_position(mut x: State) -> State {
     x
 }
 
-/// The normative pre-roll (MODEL.md 8.0 steps 1–3) of `duration_s` at `dt_s`, extended in
+/// The normative pre-roll (docs/model.md §8.0 steps 1–3) of `duration_s` at `dt_s`, extended in
 /// `duration_s` chunks up to [`MAX_PREROLL_S`] while not steady.
 ///
 /// # Errors

@@ -1,11 +1,11 @@
-//! The two-track vehicle: right-hand side of MODEL.md sections 4–7 and the output record.
+//! The two-track vehicle: right-hand side of docs/model.md §§4–7 and the output record.
 //!
 //! Body equations in body-frame velocities (4.1), tire forces rotated by the steering angle
 //! (4.2), quasi-static load transfer from lagged accelerations (5.2), drag (5.3), HSRI tires
 //! behind [`TireModel`] (6), relaxation (6.5), wheel spin (7.3), motor limits (7.1), speed PI
 //! (7.2) and faults (7.4).
 //!
-//! Not modelled (MODEL.md 1): roll/pitch/heave dynamics, suspension kinematics, Ackermann
+//! Not modelled (docs/model.md §1): roll/pitch/heave dynamics, suspension kinematics, Ackermann
 //! geometry (both front wheels steer by the same angle), self-aligning torque, camber, grade,
 //! banking, side wind, motor electrical dynamics, reverse driving.
 
@@ -218,7 +218,7 @@ impl<T: TireModel> Vehicle<T> {
         self.driver.as_ref()
     }
 
-    /// Time derivative dx/dt at stage time `t_s` in `phase` (MODEL.md 4–7).
+    /// Time derivative dx/dt at stage time `t_s` in `phase` (docs/model.md §4–7).
     #[inline]
     pub fn derivatives(&self, t_s: f64, x: &State, phase: &Phase) -> State {
         self.eval::<F64x2, false>(t_s, x, phase, None, &mut Record::default())
@@ -231,7 +231,7 @@ impl<T: TireModel> Vehicle<T> {
         self.eval::<F64x2, false>(t_s, x, phase, drv, &mut Record::default())
     }
 
-    /// The derivative and the output record of MODEL.md 10.1 at `(t_s, x)` in `phase`, in a
+    /// The derivative and the output record of docs/model.md §10.1 at `(t_s, x)` in `phase`, in a
     /// run steered by `drv` (if any).
     pub fn derivatives_and_record(
         &self,
@@ -353,7 +353,7 @@ impl<T: TireModel> Vehicle<T> {
             phase,
         };
         // the axles (both wheels of each as two lanes), then the sums in the order
-        // 0, 1, 2, 3 (MODEL.md 4.2)
+        // 0, 1, 2, 3 (docs/model.md §4.2)
         let mut forces = [(0.0, 0.0); 4];
         let mut first = 0;
         while first < 4 {
@@ -482,7 +482,7 @@ impl<T: TireModel> Vehicle<T> {
 
     /// The body fields of the output record ([`RecordDetail::Body`]) at `(t_s, x)` in `phase`,
     /// written in place, from the state and the rates `dv_dt` = (dv_x/dt \[m/s^2\], dv_y/dt
-    /// \[m/s^2\], d(delta_H)/dt [rad/s]) (e.g. from RK45 dense output; MODEL.md 10.3):
+    /// \[m/s^2\], d(delta_H)/dt [rad/s]) (e.g. from RK45 dense output; docs/model.md §10.3):
     /// a_x = dv_x/dt - r v_y, a_y = dv_y/dt + r v_x (4.1), and the driver's steering rate
     /// (used while a driver steers, else 0). Every other field equals that of
     /// [`Vehicle::derivatives_into`] at the same `(t_s, x)`; the wheel fields that need the
@@ -611,7 +611,7 @@ impl<T: TireModel> Vehicle<T> {
             p.motor_peak_power_w,
             d.max_speed_rad_s,
         );
-        // clamp(T_cmd, -T_max, T_max) (MODEL.md 2)
+        // clamp(T_cmd, -T_max, T_max) (docs/model.md §2)
         let demand = per_wheel(c.t_cmd).fmax(-limit).fmin(limit);
         let torque = match &self.fault {
             Some(f) if (0..L::N).any(|k| c.faulty[first + k]) => L::from_fn(|k| {
@@ -708,7 +708,7 @@ fn tanh_sat<L: Lanes>(x: L) -> L {
 /// A vehicle bound to one [`Phase`]: the [`OdeSystem`] the integrators step.
 ///
 /// With `frozen_time_s`, the model time passed to the right-hand side is fixed (the pre-roll
-/// of MODEL.md 8.0 evaluates all inputs at t0 in every stage).
+/// of docs/model.md §8.0 evaluates all inputs at t0 in every stage).
 #[derive(Clone, Copy, Debug)]
 pub struct PhasedVehicle<'v, T: TireModel> {
     /// The vehicle.

@@ -332,7 +332,7 @@ fn compare(py: Python<'_>, base: &str, new: &str, tol: Vec<String>, format: &str
     render::render(&c, fmt).map_err(EvdynError::new_err)
 }
 
-/// The metric names of MODEL.md 10.3, in contract order.
+/// The metric names of docs/model.md §10.3, in contract order.
 #[pyfunction]
 fn metric_names() -> Vec<&'static str> {
     evdyn_scenario::Metrics::NAMES.to_vec()

@@ -78,7 +78,7 @@ pub enum RunError {
     /// The scenario is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    /// No initial steady state (MODEL.md 8.0, 10.3).
+    /// No initial steady state (docs/model.md §8.0, 10.3).
     #[error("no steady state ({detail})")]
     NoSteadyState {
         /// What was tried.
@@ -102,7 +102,7 @@ impl RunError {
         }
     }
 
-    /// The name of the first non-finite state of a divergence (MODEL.md 3 names).
+    /// The name of the first non-finite state of a divergence (docs/model.md §3 names).
     pub fn state_name(&self) -> Option<&'static str> {
         match self {
             RunError::Simulation(e) => match **e {

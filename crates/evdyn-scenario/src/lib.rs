@@ -2,7 +2,7 @@
 //!
 //! The `std` layer over `evdyn-core` shared by the CLI and the Python wheel: the YAML
 //! scenario format (with file/line/field errors), unit conversion at the user's edge, the run
-//! loop with its faultless twin, the metrics of MODEL.md 10.3 and time-series writers.
+//! loop with its faultless twin, the metrics of docs/model.md §10.3 and time-series writers.
 #![deny(missing_docs)]
 
 pub mod bundled;

@@ -1,4 +1,4 @@
-//! Run metrics of MODEL.md 10.3 and the other run records of 10.4, computed online on the
+//! Run metrics of docs/model.md §10.3 and the other run records of 10.4, computed online on the
 //! 1 ms metric grid, never from what is written to files.
 //!
 //! Lateral deviation (10.2) is the signed distance from the faulty CG to the faultless twin's
@@ -97,7 +97,7 @@ impl Observer for TwinTrack {
 }
 
 /// Squared distance from `p` to segment a-b and the cross product giving its side; `None`
-/// for a zero-length segment (skipped, MODEL.md 10.2).
+/// for a zero-length segment (skipped, docs/model.md §10.2).
 #[inline]
 fn segment_distance2(a: [f64; 2], b: [f64; 2], inv_len2: f64, p: [f64; 2]) -> Option<(f64, f64)> {
     if inv_len2 == 0.0 {
@@ -210,7 +210,7 @@ impl TwinTrack {
     }
 }
 
-/// The run metrics of MODEL.md 10.3, under exactly its names and units. A metric taken at
+/// The run metrics of docs/model.md §10.3, under exactly its names and units. A metric taken at
 /// a time after the run's end (`*_1s` when t_fault + 1 s > t1, `lat_dev_2s_m` likewise, or a
 /// run stopped before) is empty (`None`), never the value at the end.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -258,7 +258,7 @@ pub enum MetricCell {
     Flag(fn(&Metrics) -> bool),
 }
 
-/// One metric of MODEL.md 10.3: its contract name and its value.
+/// One metric of docs/model.md §10.3: its contract name and its value.
 #[derive(Clone, Copy, Debug)]
 pub struct MetricColumn {
     /// The contract name (summary column; lower-cased as an MCAP field).
@@ -344,7 +344,7 @@ impl Metrics {
     }
 }
 
-/// Other run records of MODEL.md 10.4 (whole run), for the scenario kinds that quote them.
+/// Other run records of docs/model.md §10.4 (whole run), for the scenario kinds that quote them.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[allow(missing_docs)]
 pub struct Extras {
@@ -561,7 +561,7 @@ impl Observer for MetricObserver<'_, '_> {
     /// Full records where a metric or the sink reads a wheel field or a_x (the snapshot at
     /// t_fault, a_x at 1 s, every record due for the sink) and at t_e (so that `ay_1s_m_s2` is
     /// a right-hand side's a_y); body records elsewhere: the peaks and d_lat need only the
-    /// state, and a_y may come from RK45's dense-output derivative (MODEL.md 10.3).
+    /// state, and a_y may come from RK45's dense-output derivative (docs/model.md §10.3).
     fn next_record(&self) -> RecordDetail {
         let k = self.k;
         // the driver's grid time of record k (a margin of 1.5 dt around the instants below)

@@ -29,9 +29,9 @@ pub struct InitInfo {
 /// Everything a run produces besides its time series.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunOutput {
-    /// MODEL.md 10.3 metrics (differences against the twin).
+    /// docs/model.md §10.3 metrics (differences against the twin).
     pub metrics: Metrics,
-    /// MODEL.md 10.4 records of the (faulty) run.
+    /// docs/model.md §10.4 records of the (faulty) run.
     pub extras: Extras,
     /// Initial steady state.
     pub init: InitInfo,

@@ -9,7 +9,7 @@
 //! time: {start_s: -1.0, end_s: 3.0}
 //! integrator: {method: rk4, dt: 0.001}
 //! ```
-//! Every section is optional and defaults to MODEL.md (the paper's steady cornering).
+//! Every section is optional and defaults to docs/model.md (the paper's steady cornering).
 
 use std::path::{Path, PathBuf};
 
@@ -33,7 +33,7 @@ pub struct Scenario {
     /// Free text.
     #[serde(skip_serializing_if = "String::is_empty")]
     pub description: String,
-    /// Vehicle parameters (MODEL.md 9 defaults).
+    /// Vehicle parameters (docs/model.md §9 defaults).
     pub vehicle: VehicleParams,
     /// HSRI tire parameters.
     pub tire: HsriParams,
@@ -436,7 +436,7 @@ pub enum RippleMinMode {
     /// `min_torque_nm` is an absolute motor torque (default).
     #[default]
     Absolute,
-    /// `min_fraction` times the instantaneous torque limit (MODEL.md alternative: -0.1).
+    /// `min_fraction` times the instantaneous torque limit (docs/model.md alternative: -0.1).
     FractionOfLimit,
     /// `min_fraction` times the demand (1.0 = zero-depth ripple).
     FractionOfDemand,
@@ -607,7 +607,7 @@ impl Default for RecordSpec {
     }
 }
 
-/// Metric options (MODEL.md 10.3).
+/// Metric options (docs/model.md §10.3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MetricSpec {
@@ -670,10 +670,10 @@ pub struct RunSpec {
     pub path_points: std::sync::Arc<[[f64; 2]]>,
 }
 
-/// The metric grid spacing of MODEL.md 10.3 \[s\].
+/// The metric grid spacing of docs/model.md §10.3 \[s\].
 pub const METRIC_DT_S: f64 = 1e-3;
 
-/// Decision (MODEL.md 11.3 leaves it open): with RK4, every switch time inside the run must
+/// Decision (docs/model.md §11.3 leaves it open): with RK4, every switch time inside the run must
 /// lie on the step grid `t0 + k dt` ([`evdyn_core::integrate::rk4_step_index`]); one that
 /// does not is rejected here, naming its field, rather than moved.
 fn check_rk4_grid(

@@ -1,4 +1,4 @@
-//! Time-series columns of MODEL.md 10.1 (file units: degrees where named) and an atomic CSV
+//! Time-series columns of docs/model.md §10.1 (file units: degrees where named) and an atomic CSV
 //! writer (temp file + rename, so a file that exists is complete).
 
 use std::fs::File;
@@ -11,7 +11,7 @@ use evdyn_core::{math::rad_to_deg, Record, Wheel, WheelRecord};
 /// messages (ROS 2 field names are lower case) and its value in file units.
 #[derive(Clone, Copy, Debug)]
 pub struct Column {
-    /// CSV header name (MODEL.md 10.1).
+    /// CSV header name (docs/model.md §10.1).
     pub csv: &'static str,
     /// Field name in `/vehicle/state` messages.
     pub field: &'static str,

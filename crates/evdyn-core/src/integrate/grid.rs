@@ -1,4 +1,4 @@
-//! The RK4 step grid rule (MODEL.md 11.3 leaves the treatment of off-grid switch times open;
+//! The RK4 step grid rule (docs/model.md §11.3 leaves the treatment of off-grid switch times open;
 //! evdyn rejects them): a time that switches a model inside a fixed-step run must lie on the
 //! grid `t0 + k dt` within [`RK4_GRID_TOLERANCE_STEPS`] of a step. This is the one place the
 //! rule is written; the run driver, the scenario loader and the run splitting use it.

@@ -1,5 +1,5 @@
 //! Classic fourth-order Runge–Kutta (Kutta 1901): tableau 1/2, 1/2, 1; weights
-//! 1/6, 1/3, 1/3, 1/6; stage times t, t + h/2, t + h/2, t + h (MODEL.md 11.1).
+//! 1/6, 1/3, 1/3, 1/6; stage times t, t + h/2, t + h/2, t + h (docs/model.md §11.1).
 
 use super::{OdeSystem, StepStats};
 use crate::math::Vector;

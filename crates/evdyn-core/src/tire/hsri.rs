@@ -1,6 +1,6 @@
 //! HSRI combined-slip tire (Dugoff, Fancher and Segel, "An analysis of tire traction
 //! properties and their influence on vehicle dynamic performance", SAE 700377, 1970),
-//! exactly as MODEL.md section 6.2–6.4 specifies it.
+//! exactly as docs/model.md §6.2–6.4 specifies it.
 //!
 //! ```text
 //! ta  = tan(alpha')
@@ -27,7 +27,7 @@ use crate::lanes::{self, Lanes};
 use crate::math;
 use crate::params::{non_negative, positive};
 
-/// HSRI tire parameters (MODEL.md section 9), per tire.
+/// HSRI tire parameters (docs/model.md §9), per tire.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -63,7 +63,7 @@ impl Default for HsriParams {
 }
 
 impl HsriParams {
-    /// Checks the ranges of MODEL.md section 9.
+    /// Checks the ranges of docs/model.md §9.
     ///
     /// # Errors
     /// The first invalid field by name.

@@ -1,10 +1,10 @@
 //! Tire models behind one trait, so the vehicle never depends on a particular model.
 //!
-//! The vehicle computes the wheel kinematics (MODEL.md 6.1) and the relaxed slip angle
+//! The vehicle computes the wheel kinematics (docs/model.md §6.1) and the relaxed slip angle
 //! (state, [`relaxation`]) and calls [`TireModel::forces_lanes`] once per axle (both wheels
 //! as two lanes; the default implementation calls [`TireModel::forces`] per wheel). Forces are returned
 //! in the **wheel frame**: `fx_n` along the wheel heading (positive forward, driving), `fy_n`
-//! perpendicular to it (positive to the left). Slip angle sign: MODEL.md section 2,
+//! perpendicular to it (positive to the left). Slip angle sign: docs/model.md §2,
 //! `alpha > 0` when the wheel-centre velocity points to the right of the heading, producing
 //! `fy_n > 0`.
 

@@ -1,4 +1,4 @@
-//! First-order lateral slip relaxation (MODEL.md 6.5).
+//! First-order lateral slip relaxation (docs/model.md §6.5).
 //!
 //! The source paper's `(sigma_y / v_x) dalpha'/dt + alpha' = alpha` is implemented with the
 //! absolute wheel-frame speed and no floor, so at standstill alpha' is frozen:

@@ -1,7 +1,7 @@
 """evdyn: fault studies of a four-wheel-drive electric vehicle, from Python.
 
 Units are SI with degrees only where a name says so (``yaw_rate_deg_s``). Column and metric
-names are the same contract as the CLI's (MODEL.md 10.1, 10.3).
+names are the same contract as the CLI's (docs/model.md §10.1, 10.3).
 """
 
 from __future__ import annotations
@@ -177,7 +177,7 @@ def _as_scenario(s: ScenarioLike) -> Scenario:
 def run(scenario: ScenarioLike) -> Dict[str, Any]:
     """Runs a scenario and its faultless twin; returns ``{"metrics", "extras", "init", "steps"}``.
 
-    Metric names and units are MODEL.md 10.3's (``yaw_rate_1s_deg_s``, ``lat_dev_1s_m``, ...).
+    Metric names and units are docs/model.md §10.3's (``yaw_rate_1s_deg_s``, ``lat_dev_1s_m``, ...).
     Raises :class:`SimulationError` for a failed run.
     """
     sc = _as_scenario(scenario)
@@ -228,7 +228,7 @@ def bundled_scenarios() -> list:
 
 
 def metric_names() -> list:
-    """The metric names of MODEL.md 10.3 in contract order."""
+    """The metric names of docs/model.md §10.3 in contract order."""
     return list(_evdyn.metric_names())
 
 

@@ -29,7 +29,7 @@ class Scenario:
 ScenarioLike = Union[Scenario, str, os.PathLike[str], Dict[str, Any]]
 
 def run(scenario: ScenarioLike) -> Dict[str, Any]:
-    """Runs a scenario and its faultless twin: metrics (MODEL.md 10.3), extras, init, steps."""
+    """Runs a scenario and its faultless twin: metrics (docs/model.md §10.3), extras, init, steps."""
 
 def simulate(scenario: ScenarioLike, rate_hz: float = 100.0, *, as_numpy: bool = False) -> Any:
     """Time series at rate_hz [Hz]: a pandas DataFrame indexed by t [s], or a dict of numpy arrays."""

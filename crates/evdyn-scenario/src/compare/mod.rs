@@ -1,6 +1,6 @@
 //! Comparing two sweeps (`evdyn compare`, `evdyn.compare`): rows are matched by run id (the
 //! id is a hash of the row's parameters, so equal ids mean equal parameters), and for every
-//! metric of MODEL.md 10.3 the largest absolute and relative change is reported with the run
+//! metric of docs/model.md §10.3 the largest absolute and relative change is reported with the run
 //! that has it, together with the rows found on one side only and the rows whose status
 //! changed (`ok` -> `failed`, `ok` -> `infeasible`, ...).
 //!
@@ -304,7 +304,7 @@ pub struct Extreme {
 /// One metric over every row that is `ok` on both sides.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MetricReport {
-    /// The metric's name (MODEL.md 10.3; unit in the name).
+    /// The metric's name (docs/model.md §10.3; unit in the name).
     pub name: String,
     /// The tolerance applied.
     pub tolerance: Tolerance,

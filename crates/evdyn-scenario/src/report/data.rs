@@ -240,7 +240,7 @@ impl RunSeries {
         RunSeries::from_columns(&data)
     }
 
-    /// Signed lateral deviation \[m\] of each sample from `twin`'s path (MODEL.md 10.2: the
+    /// Signed lateral deviation \[m\] of each sample from `twin`'s path (docs/model.md §10.2: the
     /// distance from the CG to the twin's polyline), at the recorded rate.
     pub fn lateral_deviation(&self, twin: &RunSeries) -> Vec<f64> {
         let mut track = TwinTrack::default();

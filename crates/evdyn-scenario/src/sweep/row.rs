@@ -12,9 +12,9 @@ use crate::metrics::Metrics;
 pub enum Status {
     /// Metrics computed.
     Ok,
-    /// The operating point does not exist: no initial steady state (MODEL.md 8.0, 10.3).
+    /// The operating point does not exist: no initial steady state (docs/model.md §8.0, 10.3).
     Infeasible,
-    /// The run failed: non-finite state, step underflow (MODEL.md 11.4).
+    /// The run failed: non-finite state, step underflow (docs/model.md §11.4).
     Failed,
 }
 

@@ -1,5 +1,5 @@
 //! The summary table: one row per run in plan order, the parameters, then every metric
-//! (MODEL.md 10.3 names, units in the header names). The column list is derived from the
+//! (docs/model.md §10.3 names, units in the header names). The column list is derived from the
 //! axis table: the fixed columns, one per built-in axis, then one per parameter axis (its
 //! dotted path), then the metrics.
 
