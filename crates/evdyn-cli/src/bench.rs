@@ -36,7 +36,7 @@ pub struct BenchFigure {
     pub rows_per_s: f64,
     /// Threads of that sweep.
     pub jobs: usize,
-    /// Wall time of one run with its twin [s].
+    /// Wall time of one run with its twin \[s\].
     pub run_s: f64,
     /// Simulated time of one run over its wall time (twin included).
     pub realtime_factor: f64,

@@ -154,7 +154,7 @@ pub fn vehicle_frame(faulty: bool) -> &'static str {
     }
 }
 
-/// A pose in the road plane: the CG at (X, Y, 0) [m], yawed by psi [rad] about z (the
+/// A pose in the road plane: the CG at (X, Y, 0) \[m\], yawed by psi \[rad\] about z (the
 /// quaternion (0, 0, sin(psi/2), cos(psi/2))).
 fn pose_xyzw(rec: &Record) -> ([f64; 3], [f64; 4]) {
     let half = 0.5 * rec.psi_rad;

@@ -373,7 +373,7 @@ pub struct Extras {
 #[allow(missing_docs)]
 pub struct Snapshot {
     pub t_s: f64,
-    /// CG position X, Y at that instant [m] (a braking run's distance starts here).
+    /// CG position X, Y at that instant \[m\] (a braking run's distance starts here).
     #[serde(default)]
     pub x_m: f64,
     #[serde(default)]
@@ -421,7 +421,7 @@ pub fn nearest_index(t0: f64, dt: f64, len: usize, t: f64) -> usize {
     }
 }
 
-/// The time from `t` to grid point `k` of the grid t0 + k dt [s], counted in grid steps
+/// The time from `t` to grid point `k` of the grid t0 + k dt \[s\], counted in grid steps
 /// and divided by the grid rate, so that 1683 steps of 1 ms are exactly the double nearest
 /// 1.683 (not the 1.6830000000000003 of subtracting two grid times); `None` when `t` is not
 /// a grid point or the rate is not a whole number of points per second.

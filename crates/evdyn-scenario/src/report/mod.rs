@@ -4,7 +4,7 @@
 //! and wheel set (one colour scale for all of them, with its colour bar), the runs with the
 //! largest magnitude of that metric with their yaw rate, a_y, beta and lateral deviation
 //! against time beside their twin's (from the recorded run files), and the rows that are
-//! infeasible or failed with their reasons. The CLI and Python call [`write`].
+//! infeasible or failed with their reasons. The CLI and Python call [`write()`].
 //!
 //! A heatmap cell holds, of the ok faulty runs at that (x, y), the value of largest
 //! magnitude (the other swept axes are collapsed that way); a cell without an ok run is grey.
