@@ -80,3 +80,20 @@ fn a_reaction_time_sweep_reports_controllability() {
     let rl_2s = rows.iter().find(|r| r[rt] == "2.0" && r[wheels] == "RL").unwrap();
     assert_eq!(rl_2s[ctl], "false", "{rl_2s:?}");
 }
+
+/// An RK4 step coarser than the 1 ms metric grid is refused: the metrics read records on that
+/// grid, so `--dt 0.002` used to report the 1 s metrics at 2 s (lat_dev_1s_m 1.79 m instead of
+/// 0.166 m on paper/brake_rl).
+#[test]
+fn rk4_steps_coarser_than_the_metric_grid_are_refused() {
+    let out = evdyn()
+        .args(["run", "paper/brake_rl", "--dt", "0.002"])
+        .assert()
+        .code(2);
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("integrator.dt") && err.contains("1 ms"), "{err}");
+    evdyn()
+        .args(["run", "paper/brake_rl", "--dt", "0.0005"])
+        .assert()
+        .success();
+}

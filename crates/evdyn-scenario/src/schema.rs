@@ -966,6 +966,17 @@ impl Scenario {
         let method = match i.method {
             MethodName::Rk4 => {
                 check_rk4_dt("integrator.dt", i.dt)?;
+                // the run's records are its step points, and the metrics read them on the
+                // 1 ms grid: a coarser RK4 step would put "t_f + 1 s" at the wrong record
+                if i.dt > METRIC_DT_S * (1.0 + 1e-9) {
+                    return Err(ScenarioError::new(
+                        "integrator.dt",
+                        format!(
+                            "{} s is coarser than the 1 ms metric grid; RK4 steps must divide 1 ms (use rk45 for coarse steps)",
+                            i.dt
+                        ),
+                    ));
+                }
                 Method::Rk4 { dt_s: i.dt }
             }
             MethodName::Rk45 => {

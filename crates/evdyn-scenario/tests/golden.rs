@@ -82,12 +82,12 @@ fn output_bytes_are_pinned() {
         ("summary", o.summary.len(), fnv1a(o.summary.as_bytes())),
     ];
     // MCAP re-pinned when the vehicle gained its body geometry (body_width_m, overhangs) and
-    // the unit-named columns; issue 9 item 10: this run ends 0.3 s after the fault, so its `*_1s` metrics are empty
+    // the unit-named columns (and the descriptions citing docs/model.md); issue 9 item 10: this run ends 0.3 s after the fault, so its `*_1s` metrics are empty
     // (they were the values at the run end); the time series are unchanged
     let want = [
         ("csv", 31319, 14551991214967852094),
-        ("mcap cdr", 22495, 7533536760277446807),
-        ("mcap json", 36698, 4838647808063360500),
+        ("mcap cdr", 22509, 7312324455402906040),
+        ("mcap json", 36712, 11392252492154431707),
         ("summary", 406, 5292552233443298151),
     ];
     assert_eq!(got, want);
