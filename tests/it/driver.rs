@@ -222,3 +222,23 @@ fn a_straight_polyline_drives_like_straight() {
     assert!((straight.metrics.lat_dev_max_m - poly.metrics.lat_dev_max_m).abs() < 1e-12);
     assert!((driver(&straight).steer_peak_deg - driver(&poly).steer_peak_deg).abs() < 1e-9);
 }
+
+/// A polyline's `points_file` is read relative to the scenario file, header line allowed,
+/// into `points`; a malformed row names the file and line.
+#[test]
+fn polyline_points_come_from_a_csv_beside_the_scenario() {
+    let dir = std::env::temp_dir().join(format!("evdyn-polyline-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("path.csv"), "X_m,Y_m\n-10,0\n100,0\n400,0\n").unwrap();
+    let yaml = "maneuver: {speed_m_s: 27.7, steer: {kind: constant, angle_deg: 0}}\n\
+                driver: {path: polyline, points_file: path.csv}\n";
+    std::fs::write(dir.join("s.yaml"), yaml).unwrap();
+    let s = Scenario::from_path(&dir.join("s.yaml")).unwrap();
+    let d = s.driver.as_ref().unwrap();
+    assert_eq!(d.points, vec![[-10.0, 0.0], [100.0, 0.0], [400.0, 0.0]]);
+    assert!(d.points_file.is_none());
+    std::fs::write(dir.join("path.csv"), "X_m,Y_m\n-10,0\n100,oops\n").unwrap();
+    let e = Scenario::from_path(&dir.join("s.yaml")).unwrap_err().to_string();
+    assert!(e.contains("driver.points_file") && e.contains("line 3"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

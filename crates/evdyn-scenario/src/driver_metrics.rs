@@ -186,7 +186,7 @@ pub struct DriverAcc {
     k_r: usize,
     jerk_lag: usize,
     dt: f64,
-    /// Da_y on the grid from k_f on (for the 500 ms jerk).
+    /// Da_y on the grid from k_f through k_r (for the 500 ms jerk).
     day: Vec<f64>,
     m: DriverMetrics,
     gates: Option<GateCheck>,
@@ -225,9 +225,10 @@ impl DriverAcc {
         m.steer_rate_peak_deg_s = m
             .steer_rate_peak_deg_s
             .max(math::rad_to_deg(rec.steer_rate_rad_s).abs());
-        let day = twin_ay.map_or(0.0, |a| rec.ay_m_s2 - a);
-        self.day.push(day);
         if k <= self.k_r {
+            // Da_y is kept through the window only (the jerk looks back from inside it)
+            let day = twin_ay.map_or(0.0, |a| rec.ay_m_s2 - a);
+            self.day.push(day);
             if dlat.abs() > m.lat_dev_react_max_m.abs() {
                 m.lat_dev_react_max_m = dlat;
             }

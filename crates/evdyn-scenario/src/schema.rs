@@ -207,12 +207,6 @@ impl DriverSpec {
             PathName::Polyline => PathKind::Polyline,
         };
         if self.path == PathName::Polyline {
-            if self.points_file.is_some() && self.points.is_empty() {
-                return Err(ScenarioError::new(
-                    "driver.points_file",
-                    "is read when the scenario is loaded from its file",
-                ));
-            }
             if let Some(p) = self.points.iter().find(|p| !(p[0].is_finite() && p[1].is_finite())) {
                 return Err(ScenarioError::new("driver.points", format!("{p:?} is not finite")));
             }
@@ -259,6 +253,8 @@ impl DriverSpec {
             }
         }
         self.points = points;
+        // the scenario now holds its points (so the copy embedded in run files stands alone)
+        self.points_file = None;
         Ok(())
     }
 }
@@ -801,7 +797,7 @@ impl Scenario {
         }
         let de = serde_yaml_ng::Deserializer::from_str(src);
         let parsed: Result<Scenario, _> = serde_path_to_error::deserialize(de);
-        let scenario = parsed.map_err(|e| {
+        let mut scenario = parsed.map_err(|e| {
             let field = e.path().to_string();
             let inner = e.into_inner();
             let loc = inner.location();
@@ -839,6 +835,18 @@ impl Scenario {
                 reason: msg,
             })
         })?;
+        // a polyline's points file is read before validation, relative to the scenario file
+        // (to the working directory for text without a file)
+        if let Some(d) = scenario.driver.as_mut() {
+            let dir = path.and_then(Path::parent).unwrap_or(Path::new("."));
+            d.load_points(dir).map_err(|mut e| {
+                if let Some((l, c)) = locate(src, &e.field) {
+                    e.line = Some(l);
+                    e.column = Some(c);
+                }
+                attach(e)
+            })?;
+        }
         scenario.resolve().map_err(|mut e| {
             if let Some((l, c)) = locate(src, &e.field) {
                 e.line = Some(l);
@@ -856,22 +864,7 @@ impl Scenario {
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
         let src = std::fs::read_to_string(path)
             .map_err(|e| ScenarioError::new("", format!("cannot read: {e}")).in_file(path))?;
-        let has_points_file = src.contains("points_file");
-        if !has_points_file {
-            return Scenario::from_yaml_str(&src, Some(path));
-        }
-        // a polyline's points file is read relative to the scenario file, before validation
-        let de = serde_yaml_ng::Deserializer::from_str(&src);
-        let mut s: Scenario = match serde_path_to_error::deserialize(de) {
-            Ok(s) => s,
-            Err(_) => return Scenario::from_yaml_str(&src, Some(path)),
-        };
-        if let Some(d) = s.driver.as_mut() {
-            let dir = path.parent().unwrap_or(Path::new("."));
-            d.load_points(dir).map_err(|e| e.in_file(path))?;
-        }
-        s.resolve().map_err(|e| e.in_file(path))?;
-        Ok(s)
+        Scenario::from_yaml_str(&src, Some(path))
     }
 
     /// The scenario as YAML.
