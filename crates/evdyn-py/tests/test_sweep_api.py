@@ -2,6 +2,7 @@
 
 import _thread
 import os
+import signal
 import subprocess
 import threading
 import time
@@ -77,6 +78,9 @@ def test_gil_released_and_ctrl_c_stops_a_sweep_promptly():
             ticks.append(1)
             time.sleep(0.001)
 
+    # a shell that starts a job in the background (no job control) hands it SIGINT ignored,
+    # and interrupt_main does nothing for an ignored signal: install Python's handler
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     t = threading.Thread(target=spin)
     t.start()
     timer = threading.Timer(0.4, _thread.interrupt_main)
@@ -89,6 +93,7 @@ def test_gil_released_and_ctrl_c_stops_a_sweep_promptly():
         stop.set()
         t.join()
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     elapsed = time.monotonic() - start
     assert elapsed < 3.0, f"took {elapsed:.2f} s to stop"
     assert len(ticks) > 50, "the Python thread ran while Rust worked"
