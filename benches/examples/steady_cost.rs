@@ -15,6 +15,9 @@ impl TireModel for Counting {
     fn forces(&self, axle: Axle, input: &TireInput) -> TireForces {
         self.0.forces(axle, input)
     }
+    fn cornering_stiffness_n_rad(&self, axle: Axle) -> f64 {
+        self.0.cornering_stiffness_n_rad(axle)
+    }
     fn forces_lanes<L: Lanes>(&self, axle: Axle, input: &TireInput<L>) -> TireForces<L> {
         if axle == Axle::Front {
             CALLS.fetch_add(1, Ordering::Relaxed);

@@ -8,6 +8,7 @@ mod driver;
 mod faults;
 mod linear;
 mod math_mode;
+mod mitigation;
 mod properties;
 mod rk45_metrics;
 mod rk45_split;

@@ -51,6 +51,7 @@ pub mod integrate;
 pub mod lanes;
 pub mod maneuver;
 pub mod math;
+pub mod mitigation;
 #[doc = include_str!("../../../docs/model.md")]
 pub mod model {}
 pub mod params;
@@ -69,6 +70,7 @@ pub use error::{IntegrateError, ParamError, SimError};
 pub use fault::{Fault, FaultKind, RippleMin};
 pub use integrate::{rk4_step_index, OdeSystem, Rk4, Rk45, StepStats, Tolerances};
 pub use maneuver::{check_rk4_grid, BrakeRamp, Maneuver, Phase, Steering};
+pub use mitigation::{Mitigation, MitigationParams, Strategy};
 pub use params::{VehicleParams, GRAVITY_M_S2};
 pub use path::{IsoCourse, PathGeom, PathKind};
 pub use record::{Observer, Record, RecordDetail, WheelRecord};

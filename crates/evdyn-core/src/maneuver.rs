@@ -12,6 +12,7 @@ use crate::error::{ParamError, SimError};
 use crate::fault::Fault;
 use crate::integrate::rk4_step_index;
 use crate::math;
+use crate::mitigation::MitigationParams;
 use crate::params::{check, non_negative, positive};
 use crate::state::PerWheel;
 
@@ -194,6 +195,9 @@ pub struct Phase {
     /// What steers (docs/model.md §13.1): the scenario's input, the driver's law or its
     /// reaction window. Set by the run driver for runs with a driver; `Off` otherwise.
     pub driver: DriverMode,
+    /// The drive controller has detected the fault and its strategy acts (docs/model.md §14;
+    /// set by the run driver, false otherwise).
+    pub mitigation_active: bool,
 }
 
 /// Switch times a fault contributes: its onset.
@@ -206,13 +210,16 @@ pub const BRAKE_SWITCHES: usize = 2;
 pub const STEER_SWITCHES: usize = 2;
 /// Switch times a driver contributes: the end of its reaction window (docs/model.md §13.1).
 pub const DRIVER_SWITCHES: usize = 1;
+/// Switch times a mitigation contributes: the detection of the fault (docs/model.md §14.1;
+/// none for the strategy `none`).
+pub const MITIGATION_SWITCHES: usize = 1;
 
 /// At most this many breakpoints per run: the sum over the sources (fault, speed control,
 /// brake, steering). [`switch_times`] builds an array of exactly this length from one
 /// fixed-size array per source, so a source with more switch times, or a new source, does
 /// not compile until this sum counts it: a run can never hold more breakpoints than fit.
 pub const MAX_BREAKPOINTS: usize =
-    FAULT_SWITCHES + SPEED_CONTROL_SWITCHES + BRAKE_SWITCHES + STEER_SWITCHES + DRIVER_SWITCHES;
+    FAULT_SWITCHES + SPEED_CONTROL_SWITCHES + BRAKE_SWITCHES + STEER_SWITCHES + DRIVER_SWITCHES + MITIGATION_SWITCHES;
 
 /// One switch time \[s\] and the input field that sets it (a scenario file's dotted path:
 /// the ramp's end is named by `maneuver.brake.ramp_s`, the sine's end by
@@ -225,13 +232,15 @@ pub struct Switch {
     pub t_s: f64,
 }
 
-/// Every switch time of `maneuver`, `fault` and `driver` (docs/model.md §11.3, 13.1) in source
-/// order (fault onset, PI switch-off, brake start and end, sine start and end, the end of the
-/// driver's reaction window after the onset), `None` for absent inputs. Duplicates are kept.
+/// Every switch time of `maneuver`, `fault`, `driver` and `mitigation` (docs/model.md §11.3,
+/// 13.1, 14.1) in source order (fault onset, PI switch-off, brake start and end, sine start
+/// and end, the end of the driver's reaction window after the onset, the detection of the
+/// fault by an acting mitigation), `None` for absent inputs. Duplicates are kept.
 pub fn switch_times(
     maneuver: &Maneuver,
     fault: Option<&Fault>,
     driver: Option<&Driver>,
+    mitigation: Option<&MitigationParams>,
 ) -> [Option<Switch>; MAX_BREAKPOINTS] {
     let at = |field: &'static str, t_s: f64| Some(Switch { field, t_s });
     let [onset]: [Option<Switch>; FAULT_SWITCHES] = [fault.and_then(|f| at("fault.onset_s", f.onset_s))];
@@ -256,7 +265,11 @@ pub fn switch_times(
         (Some(d), Some(f)) => d.reaction_end_s(f.onset_s).and_then(|t| at("driver.reaction_s", t)),
         _ => None,
     }];
-    [onset, pi_off, brake_on, brake_full, steer_on, steer_off, reacted]
+    let [detected]: [Option<Switch>; MITIGATION_SWITCHES] = [match (mitigation, fault) {
+        (Some(m), Some(f)) if m.strategy.acts() => at("mitigation.detect_s", m.detection_s(f.onset_s)),
+        _ => None,
+    }];
+    [onset, pi_off, brake_on, brake_full, steer_on, steer_off, reacted, detected]
 }
 
 /// The RK4 grid rule of a run (see [`rk4_step_index`]): every switch time strictly inside
@@ -269,11 +282,12 @@ pub fn check_rk4_grid(
     maneuver: &Maneuver,
     fault: Option<&Fault>,
     driver: Option<&Driver>,
+    mitigation: Option<&MitigationParams>,
     t0_s: f64,
     t1_s: f64,
     dt_s: f64,
 ) -> Result<(), SimError> {
-    for sw in switch_times(maneuver, fault, driver).into_iter().flatten() {
+    for sw in switch_times(maneuver, fault, driver, mitigation).into_iter().flatten() {
         if sw.t_s > t0_s && sw.t_s < t1_s && rk4_step_index(sw.t_s, t0_s, dt_s).is_none() {
             return Err(SimError::OffGrid {
                 field: sw.field,
@@ -293,16 +307,21 @@ pub struct Breakpoints {
 }
 
 impl Breakpoints {
-    /// Collects the breakpoints of `maneuver`, `fault` and `driver` (docs/model.md §11.3, 13.1),
-    /// sorted.
-    pub fn new(maneuver: &Maneuver, fault: Option<&Fault>, driver: Option<&Driver>) -> Self {
+    /// Collects the breakpoints of `maneuver`, `fault`, `driver` and `mitigation`
+    /// (docs/model.md §11.3, 13.1, 14.1), sorted.
+    pub fn new(
+        maneuver: &Maneuver,
+        fault: Option<&Fault>,
+        driver: Option<&Driver>,
+        mitigation: Option<&MitigationParams>,
+    ) -> Self {
         let mut b = Breakpoints {
             times: [0.0; MAX_BREAKPOINTS],
             len: 0,
         };
         // at most one entry per switch time, and there are MAX_BREAKPOINTS of them: every
         // slot below exists (`get_mut` keeps even the impossible case free of a panic)
-        for t in switch_times(maneuver, fault, driver)
+        for t in switch_times(maneuver, fault, driver, mitigation)
             .into_iter()
             .flatten()
             .map(|s| s.t_s)
@@ -354,6 +373,7 @@ impl Phase {
             steer_active,
             stuck_torque_nm: PerWheel::splat(0.0),
             driver: DriverMode::Off,
+            mitigation_active: false,
         }
     }
 
@@ -425,7 +445,7 @@ mod tests {
             wheels: WheelSet::single(Wheel::Rl),
             onset_s: 0.5,
         };
-        let b = Breakpoints::new(&m, Some(&f), None);
+        let b = Breakpoints::new(&m, Some(&f), None, None);
         assert_eq!(b.as_slice(), &[0.0, 0.5, 1.0, 1.2, 2.5]);
         let p = Phase::starting_at(&m, Some(&f), -1.0);
         assert!(!p.fault_active && p.speed_control_active && !p.steer_active && p.brake == RampPhase::Before);
@@ -475,15 +495,22 @@ mod tests {
             },
             path: crate::path::PathKind::Straight,
         };
-        let b = Breakpoints::new(&m, Some(&f), Some(&d));
+        let mp = MitigationParams {
+            strategy: crate::mitigation::Strategy::Mirror,
+            ..MitigationParams::default()
+        };
+        let b = Breakpoints::new(&m, Some(&f), Some(&d), Some(&mp));
         assert_eq!(b.as_slice().len(), MAX_BREAKPOINTS);
-        assert_eq!(b.as_slice(), &[0.1, 0.5, 1.0, 1.3, 1.5, 1.7, 2.6]);
+        assert_eq!(b.as_slice(), &[0.1, 0.5, 0.6, 1.0, 1.3, 1.5, 1.7, 2.6]);
+        // the strategy `none` adds no breakpoint
+        let none = MitigationParams::default();
+        assert_eq!(Breakpoints::new(&m, Some(&f), Some(&d), Some(&none)).as_slice().len(), 7);
         assert_eq!(
-            switch_times(&m, Some(&f), Some(&d)).iter().flatten().count(),
+            switch_times(&m, Some(&f), Some(&d), Some(&mp)).iter().flatten().count(),
             MAX_BREAKPOINTS
         );
         // no window without a fault or with t_r = 0
-        assert_eq!(Breakpoints::new(&m, None, Some(&d)).as_slice().len(), 5);
+        assert_eq!(Breakpoints::new(&m, None, Some(&d), Some(&mp)).as_slice().len(), 5);
         let d0 = Driver {
             params: crate::driver::DriverParams {
                 reaction_s: 0.0,
@@ -491,17 +518,17 @@ mod tests {
             },
             ..d
         };
-        assert_eq!(Breakpoints::new(&m, Some(&f), Some(&d0)).as_slice().len(), 6);
-        assert!(Breakpoints::new(&Maneuver::default(), None, None).as_slice().is_empty());
+        assert_eq!(Breakpoints::new(&m, Some(&f), Some(&d0), None).as_slice().len(), 6);
+        assert!(Breakpoints::new(&Maneuver::default(), None, None, None).as_slice().is_empty());
     }
 
     #[test]
     fn off_grid_switches_name_their_field_in_source_order() {
         let (m, f) = all_sources();
-        check_rk4_grid(&m, Some(&f), None, -1.0, 3.0, 1e-3).unwrap();
+        check_rk4_grid(&m, Some(&f), None, None, -1.0, 3.0, 1e-3).unwrap();
         // outside the run, the grid does not matter
-        check_rk4_grid(&m, Some(&f), None, 2.7, 3.0, 0.7).unwrap();
-        let off = |m: &Maneuver, f: &Fault| match check_rk4_grid(m, Some(f), None, -1.0, 3.0, 1e-3) {
+        check_rk4_grid(&m, Some(&f), None, None, 2.7, 3.0, 0.7).unwrap();
+        let off = |m: &Maneuver, f: &Fault| match check_rk4_grid(m, Some(f), None, None, -1.0, 3.0, 1e-3) {
             Err(SimError::OffGrid { field, .. }) => field,
             r => panic!("{r:?}"),
         };

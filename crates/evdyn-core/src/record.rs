@@ -29,6 +29,10 @@ pub struct WheelRecord {
     pub motor_torque_nm: f64,
     /// Demanded (clamped) motor torque T_dem [N m].
     pub demand_torque_nm: f64,
+    /// Motor torque after the fault model, before any mitigation [N m] (docs/model.md §7.4,
+    /// §14): the fault torque on a faulty wheel, T_dem elsewhere; equals `motor_torque_nm`
+    /// unless a mitigation acts.
+    pub fault_torque_nm: f64,
     /// Friction brake torque magnitude T_b [N m].
     pub brake_torque_nm: f64,
 }
@@ -47,6 +51,7 @@ impl WheelRecord {
         composite_slip: f64::NAN,
         motor_torque_nm: f64::NAN,
         demand_torque_nm: f64::NAN,
+        fault_torque_nm: f64::NAN,
         brake_torque_nm: f64::NAN,
     };
 }

@@ -153,6 +153,11 @@ fn phase_at<T: TireModel>(
         };
         phase.driver = if reacting { DriverMode::Window } else { DriverMode::Law };
     }
+    // detection by step index like the onset (docs/model.md §14.1): its breakpoint value
+    phase.mitigation_active = match (veh.mitigation_params(), veh.fault()) {
+        (Some(m), Some(f)) => phase.fault_active && m.strategy.acts() && m.detection_s(f.onset_s) <= start_s,
+        _ => false,
+    };
     if phase.fault_active {
         match prev {
             Some(p) if p.fault_active => phase.stuck_torque_nm = p.stuck_torque_nm,
@@ -230,7 +235,7 @@ pub fn simulate_driven<T: TireModel, O: Observer>(
         });
     }
     IntegrateError::check_finite(t0, x0)?;
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver(), veh.mitigation_params());
     let segs = Segments::new(&bp, t0, t1);
     match cfg.method {
         Method::Rk4 { dt_s } => run_rk4(veh, drv, x0, (0, None), cfg, dt_s, &segs, obs),
@@ -274,7 +279,7 @@ pub fn simulate_rk4_range<T: TireModel, O: Observer>(
         });
     }
     IntegrateError::check_finite(cfg.t0_s, x_start)?;
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver(), veh.mitigation_params());
     let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
     run_rk4(veh, drv, x_start, (k_start, k_end), cfg, dt_s, &segs, obs)
 }
@@ -312,7 +317,7 @@ fn run_rk4<T: TireModel, O: Observer>(
     };
     // every switch on the grid (the error names the first field that is not), then the step
     // index where each segment starts
-    check_rk4_grid(veh.maneuver(), veh.fault(), veh.driver(), t0, cfg.t1_s, dt)?;
+    check_rk4_grid(veh.maneuver(), veh.fault(), veh.driver(), veh.mitigation_params(), t0, cfg.t1_s, dt)?;
     let mut seg_k = [0u64; MAX_BREAKPOINTS + 1];
     for (j, &b) in segs.starts[..segs.len].iter().enumerate().skip(1) {
         seg_k[j] = rk4_step_index(b, t0, dt).ok_or(SimError::OffGrid {
@@ -473,7 +478,7 @@ impl Rk45Split {
         if *cfg != self.cfg {
             return false;
         }
-        let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
+        let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver(), veh.mitigation_params());
         let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
         let j = self.seg;
         j < segs.len
@@ -534,7 +539,7 @@ pub fn simulate_rk45_until<T: TireModel, O: Observer>(
         });
     }
     IntegrateError::check_finite(cfg.t0_s, x0)?;
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver(), veh.mitigation_params());
     let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
     let head = Head { split_s, tape };
     Ok(
@@ -576,7 +581,7 @@ pub fn simulate_rk45_from<T: TireModel, O: Observer>(
     if !split.fits(veh, cfg) {
         return mismatch("the breakpoints before the split differ");
     }
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
+    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver(), veh.mitigation_params());
     let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
     match run_rk45(veh, drv, cfg, &segs, obs, Start::Resume(split, replay), None)? {
         End::Done(stats) | End::Split(Rk45Split { stats, .. }) => Ok(stats),

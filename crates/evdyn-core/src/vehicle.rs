@@ -17,6 +17,7 @@ use crate::fault::Fault;
 use crate::integrate::OdeSystem;
 use crate::lanes::{self, F64x2, Lanes};
 use crate::maneuver::{Maneuver, Phase};
+use crate::mitigation::{Mitigation, MitigationParams, Stage};
 use crate::math;
 use crate::params::{positive, VehicleParams};
 use crate::record::{Record, WheelRecord};
@@ -133,6 +134,7 @@ pub struct Vehicle<T: TireModel = Hsri> {
     maneuver: Maneuver,
     fault: Option<Fault>,
     driver: Option<Driver>,
+    mitigation: Option<Mitigation>,
     math: math::MathMode,
     d: Derived,
 }
@@ -163,7 +165,47 @@ impl<T: TireModel> Vehicle<T> {
             maneuver,
             fault,
             driver: None,
+            mitigation: None,
             math: math::MathMode::Fast,
+        })
+    }
+
+    /// The same vehicle with a drive controller that detects the fault and mitigates it
+    /// (docs/model.md §14), its constants fixed from the initial state `x0` at `t0_s` \[s\]:
+    /// the understeer gradient of the trim (or the linear one on a straight trim) and the
+    /// lowest road friction. `None` removes it; a strategy `none` is kept (it never acts).
+    ///
+    /// # Errors
+    /// A parameter out of range (`mitigation.detect_s`, ..).
+    pub fn with_mitigation(self, params: Option<MitigationParams>, t0_s: f64, x0: &State) -> Result<Self, SimError> {
+        let Some(mp) = params else {
+            return Ok(Vehicle {
+                mitigation: None,
+                ..self
+            });
+        };
+        mp.validate()?;
+        let delta0 = if self.driver.is_some() {
+            x0[state::DELTA_H] * self.d.inv_steering_ratio
+        } else {
+            let phase = Phase::starting_at(&self.maneuver, None, t0_s);
+            self.maneuver.steering_wheel_angle_rad(t0_s, &phase) * self.d.inv_steering_ratio
+        };
+        let m = Mitigation::new(
+            mp,
+            &self.params,
+            self.slip.slip_speed_floor_m_s,
+            (
+                self.tire.cornering_stiffness_n_rad(Axle::Front),
+                self.tire.cornering_stiffness_n_rad(Axle::Rear),
+            ),
+            &self.maneuver.road_friction,
+            x0,
+            delta0,
+        );
+        Ok(Vehicle {
+            mitigation: Some(m),
+            ..self
         })
     }
 
@@ -208,6 +250,14 @@ impl<T: TireModel> Vehicle<T> {
     /// The inputs.
     pub fn maneuver(&self) -> &Maneuver {
         &self.maneuver
+    }
+    /// The drive controller's mitigation, if any.
+    pub fn mitigation(&self) -> Option<&Mitigation> {
+        self.mitigation.as_ref()
+    }
+    /// The drive controller's parameters, if any.
+    pub fn mitigation_params(&self) -> Option<&MitigationParams> {
+        self.mitigation.as_ref().map(|m| &m.params)
     }
     /// The fault, if any.
     pub fn fault(&self) -> Option<&Fault> {
@@ -338,6 +388,12 @@ impl<T: TireModel> Vehicle<T> {
             Some(f) if phase.fault_active => Wheel::ALL.map(|w| f.affects(w)),
             _ => [false; 4],
         };
+        let mitigated = match (&self.mitigation, &self.fault) {
+            (Some(mi), Some(f)) if phase.mitigation_active && phase.fault_active => {
+                Some(self.mitigated_torques(mi, f, t, x, &t_cmd, &faulty, phase, v, delta))
+            }
+            _ => None,
+        };
         let ctx = WheelCtx {
             t,
             vx,
@@ -350,6 +406,7 @@ impl<T: TireModel> Vehicle<T> {
             t_cmd: &t_cmd,
             brake_nm: &brake_nm,
             faulty: &faulty,
+            mitigated: mitigated.as_ref(),
             phase,
         };
         // the axles (both wheels of each as two lanes), then the sums in the order
@@ -404,6 +461,57 @@ impl<T: TireModel> Vehicle<T> {
             );
         }
         dx
+    }
+
+    /// The motor torques while the mitigation acts (docs/model.md §14.1 order: T_dem (7.2,
+    /// 7.1), the fault torque of the faulty wheels (7.4), then the strategy for the healthy
+    /// ones): (after the fault, applied) [N m].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn mitigated_torques(
+        &self,
+        mi: &Mitigation,
+        f: &Fault,
+        t: f64,
+        x: &State,
+        t_cmd: &[f64; 4],
+        faulty: &[bool; 4],
+        phase: &Phase,
+        v: f64,
+        delta: f64,
+    ) -> ([f64; 4], [f64; 4]) {
+        let p = &self.params;
+        let mut limit = [0.0; 4];
+        let mut demand = [0.0; 4];
+        let mut torque = [0.0; 4];
+        for i in 0..4 {
+            let omega = x[state::OMEGA0 + i];
+            limit[i] = torque_limit_nm(
+                p.gear_ratio * omega,
+                p.motor_peak_torque_nm,
+                p.motor_peak_power_w,
+                self.d.max_speed_rad_s,
+            );
+            demand[i] = math::fmin(math::fmax(t_cmd[i], -limit[i]), limit[i]);
+            torque[i] = if faulty[i] {
+                f.motor_torque_nm(t, demand[i], limit[i], phase.stuck_torque_nm.0[i])
+            } else {
+                demand[i]
+            };
+        }
+        let faulted = torque;
+        mi.torques_nm(
+            &Stage {
+                yaw_rate_rad_s: x[state::R],
+                speed_m_s: v,
+                delta_rad: delta,
+                faulty,
+                demand_nm: &demand,
+                limit_nm: &limit,
+            },
+            &mut torque,
+        );
+        (faulted, torque)
     }
 
     /// The driver of a driven segment: the vehicle's driver and the run's data, when both
@@ -613,16 +721,20 @@ impl<T: TireModel> Vehicle<T> {
         );
         // clamp(T_cmd, -T_max, T_max) (docs/model.md §2)
         let demand = per_wheel(c.t_cmd).fmax(-limit).fmin(limit);
-        let torque = match &self.fault {
-            Some(f) if (0..L::N).any(|k| c.faulty[first + k]) => L::from_fn(|k| {
+        let (fault_torque, torque) = match (c.mitigated, &self.fault) {
+            (Some((faulted, applied)), _) => (per_wheel(faulted), per_wheel(applied)),
+            (None, Some(f)) if (0..L::N).any(|k| c.faulty[first + k]) => {
+                let t = L::from_fn(|k| {
                 let i = first + k;
                 if c.faulty[i] {
                     f.motor_torque_nm(c.t, demand.lane(k), limit.lane(k), c.phase.stuck_torque_nm.0[i])
                 } else {
                     demand.lane(k)
                 }
-            }),
-            _ => demand,
+                });
+                (t, t)
+            }
+            _ => (demand, demand),
         };
         let sgn = tanh_sat(omega * k_(d.inv_omega_s));
         let t_b = per_wheel(c.brake_nm);
@@ -649,6 +761,7 @@ impl<T: TireModel> Vehicle<T> {
                     composite_slip: tf.composite_slip.lane(k),
                     motor_torque_nm: torque.lane(k),
                     demand_torque_nm: demand.lane(k),
+                    fault_torque_nm: fault_torque.lane(k),
                     brake_torque_nm: t_b.lane(k),
                 };
             }
@@ -670,6 +783,8 @@ struct WheelCtx<'a> {
     t_cmd: &'a [f64; 4],
     brake_nm: &'a [f64; 4],
     faulty: &'a [bool; 4],
+    /// While a mitigation acts: the torques after the fault and the applied ones [N m].
+    mitigated: Option<&'a ([f64; 4], [f64; 4])>,
     phase: &'a Phase,
 }
 

@@ -13,6 +13,7 @@ pub mod locate;
 pub mod mcap_out;
 pub mod mcap_write;
 pub mod metrics;
+pub mod mitigation_spec;
 pub mod report;
 pub mod run;
 pub mod schema;

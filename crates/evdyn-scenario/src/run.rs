@@ -306,7 +306,7 @@ pub fn run_against(
     series: Option<SeriesSink<'_>>,
 ) -> Result<RunOutput, RunError> {
     let start = Instant::now();
-    let veh = vehicle(spec)?;
+    let veh = vehicle(spec)?.with_mitigation(spec.mitigation, spec.t0_s, x0)?;
     let drv = driver_run(spec, x0, twin.map(|t| t.steer.as_slice()))?;
     let drv = drv.as_ref();
     let mut obs = metric_observer(spec, twin, series, drv);

@@ -59,6 +59,10 @@ pub struct Scenario {
     /// input of `maneuver.steer` drives the car open loop.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub driver: Option<DriverSpec>,
+    /// The drive controller's fault detection and mitigation (docs/model.md §14), if any;
+    /// absent: no controller (the same as strategy `none`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mitigation: Option<crate::mitigation_spec::MitigationSpec>,
 }
 
 /// The path a driver follows (docs/model.md §13.2).
@@ -276,6 +280,7 @@ impl Default for Scenario {
             record: RecordSpec::default(),
             metrics: MetricSpec::default(),
             driver: None,
+            mitigation: None,
         }
     }
 }
@@ -664,6 +669,8 @@ pub struct RunSpec {
     pub driver: Option<evdyn_core::Driver>,
     /// Polyline path points \[m\] (driver runs on a polyline only).
     pub path_points: std::sync::Arc<[[f64; 2]]>,
+    /// The drive controller's mitigation, if any (docs/model.md §14).
+    pub mitigation: Option<evdyn_core::MitigationParams>,
 }
 
 /// The metric grid spacing of docs/model.md §10.3 \[s\].
@@ -676,11 +683,12 @@ fn check_rk4_grid(
     m: &Maneuver,
     fault: Option<&Fault>,
     driver: Option<&evdyn_core::Driver>,
+    mitigation: Option<&evdyn_core::MitigationParams>,
     t0: f64,
     t1: f64,
     dt: f64,
 ) -> Result<(), ScenarioError> {
-    evdyn_core::check_rk4_grid(m, fault, driver, t0, t1, dt).map_err(|e| match e {
+    evdyn_core::check_rk4_grid(m, fault, driver, mitigation, t0, t1, dt).map_err(|e| match e {
         SimError::OffGrid { field, t_s, .. } => ScenarioError::new(
             field,
             format!("switch time {t_s} s is not on the RK4 grid t0 + k*dt (t0 = {t0} s, dt = {dt} s); move it or use integrator rk45"),
@@ -697,6 +705,7 @@ pub(crate) fn check_rk4_spec(spec: &RunSpec) -> Result<(), ScenarioError> {
             &spec.maneuver,
             spec.fault.as_ref(),
             spec.driver.as_ref(),
+            spec.mitigation.as_ref(),
             spec.t0_s,
             spec.t1_s,
             dt_s,
@@ -1000,8 +1009,17 @@ impl Scenario {
             }
             None => (None, Vec::new()),
         };
+        let mitigation = self.mitigation.as_ref().map(|m| m.resolve()).transpose()?;
         if let Method::Rk4 { dt_s } = method {
-            check_rk4_grid(&maneuver, fault.as_ref(), driver.as_ref(), t0, t1, dt_s)?;
+            check_rk4_grid(
+                &maneuver,
+                fault.as_ref(),
+                driver.as_ref(),
+                mitigation.as_ref(),
+                t0,
+                t1,
+                dt_s,
+            )?;
         }
         let initial = match self.initial.method {
             InitialMethodName::Trim => Initial::Trim,
@@ -1073,6 +1091,7 @@ impl Scenario {
             beta_limit_rad: math::deg_to_rad(mt.beta_limit_deg),
             driver,
             path_points: path_points.into(),
+            mitigation,
         })
     }
 

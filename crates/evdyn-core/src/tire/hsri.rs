@@ -169,6 +169,15 @@ impl TireModel for Hsri {
         self.forces_lanes::<f64>(axle, inp)
     }
 
+    /// C_alpha0 of the axle: at the reference load q = 1 the load power is 1, and below
+    /// saturation F_y = C_alpha tan(alpha') (6.3, 6.4).
+    fn cornering_stiffness_n_rad(&self, axle: Axle) -> f64 {
+        match axle {
+            Axle::Front => self.params.cornering_stiffness_front_n_rad,
+            Axle::Rear => self.params.cornering_stiffness_rear_n_rad,
+        }
+    }
+
     /// Both tires of an axle as lanes: every branch of 6.4 becomes a lane selection, so the
     /// result is bit-identical to the scalar evaluation.
     #[inline(always)]

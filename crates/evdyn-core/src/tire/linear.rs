@@ -31,4 +31,11 @@ impl TireModel for Linear {
             composite_slip: 0.0,
         }
     }
+
+    fn cornering_stiffness_n_rad(&self, axle: Axle) -> f64 {
+        match axle {
+            Axle::Front => self.cornering_front_n_rad,
+            Axle::Rear => self.cornering_rear_n_rad,
+        }
+    }
 }

@@ -63,6 +63,11 @@ pub trait TireModel {
     /// finite input with `fz_n >= 0`, `kappa >= -1`, `mu_road > 0`.
     fn forces(&self, axle: Axle, input: &TireInput) -> TireForces;
 
+    /// Cornering stiffness dF_y/d(alpha) of one tire on `axle` at its reference (static) load
+    /// and zero slip [N/rad]: what a linear model of the vehicle uses (e.g. the linear
+    /// understeer gradient of docs/model.md §14.3).
+    fn cornering_stiffness_n_rad(&self, axle: Axle) -> f64;
+
     /// Forces of the `L::N` (at most 2) tires of one axle at once, bit-identical to
     /// [`TireModel::forces`] lane by lane. The default evaluates `forces` per lane; a model
     /// may evaluate the lanes together (the HSRI model does).
