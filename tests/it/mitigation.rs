@@ -6,8 +6,8 @@
 
 use evdyn_core::drive::torque_limit_nm;
 use evdyn_core::{
-    math, steady, FaultKind, Method, MitigationParams, Record, RippleMin, State, Strategy, Tolerances,
-    Vehicle, Wheel, WheelSet,
+    math, steady, FaultKind, Method, MitigationParams, Record, RippleMin, State, Strategy, Tolerances, Vehicle, Wheel,
+    WheelSet,
 };
 use evdyn_scenario::{run, RunOutput, RunSpec, Scenario};
 
@@ -83,7 +83,11 @@ fn mirror_balances_the_axle_within_the_limit() {
             assert_eq!(rr.fault_torque_nm, rr.demand_torque_nm, "RR is healthy");
             after += 1;
         } else if r.t_s > t_f + 1e-9 {
-            assert_ne!(rr.motor_torque_nm, rl.motor_torque_nm, "before detection, t = {}", r.t_s);
+            assert_ne!(
+                rr.motor_torque_nm, rl.motor_torque_nm,
+                "before detection, t = {}",
+                r.t_s
+            );
         }
     }
     assert!(after > 1000);
@@ -139,7 +143,11 @@ fn yaw_reference_of_the_trim_is_its_yaw_rate() {
         (82_000.0, 86_000.0),
     ));
     let r_lin = linear.yaw_rate_ref_rad_s(v0, delta0);
-    assert!((math::rad_to_deg(r_lin) - 21.99).abs() < 0.005, "{}", math::rad_to_deg(r_lin));
+    assert!(
+        (math::rad_to_deg(r_lin) - 21.99).abs() < 0.005,
+        "{}",
+        math::rad_to_deg(r_lin)
+    );
     assert!((math::rad_to_deg(r0) - 21.33).abs() < 0.005);
     let push = p.yaw_gain_nm_s_rad * (r_lin - r0);
     assert!((push - 570.0).abs() < 10.0, "{push}");
@@ -168,7 +176,12 @@ fn yaw_reference_of_the_trim_is_its_yaw_rate() {
 fn yaw_reduces_the_lateral_deviation_on_every_wheel() {
     for w in Wheel::ALL {
         let none = run(&on(spec("driver/straight_100"), w), None, None).unwrap();
-        let yaw = run(&with(on(spec("driver/straight_100"), w), Strategy::Yaw, 0.1), None, None).unwrap();
+        let yaw = run(
+            &with(on(spec("driver/straight_100"), w), Strategy::Yaw, 0.1),
+            None,
+            None,
+        )
+        .unwrap();
         let (a, b) = (none.metrics.lat_dev_max_m.abs(), yaw.metrics.lat_dev_max_m.abs());
         assert!(b < 0.5 * a, "{w:?}: yaw {b} vs none {a}");
     }
@@ -217,9 +230,8 @@ fn every_strategy_mirrors_left_and_right() {
     for st in Strategy::ALL {
         let l = run(&with(on(spec("driver/straight_100"), Wheel::Rl), st, 0.1), None, None).unwrap();
         let r = run(&with(on(spec("driver/straight_100"), Wheel::Rr), st, 0.1), None, None).unwrap();
-        let same = |a: f64, b: f64, what: &str| {
-            assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-3), "{st:?} {what}: {a} {b}")
-        };
+        let same =
+            |a: f64, b: f64, what: &str| assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-3), "{st:?} {what}: {a} {b}");
         same(l.metrics.lat_dev_max_m, -r.metrics.lat_dev_max_m, "lat_dev_max_m");
         same(
             l.metrics.yaw_rate_1s_deg_s.unwrap(),

@@ -510,6 +510,24 @@ fn run_one(args: RunArgs) -> Result<u8> {
         if let Some(d) = &out.metrics.driver {
             print_driver(&mut stdout, d)?;
         }
+        if let (Some(m), Some(spec)) = (&out.metrics.mitigation, &sc.mitigation) {
+            writeln!(
+                stdout,
+                "mitigation {} detected after {} s (docs/model.md §14)",
+                spec.strategy.as_str(),
+                spec.detect_s
+            )?;
+            writeln!(
+                stdout,
+                "  {:<24}{:>12.6} m",
+                "unmitigated_lat_dev_max_m", m.unmitigated_lat_dev_max_m
+            )?;
+            writeln!(
+                stdout,
+                "  {:<24}{:>12.6} %",
+                "lat_dev_reduction_pct", m.lat_dev_reduction_pct
+            )?;
+        }
         writeln!(
             stdout,
             "\ninitial state: {} ({} iterations, residual {:.1e}); {} steps, {} rhs; {:.2} ms wall",
@@ -721,6 +739,7 @@ fn dry_run(plan: &Plan, record: RecordMode, format: SeriesFormat, encoding: Enco
                 records: &recs,
                 t0_s: sc.time.start_s,
                 fault: None,
+                detection: None,
                 metrics: out.as_ref().ok().map(|o| &o.metrics),
                 status: ("ok", ""),
                 scenario_yaml: &sc.to_yaml(),

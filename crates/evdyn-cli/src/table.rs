@@ -98,6 +98,17 @@ pub fn axis_counts(plan: &Plan) -> Vec<(String, usize)> {
                 .filter_map(|f| f.torque_nm)
                 .map(|t| format!("{t:?}"))
                 .collect(),
+            AxisKind::Strategy | AxisKind::DetectS if !plan.mitigated => continue,
+            AxisKind::Strategy => faults
+                .iter()
+                .filter_map(|f| f.mitigation)
+                .map(|m| m.strategy.as_str().to_string())
+                .collect(),
+            AxisKind::DetectS => faults
+                .iter()
+                .filter_map(|f| f.mitigation.and_then(|m| m.detect_s))
+                .map(|t| format!("{t:?}"))
+                .collect(),
             AxisKind::Group(_) => {
                 g_k += 1;
                 out.push((format!("--{}", d.name), group_count(g_k - 1)));
@@ -120,6 +131,8 @@ pub struct TableSink {
     /// Group-axis positions shown (those that vary), with torque first when it varies.
     shown_axes: Vec<usize>,
     torque: bool,
+    /// The plan has mitigation columns.
+    mitigated: bool,
     rows: Vec<Vec<String>>,
     worst: Option<(f64, String)>,
     /// Per status that is not ok (failed, infeasible): the count and the first row's id and
@@ -136,6 +149,11 @@ impl Sink for TableSink {
         if self.torque {
             self.header.push("torque [N m]".into());
         }
+        self.mitigated = plan.mitigated;
+        if self.mitigated {
+            self.header.push("mitigation".into());
+            self.header.push("t_d [s]".into());
+        }
         for (k, a) in plan.group_axes.iter().enumerate() {
             let flag = match a {
                 GroupAxisRef::Builtin(_) => format!("--{}", a.name()),
@@ -151,9 +169,13 @@ impl Sink for TableSink {
                 });
             }
         }
-        for h in ["dyaw_rate_1s [deg/s]", "lat_dev_1s [m]", "lat_dev_max [m]", "status"] {
+        for h in ["dyaw_rate_1s [deg/s]", "lat_dev_1s [m]", "lat_dev_max [m]"] {
             self.header.push(h.into());
         }
+        if self.mitigated {
+            self.header.push("reduction [%]".into());
+        }
+        self.header.push("status".into());
         Ok(())
     }
 
@@ -179,6 +201,11 @@ impl Sink for TableSink {
         if self.torque {
             cells.push(f.torque_nm.map_or(String::new(), sig4));
         }
+        if self.mitigated {
+            let m = f.mitigation;
+            cells.push(m.map_or(String::new(), |m| m.strategy.as_str().to_string()));
+            cells.push(m.and_then(|m| m.detect_s).map_or(String::new(), sig4));
+        }
         for &k in &self.shown_axes {
             cells.push(sig4(plan.value(&task, k)));
         }
@@ -187,8 +214,16 @@ impl Sink for TableSink {
                 cells.push(m.dyaw_rate_1s_deg_s.map_or("-".into(), sig4));
                 cells.push(m.lat_dev_1s_m.map_or("-".into(), sig4));
                 cells.push(sig4(m.lat_dev_max_m));
+                if self.mitigated {
+                    cells.push(m.mitigation.map_or("-".into(), |x| sig4(x.lat_dev_reduction_pct)));
+                }
             }
-            Err(_) => cells.extend(["-".to_string(), "-".to_string(), "-".to_string()]),
+            Err(_) => {
+                cells.extend(["-".to_string(), "-".to_string(), "-".to_string()]);
+                if self.mitigated {
+                    cells.push("-".into());
+                }
+            }
         }
         cells.push(match &reason {
             Some(why) => format!("{}: {why}", row.status().as_str()),

@@ -269,7 +269,9 @@ pub fn switch_times(
         (Some(m), Some(f)) if m.strategy.acts() => at("mitigation.detect_s", m.detection_s(f.onset_s)),
         _ => None,
     }];
-    [onset, pi_off, brake_on, brake_full, steer_on, steer_off, reacted, detected]
+    [
+        onset, pi_off, brake_on, brake_full, steer_on, steer_off, reacted, detected,
+    ]
 }
 
 /// The RK4 grid rule of a run (see [`rk4_step_index`]): every switch time strictly inside
@@ -504,7 +506,10 @@ mod tests {
         assert_eq!(b.as_slice(), &[0.1, 0.5, 0.6, 1.0, 1.3, 1.5, 1.7, 2.6]);
         // the strategy `none` adds no breakpoint
         let none = MitigationParams::default();
-        assert_eq!(Breakpoints::new(&m, Some(&f), Some(&d), Some(&none)).as_slice().len(), 7);
+        assert_eq!(
+            Breakpoints::new(&m, Some(&f), Some(&d), Some(&none)).as_slice().len(),
+            7
+        );
         assert_eq!(
             switch_times(&m, Some(&f), Some(&d), Some(&mp)).iter().flatten().count(),
             MAX_BREAKPOINTS
@@ -519,7 +524,9 @@ mod tests {
             ..d
         };
         assert_eq!(Breakpoints::new(&m, Some(&f), Some(&d0), None).as_slice().len(), 6);
-        assert!(Breakpoints::new(&Maneuver::default(), None, None, None).as_slice().is_empty());
+        assert!(Breakpoints::new(&Maneuver::default(), None, None, None)
+            .as_slice()
+            .is_empty());
     }
 
     #[test]

@@ -214,7 +214,8 @@ impl Mitigation {
     #[inline]
     pub fn yaw_rate_ref_rad_s(&self, v_m_s: f64, delta_rad: f64) -> f64 {
         let l = self.wheelbase_m;
-        let r_lim = self.params.yaw_rate_limit_factor * self.friction * GRAVITY_M_S2 / math::fmax(v_m_s, self.v_eps_m_s);
+        let r_lim =
+            self.params.yaw_rate_limit_factor * self.friction * GRAVITY_M_S2 / math::fmax(v_m_s, self.v_eps_m_s);
         let r = v_m_s * delta_rad / math::fmax(l + self.understeer_s2_m * v_m_s * v_m_s, 0.5 * l);
         math::fmin(math::fmax(r, -r_lim), r_lim)
     }
@@ -274,7 +275,9 @@ pub fn mirror(faulty: &[bool; 4], limit_nm: &[f64; 4], torques: &mut [f64; 4]) {
 /// positions `y_m` \[m\] (moment `-y_i dF_i`) within `[lo_i, hi_i]` (`lo_i <= 0 <= hi_i`) that
 /// minimise `sum dF_i^2` with `sum dF_i = 0` and `sum -y_i dF_i = m_c`. Wheels that would leave
 /// their range are clamped, in wheel order, and the rest is solved again for the remaining
-/// moment and force; with one side left only the moment is kept. Wheels not free get 0.
+/// moment and force; with the wheels of one side left only the moment is kept (decided by
+/// the signs of y_i, which for equal tracks is the rule `S = 0` of §14.3). Wheels not free
+/// get 0.
 pub fn allocate(m_c: f64, y_m: &[f64; 4], free: &[bool; 4], lo: &[f64; 4], hi: &[f64; 4]) -> [f64; 4] {
     let mut df = [0.0; 4];
     let mut set = *free;
@@ -291,15 +294,22 @@ pub fn allocate(m_c: f64, y_m: &[f64; 4], free: &[bool; 4], lo: &[f64; 4], hi: &
         ybar /= n;
         let mut s = 0.0;
         let mut y2 = 0.0;
+        let (mut left, mut right) = (false, false);
         for i in 0..4 {
             if set[i] {
                 s += (y_m[i] - ybar) * (y_m[i] - ybar);
                 y2 += y_m[i] * y_m[i];
+                left |= y_m[i] > 0.0;
+                right |= y_m[i] < 0.0;
             }
         }
+        // both sides left: least squares with the force kept; one side: the moment only
+        // (with equal tracks exactly the rule "S > 0"; with unequal ones two wheels of one
+        // side have S > 0 but tiny, and keeping the force too would ask huge opposite forces)
+        let both_sides = left && right && s > 0.0;
         for i in 0..4 {
             if set[i] {
-                df[i] = if s > 0.0 {
+                df[i] = if both_sides {
                     force / n - (moment + ybar * force) * (y_m[i] - ybar) / s
                 } else if y2 > 0.0 {
                     -moment * y_m[i] / y2
@@ -331,6 +341,7 @@ pub fn allocate(m_c: f64, y_m: &[f64; 4], free: &[bool; 4], lo: &[f64; 4], hi: &
 mod tests {
     use super::*;
 
+    /// Unequal tracks (the defaults are equal), so that no symmetry hides an error.
     const Y: [f64; 4] = [0.65, -0.65, 0.64, -0.64];
     const WIDE: [f64; 4] = [1e9; 4];
 
@@ -359,12 +370,15 @@ mod tests {
 
     #[test]
     fn a_saturated_side_gives_the_moment_priority() {
-        // FL can only brake a little: it is clamped, the others carry the rest of the moment
+        // a clockwise moment wants more drive on the left: FL can add only 50 N, it is
+        // clamped and the others carry the rest of the moment
         let free = [true, true, false, true];
-        let lo = [-50.0, -1e9, -1e9, -1e9];
-        let hi = [1e9, 1e9, 1e9, 1e9];
+        let lo = [-1e9; 4];
+        let hi = [50.0, 1e9, 1e9, 1e9];
+        let unclamped = allocate(-2000.0, &Y, &free, &lo, &WIDE);
+        assert!(unclamped[0] > 50.0);
         let df = allocate(-2000.0, &Y, &free, &lo, &hi);
-        assert_eq!(df[0], -50.0);
+        assert_eq!(df[0], 50.0);
         assert!((moment(&df) + 2000.0).abs() < 1e-9, "{df:?}");
         // one side left (FR, RR both at y < 0): moment only, the force changes
         let free = [false, true, false, true];
@@ -419,9 +433,27 @@ mod tests {
         for (p, field) in [
             (MitigationParams { detect_s: 0.6, ..ok }, "mitigation.detect_s"),
             (MitigationParams { detect_s: -0.01, ..ok }, "mitigation.detect_s"),
-            (MitigationParams { yaw_gain_nm_s_rad: -1.0, ..ok }, "mitigation.yaw_gain"),
-            (MitigationParams { yaw_rate_limit_factor: 1.2, ..ok }, "mitigation.yaw_rate_limit_factor"),
-            (MitigationParams { straight_yaw_rate_rad_s: 0.0, ..ok }, "mitigation.straight_yaw_rate_deg_s"),
+            (
+                MitigationParams {
+                    yaw_gain_nm_s_rad: -1.0,
+                    ..ok
+                },
+                "mitigation.yaw_gain",
+            ),
+            (
+                MitigationParams {
+                    yaw_rate_limit_factor: 1.2,
+                    ..ok
+                },
+                "mitigation.yaw_rate_limit_factor",
+            ),
+            (
+                MitigationParams {
+                    straight_yaw_rate_rad_s: 0.0,
+                    ..ok
+                },
+                "mitigation.straight_yaw_rate_deg_s",
+            ),
         ] {
             match p.validate() {
                 Err(ParamError::OutOfRange { field: f, .. }) => assert_eq!(f, field),

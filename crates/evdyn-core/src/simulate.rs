@@ -317,7 +317,15 @@ fn run_rk4<T: TireModel, O: Observer>(
     };
     // every switch on the grid (the error names the first field that is not), then the step
     // index where each segment starts
-    check_rk4_grid(veh.maneuver(), veh.fault(), veh.driver(), veh.mitigation_params(), t0, cfg.t1_s, dt)?;
+    check_rk4_grid(
+        veh.maneuver(),
+        veh.fault(),
+        veh.driver(),
+        veh.mitigation_params(),
+        t0,
+        cfg.t1_s,
+        dt,
+    )?;
     let mut seg_k = [0u64; MAX_BREAKPOINTS + 1];
     for (j, &b) in segs.starts[..segs.len].iter().enumerate().skip(1) {
         seg_k[j] = rk4_step_index(b, t0, dt).ok_or(SimError::OffGrid {

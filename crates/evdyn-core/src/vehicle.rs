@@ -17,8 +17,8 @@ use crate::fault::Fault;
 use crate::integrate::OdeSystem;
 use crate::lanes::{self, F64x2, Lanes};
 use crate::maneuver::{Maneuver, Phase};
-use crate::mitigation::{Mitigation, MitigationParams, Stage};
 use crate::math;
+use crate::mitigation::{Mitigation, MitigationParams, Stage};
 use crate::params::{positive, VehicleParams};
 use crate::record::{Record, WheelRecord};
 use crate::state::{self, PerWheel, State, Wheel, N_STATES};
@@ -725,12 +725,12 @@ impl<T: TireModel> Vehicle<T> {
             (Some((faulted, applied)), _) => (per_wheel(faulted), per_wheel(applied)),
             (None, Some(f)) if (0..L::N).any(|k| c.faulty[first + k]) => {
                 let t = L::from_fn(|k| {
-                let i = first + k;
-                if c.faulty[i] {
-                    f.motor_torque_nm(c.t, demand.lane(k), limit.lane(k), c.phase.stuck_torque_nm.0[i])
-                } else {
-                    demand.lane(k)
-                }
+                    let i = first + k;
+                    if c.faulty[i] {
+                        f.motor_torque_nm(c.t, demand.lane(k), limit.lane(k), c.phase.stuck_torque_nm.0[i])
+                    } else {
+                        demand.lane(k)
+                    }
                 });
                 (t, t)
             }

@@ -43,6 +43,14 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "driver/iso3888_1",
         include_str!("../../../scenarios/driver/iso3888_1.yaml"),
     ),
+    (
+        "mitigation/straight_100_mirror",
+        include_str!("../../../scenarios/mitigation/straight_100_mirror.yaml"),
+    ),
+    (
+        "mitigation/straight_100_yaw",
+        include_str!("../../../scenarios/mitigation/straight_100_yaw.yaml"),
+    ),
 ];
 
 /// The YAML of a bundled scenario by name (`paper/cornering`), if it exists.

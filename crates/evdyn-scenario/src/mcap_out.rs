@@ -55,6 +55,32 @@ fn wheel_fields() -> [&'static str; N_WHEEL_FIELDS] {
     f
 }
 
+/// The fields of `/drive/commands`: `t_s`, then per wheel the demanded motor torque, the
+/// torque after the fault and the applied (mitigated) one [N m] (docs/model.md §7, §14).
+fn drive_fields() -> Vec<String> {
+    let mut f = vec!["t_s".to_string()];
+    for w in Wheel::ALL {
+        let n = w.name().to_ascii_lowercase();
+        f.extend([
+            format!("demand_{n}_nm"),
+            format!("fault_{n}_nm"),
+            format!("mitigated_{n}_nm"),
+        ]);
+    }
+    f
+}
+
+/// The values of `/drive/commands` for `rec`, in [`drive_fields`] order.
+fn drive_values(rec: &Record) -> [f64; 13] {
+    let mut v = [rec.t_s; 13];
+    for (i, w) in rec.wheels.0.iter().enumerate() {
+        v[1 + 3 * i] = w.demand_torque_nm;
+        v[2 + 3 * i] = w.fault_torque_nm;
+        v[3 + 3 * i] = w.motor_torque_nm;
+    }
+    v
+}
+
 fn ros2_schema(fields: &[&str]) -> String {
     fields.iter().map(|f| format!("float64 {f}\n")).collect()
 }
@@ -300,6 +326,9 @@ pub struct RunFile<'a> {
     pub t0_s: f64,
     /// The fault, if any.
     pub fault: Option<FaultEvent>,
+    /// The detection of the fault by a mitigation that acts (docs/model.md §14), if any: then
+    /// the file also has `/drive/commands`.
+    pub detection: Option<FaultEvent>,
     /// Final metrics (`None` for a failed run).
     pub metrics: Option<&'a Metrics>,
     /// Status and error of the run.
@@ -412,6 +441,19 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
     let frame = vehicle_frame(file.fault.is_some());
     let c_tf = m.add_channel(s_tf, "/tf", msg_enc);
     let c_path = m.add_channel(s_path, &format!("/path/{frame}"), msg_enc);
+    let drive_fields = drive_fields();
+    let drive_refs: Vec<&str> = drive_fields.iter().map(String::as_str).collect();
+    let c_drive = match file.detection {
+        Some(_) => {
+            let s_drive = m.add_schema(
+                "evdyn_msgs/msg/DriveCommands",
+                schema_enc,
+                schema(&drive_refs, "", "").as_bytes(),
+            );
+            Some(m.add_channel(s_drive, "/drive/commands", msg_enc))
+        }
+        None => None,
+    };
     let t0 = file.t0_s;
     let put = |m: &mut McapWriter<'_>, ch: u16, t: f64, data: &[u8]| m.message(ch, ns(t, t0), ns(t, t0), data);
     if let Some(first) = file.records.first() {
@@ -423,6 +465,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         )?;
     }
     let mut fault_written = file.fault.is_none();
+    let mut detection_written = file.detection.is_none();
     for rec in file.records {
         let v = values(rec);
         if !fault_written {
@@ -431,6 +474,20 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
                     put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
                     fault_written = true;
                 }
+            }
+        }
+        if let (false, Some(d)) = (detection_written, &file.detection) {
+            if rec.t_s >= d.t_s - 1e-12 {
+                put(&mut m, c_fault, d.t_s, &fault_msg(d, enc))?;
+                detection_written = true;
+            }
+        }
+        if let Some(ch) = c_drive {
+            let dv = drive_values(rec);
+            let t_ns = ns(rec.t_s, t0);
+            match enc {
+                Encoding::Cdr => m.message_f64s(ch, t_ns, t_ns, &CDR_HEADER, &dv)?,
+                Encoding::Json => m.message(ch, t_ns, t_ns, json_obj(&drive_refs, &dv).as_bytes())?,
             }
         }
         let state = &v[..N_VEHICLE_COLUMNS];
@@ -451,6 +508,9 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
     }
     if let (false, Some(f)) = (fault_written, &file.fault) {
         put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
+    }
+    if let (false, Some(d)) = (detection_written, &file.detection) {
+        put(&mut m, c_fault, d.t_s, &fault_msg(d, enc))?;
     }
     let t_end = file.records.last().map_or(t0, |r| r.t_s);
     // a failed run: NaN numbers, false flags
@@ -709,6 +769,7 @@ mod tests {
                 wheels: "RL".into(),
                 description: "brake fault on RL".into(),
             }),
+            detection: None,
             metrics: None,
             status: ("failed", "test"),
             scenario_yaml: "name: t\n",

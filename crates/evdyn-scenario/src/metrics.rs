@@ -244,7 +244,40 @@ pub struct Metrics {
     /// Driver runs: the metrics of docs/model.md §15.6 (not columns of [`METRIC_COLUMNS`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub driver: Option<crate::driver_metrics::DriverMetrics>,
+    /// Mitigated runs (a strategy that acts): the unmitigated counterpart's lateral
+    /// deviation and the reduction (docs/model.md §14).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mitigation: Option<MitigationMetrics>,
 }
+
+/// What a mitigation achieved against the same fault without it (the group's own `none`
+/// run, computed once per fault like the twin).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MitigationMetrics {
+    /// `lat_dev_max_m` of the same run with strategy `none` \[m\].
+    pub unmitigated_lat_dev_max_m: f64,
+    /// `100 (1 - |lat_dev_max_m| / |unmitigated_lat_dev_max_m|)` \[%\] (0 when the unmitigated
+    /// run does not leave its path).
+    pub lat_dev_reduction_pct: f64,
+}
+
+impl MitigationMetrics {
+    /// The comparison of a mitigated run's `lat_dev_max_m` \[m\] with its counterpart's.
+    pub fn new(mitigated_lat_dev_max_m: f64, unmitigated_lat_dev_max_m: f64) -> MitigationMetrics {
+        let u = unmitigated_lat_dev_max_m.abs();
+        MitigationMetrics {
+            unmitigated_lat_dev_max_m,
+            lat_dev_reduction_pct: if u > 0.0 {
+                100.0 * (1.0 - mitigated_lat_dev_max_m.abs() / u)
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// The summary columns of [`MitigationMetrics`], in order (mitigated plans only).
+pub const MITIGATION_METRIC_COLUMNS: [&str; 2] = ["unmitigated_lat_dev_max_m", "lat_dev_reduction_pct"];
 
 /// How one metric is stored, with its accessor: the kind decides the cell text and the
 /// field type in MCAP messages.

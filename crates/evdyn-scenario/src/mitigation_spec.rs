@@ -25,7 +25,9 @@ impl StrategyName {
 
     /// Parses `none`, `mirror`, `yaw`.
     pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.as_str() == s.trim().to_ascii_lowercase())
+        Self::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s.trim().to_ascii_lowercase())
     }
 
     /// The name.

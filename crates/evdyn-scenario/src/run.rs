@@ -208,7 +208,18 @@ pub fn run_from(
         Some(_) => Some(run_twin(spec, x0, init.clone(), true, twin_series)?.1),
         None => None,
     };
-    let mut out = run_against(spec, x0, init, twin.as_ref(), series)?;
+    let mut out = run_against(spec, x0, init.clone(), twin.as_ref(), series)?;
+    // a mitigation that acts is compared with the same fault without it (docs/model.md §14)
+    if spec.fault.is_some() && spec.mitigation.is_some_and(|m| m.strategy.acts()) {
+        let mut u = spec.clone();
+        u.mitigation = None;
+        if let Ok(plain) = run_against(&u, x0, init, twin.as_ref(), None) {
+            out.metrics.mitigation = Some(crate::metrics::MitigationMetrics::new(
+                out.metrics.lat_dev_max_m,
+                plain.metrics.lat_dev_max_m,
+            ));
+        }
+    }
     out.wall_s = start.elapsed().as_secs_f64();
     Ok(out)
 }

@@ -55,6 +55,7 @@ fn outputs() -> Outputs {
             wheels: "RL".into(),
             description: "ripple fault on RL".into(),
         }),
+        detection: None,
         metrics: Some(&out.metrics),
         status: ("ok", ""),
         scenario_yaml: &yaml,

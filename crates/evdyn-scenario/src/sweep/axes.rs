@@ -12,6 +12,7 @@
 
 use evdyn_core::WheelSet;
 
+use crate::mitigation_spec::StrategyName;
 use crate::schema::{FaultKindName, WheelList};
 
 /// A malformed axis: which flag, what text, why.
@@ -339,6 +340,27 @@ pub fn parse_faults(text: &str) -> Result<Vec<FaultKindName>, AxisError> {
                     "unknown fault kind {:?} (expected brake, ripple, open or stuck)",
                     item.trim()
                 ),
+            )
+        })?;
+        if !out.contains(&k) {
+            out.push(k);
+        }
+    }
+    Ok(out)
+}
+
+/// Parses a mitigation strategy list (`none,mirror,yaw`), de-duplicated, in the order given.
+///
+/// # Errors
+/// An unknown strategy.
+pub fn parse_strategies(text: &str) -> Result<Vec<StrategyName>, AxisError> {
+    let mut out = Vec::new();
+    for item in text.split(',') {
+        let k = StrategyName::parse(item).ok_or_else(|| {
+            err(
+                "mitigation",
+                text,
+                format!("unknown strategy {:?} (expected none, mirror or yaw)", item.trim()),
             )
         })?;
         if !out.contains(&k) {

@@ -66,8 +66,22 @@ pub enum AxisKind {
     Wheels,
     /// Braking torque at the wheel [N m] (brake faults only).
     Torque,
+    /// Mitigation strategies (`none,mirror,yaw`; docs/model.md §14). With the detection
+    /// latency, the axes of a *mitigated* plan: their columns and run-id parts exist only
+    /// in plans that have them (or a base scenario with a `mitigation:`).
+    Strategy,
+    /// Detection latency t_d \[s\] (strategies other than `none` only).
+    DetectS,
     /// A group-level number.
     Group(GroupAxis),
+}
+
+impl AxisKind {
+    /// True for the axes that exist only in a mitigated plan (their summary columns and
+    /// run-id parts; docs/model.md §14).
+    pub fn mitigation_only(self) -> bool {
+        matches!(self, AxisKind::Strategy | AxisKind::DetectS)
+    }
 }
 
 /// One built-in axis.
@@ -109,6 +123,14 @@ pub fn torque_check(v: f64) -> Result<(), &'static str> {
         Ok(())
     } else {
         Err("the braking torque magnitude must be >= 0")
+    }
+}
+/// Range rule of the detection latency axis.
+pub fn detect_check(v: f64) -> Result<(), &'static str> {
+    if (0.0..=evdyn_core::MitigationParams::MAX_DETECT_S).contains(&v) {
+        Ok(())
+    } else {
+        Err("the detection latency must be in [0, 0.5] s")
     }
 }
 fn any(_: f64) -> Result<(), &'static str> {
@@ -178,6 +200,24 @@ pub const AXES: &[AxisDef] = &[
         level: Level::Fault,
         column: "torque_nm",
         kind: AxisKind::Torque,
+    },
+    AxisDef {
+        name: "mitigation",
+        aliases: &["strategy", "mitigation.strategy"],
+        unit: "",
+        help: "Mitigation strategies of the drive controller: none, mirror, yaw (docs/model.md §14)",
+        level: Level::Fault,
+        column: "mitigation",
+        kind: AxisKind::Strategy,
+    },
+    AxisDef {
+        name: "detect-s",
+        aliases: &["detect_s", "mitigation.detect_s"],
+        unit: "s",
+        help: "Fault detection latency t_d after the onset, in [0, 0.5] (strategies other than none)",
+        level: Level::Fault,
+        column: "detect_s",
+        kind: AxisKind::DetectS,
     },
     AxisDef {
         name: "mu",

@@ -331,11 +331,27 @@ fn write_series(
                     None => format!("{} fault on {}", f.kind.as_str(), f.wheels),
                 },
             });
+            let detection = task.fault.and_then(|f| {
+                let m = f.mitigation?;
+                let t_d = m.detect_s.filter(|_| m.strategy.core().acts())?;
+                Some(FaultEvent {
+                    t_s: tf + t_d,
+                    kind: "detected".into(),
+                    wheels: f.wheels.to_string(),
+                    description: format!(
+                        "{} fault on {} detected after {t_d} s; mitigation {} (docs/model.md §14)",
+                        f.kind.as_str(),
+                        f.wheels,
+                        m.strategy.as_str()
+                    ),
+                })
+            });
             let error = row.outcome.as_ref().err().map_or(String::new(), ToString::to_string);
             let file = RunFile {
                 records,
                 t0_s: sc.time.start_s,
                 fault,
+                detection,
                 metrics: row.outcome.as_ref().ok(),
                 status: (row.status().as_str(), &error),
                 scenario_yaml: &yaml,

@@ -2,12 +2,14 @@
 //! faultless twin run (split at the fault onset), then each faulty run from the twin's state
 //! at the onset against the twin's track.
 
+use std::sync::OnceLock;
+
 use evdyn_core::{Record, State};
 
-use super::plan::Plan;
+use super::plan::{FaultPoint, Plan};
 use super::row::RowError;
 use crate::error::RunError;
-use crate::metrics::{Metrics, TwinTrack};
+use crate::metrics::{Metrics, MitigationMetrics, TwinTrack};
 use crate::run::{self, InitInfo, SeriesSink};
 use crate::schema::RunSpec;
 
@@ -31,16 +33,47 @@ pub struct Prepared {
     pub ready: Result<Ready, RowError>,
     /// The twin's records, when its run file is written.
     pub twin_records: Vec<Record>,
+    /// Mitigated groups: per faulty run, the slot of its unmitigated counterpart in
+    /// `counterparts` (`None`: not mitigated).
+    slot_of: Vec<Option<usize>>,
+    /// The unmitigated counterparts' `lat_dev_max_m` \[m\] (`None`: that run failed), each
+    /// computed once, by the first row that needs it (or by the `none` row itself).
+    counterparts: Vec<OnceLock<Option<f64>>>,
+}
+
+/// The fault of a run without its mitigation: the key of its counterpart.
+fn unmitigated(f: &FaultPoint) -> FaultPoint {
+    FaultPoint { mitigation: None, ..*f }
+}
+
+/// The counterpart slots of a group's faulty runs (see [`Prepared`]).
+fn slots(faults: &[FaultPoint]) -> (Vec<Option<usize>>, Vec<OnceLock<Option<f64>>>) {
+    let mut keys: Vec<FaultPoint> = Vec::new();
+    let slot_of = faults
+        .iter()
+        .map(|f| {
+            f.mitigation?;
+            let k = unmitigated(f);
+            Some(keys.iter().position(|x| *x == k).unwrap_or_else(|| {
+                keys.push(k);
+                keys.len() - 1
+            }))
+        })
+        .collect();
+    (slot_of, keys.iter().map(|_| OnceLock::new()).collect())
 }
 
 /// Trims group `g` and runs its twin (recording its series when `record`).
 pub fn prepare(plan: &Plan, g: usize, record: bool) -> Prepared {
+    let (slot_of, counterparts) = slots(&plan.groups[g].faults);
     let fail = |e: RunError| {
         let e = RowError::of(e, false);
         Prepared {
             twin_row: Err(e.clone()),
             ready: Err(e),
             twin_records: Vec::new(),
+            slot_of: Vec::new(),
+            counterparts: Vec::new(),
         }
     };
     let spec = match plan.twin_spec(g) {
@@ -60,11 +93,15 @@ pub fn prepare(plan: &Plan, g: usize, record: bool) -> Prepared {
             twin_row: Ok(out.metrics),
             ready: Ok(Ready { spec, x0, init, track }),
             twin_records,
+            slot_of,
+            counterparts,
         },
         Err(e) => Prepared {
             twin_row: Err(RowError::of(e.clone(), false)),
             ready: Err(RowError::of(e, true)),
             twin_records,
+            slot_of,
+            counterparts,
         },
     }
 }
@@ -81,10 +118,29 @@ pub fn fault_row(
     series: Option<SeriesSink<'_>>,
 ) -> Result<Metrics, RowError> {
     let ready = prepared.ready.as_ref().map_err(Clone::clone)?;
+    let point = &plan.groups[g].faults[j];
     let spec = plan
-        .fault_spec(&ready.spec, g, &plan.groups[g].faults[j])
+        .fault_spec(&ready.spec, g, point)
         .map_err(|e| RowError::of(RunError::Scenario(e), false))?;
-    run::run_against(&spec, &ready.x0, ready.init.clone(), Some(&ready.track), series)
+    let mut m = run::run_against(&spec, &ready.x0, ready.init.clone(), Some(&ready.track), series)
         .map(|o| o.metrics)
-        .map_err(|e| RowError::of(e, false))
+        .map_err(|e| RowError::of(e, false))?;
+    let (Some(slot), Some(mp)) = (prepared.slot_of.get(j).copied().flatten(), point.mitigation) else {
+        return Ok(m);
+    };
+    let cell = &prepared.counterparts[slot];
+    if !mp.strategy.core().acts() {
+        // the row is its own counterpart (`none` equals no controller bit for bit)
+        let _ = cell.get_or_init(|| Some(m.lat_dev_max_m));
+        return Ok(m);
+    }
+    let unmitigated_dev = *cell.get_or_init(|| {
+        let mut u = spec.clone();
+        u.mitigation = None;
+        run::run_against(&u, &ready.x0, ready.init.clone(), Some(&ready.track), None)
+            .ok()
+            .map(|o| o.metrics.lat_dev_max_m)
+    });
+    m.mitigation = unmitigated_dev.map(|u| MitigationMetrics::new(m.lat_dev_max_m, u));
+    Ok(m)
 }

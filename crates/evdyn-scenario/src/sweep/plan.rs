@@ -24,6 +24,7 @@ use super::axes::{self, AxisError, Item};
 use super::axis::{self, AxisDef, AxisKind, AxisTexts, GroupAxis, IdFormat, Level, AXES};
 use super::param;
 use crate::error::ScenarioError;
+use crate::mitigation_spec::{MitigationSpec, StrategyName};
 use crate::schema::{FaultKindName, FaultSpec, RippleMinMode, RunSpec, Scenario, WheelList};
 
 /// The most runs one plan may hold (checked before anything is allocated; a larger study is
@@ -54,6 +55,18 @@ pub struct FaultPoint {
     pub wheels: WheelSet,
     /// Brake torque at the wheel [N m] (brake only).
     pub torque_nm: Option<f64>,
+    /// The drive controller's strategy and detection latency, in a mitigated plan (`None`
+    /// in a plan without mitigation axes or base `mitigation:`).
+    pub mitigation: Option<MitigationPoint>,
+}
+
+/// The mitigation of one faulty run (docs/model.md §14).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MitigationPoint {
+    /// Strategy.
+    pub strategy: StrategyName,
+    /// Detection latency t_d \[s\] (`None` for `none`, which never acts).
+    pub detect_s: Option<f64>,
 }
 
 /// A group axis of a plan.
@@ -123,6 +136,9 @@ pub struct Plan {
     pub group_axes: Vec<GroupAxisRef>,
     /// The groups in plan order.
     pub groups: Vec<Group>,
+    /// The faulty runs carry a mitigation ([`FaultPoint::mitigation`]): the summary has the
+    /// mitigation columns.
+    pub mitigated: bool,
     offsets: Vec<usize>,
     ctx: Arc<BaseContext>,
 }
@@ -250,6 +266,31 @@ impl Plan {
             .as_ref()
             .and_then(|f| f.torque_nm)
             .unwrap_or(FaultKind::PAPER_BRAKE_WHEEL_TORQUE_NM);
+        // mitigation axes (fault level): a plan has them when given or when the base has a
+        // `mitigation:` block
+        let base_mit = base.mitigation.clone().unwrap_or_default();
+        let strategy_text = texts.axes.get("mitigation");
+        let detect = value_items(
+            "detect-s",
+            texts.axes.get("detect-s").map(String::as_str),
+            axis::detect_check,
+        )?;
+        let mitigated = base.mitigation.is_some() || strategy_text.is_some() || detect.is_some();
+        let strategies = match strategy_text {
+            Some(t) => axes::parse_strategies(t)?,
+            None => vec![base_mit.strategy],
+        };
+        if mitigated && (strategy_text.is_some() || detect.is_some()) && kinds.is_empty() {
+            return Err(axis_err(
+                if strategy_text.is_some() {
+                    "mitigation"
+                } else {
+                    "detect-s"
+                },
+                "",
+                "a mitigation axis needs a fault (--fault brake, ...) when the base scenario has none",
+            ));
+        }
 
         // group axes: the built-ins in table order, then parameter axes by path
         let mut group_axes = Vec::new();
@@ -268,6 +309,8 @@ impl Plan {
             AXES.iter().find(|d| match &d.kind {
                 AxisKind::Group(g) => g.owns.iter().any(|o| path == *o || path.starts_with(&format!("{o}."))),
                 AxisKind::Torque => path == "fault.torque_nm",
+                AxisKind::Strategy => path == "mitigation.strategy",
+                AxisKind::DetectS => path == "mitigation.detect_s",
                 AxisKind::FaultKinds | AxisKind::Wheels => path == "fault.kind" || path.starts_with("fault.wheels"),
             })
         };
@@ -362,23 +405,54 @@ impl Plan {
             }
         }
 
+        if detect.is_some() && !strategies.iter().any(|s| s.core().acts()) {
+            return Err(axis_err(
+                "detect-s",
+                texts.axes.get("detect-s").map_or("", String::as_str),
+                "the detection latency applies to strategies that act: add --mitigation mirror,yaw (strategy none never detects)",
+            ));
+        }
+        // the mitigations of one fault: none; every strategy that acts crossed with the
+        // detection latencies (as the torque crosses in for brake only)
+        let detects = points(&detect, base_mit.detect_s);
+        let mitigations: Vec<Option<MitigationPoint>> = if mitigated {
+            let mut m = Vec::new();
+            for &st in &strategies {
+                if st.core().acts() {
+                    m.extend(detects.iter().map(|&d| {
+                        Some(MitigationPoint {
+                            strategy: st,
+                            detect_s: Some(d),
+                        })
+                    }));
+                } else {
+                    m.push(Some(MitigationPoint {
+                        strategy: st,
+                        detect_s: None,
+                    }));
+                }
+            }
+            m
+        } else {
+            vec![None]
+        };
         let faults_grid = || -> Vec<FaultPoint> {
             let torques = points(&torque, base_torque);
             let mut out = Vec::new();
             for &kind in &kinds {
                 for &w in &wheels {
-                    if kind == FaultKindName::Brake {
-                        out.extend(torques.iter().map(|&t| FaultPoint {
-                            kind,
-                            wheels: w,
-                            torque_nm: Some(t),
-                        }));
+                    let ts: Vec<Option<f64>> = if kind == FaultKindName::Brake {
+                        torques.iter().map(|&t| Some(t)).collect()
                     } else {
-                        out.push(FaultPoint {
+                        vec![None]
+                    };
+                    for t in ts {
+                        out.extend(mitigations.iter().map(|&mitigation| FaultPoint {
                             kind,
                             wheels: w,
-                            torque_nm: None,
-                        });
+                            torque_nm: t,
+                            mitigation,
+                        }));
                     }
                 }
             }
@@ -497,6 +571,12 @@ impl Plan {
                 for it in &items[n_builtin..] {
                     cols.push(dim(it, 0.0));
                 }
+                // a mitigated plan draws its latencies last (plans without keep their samples)
+                let ds = if mitigated {
+                    dim(&detect, base_mit.detect_s)
+                } else {
+                    Vec::new()
+                };
                 let mut groups = Vec::with_capacity(samples);
                 for i in 0..samples {
                     let faults: Vec<FaultPoint> = if kinds.is_empty() || wheels.is_empty() {
@@ -504,10 +584,18 @@ impl Plan {
                     } else {
                         let kind = kinds[rng.random_range(0..kinds.len())];
                         let w = wheels[rng.random_range(0..wheels.len())];
+                        let mitigation = mitigated.then(|| {
+                            let st = strategies[rng.random_range(0..strategies.len())];
+                            MitigationPoint {
+                                strategy: st,
+                                detect_s: st.core().acts().then_some(ds[i]),
+                            }
+                        });
                         vec![FaultPoint {
                             kind,
                             wheels: w,
                             torque_nm: (kind == FaultKindName::Brake).then_some(qs[i]),
+                            mitigation,
                         }]
                     };
                     let values = (0..group_axes.len())
@@ -528,7 +616,9 @@ impl Plan {
             spec: base_spec,
             value: base_value,
         });
-        Ok(Some(Plan::assemble(base.clone(), group_axes, groups, ctx)))
+        let mut plan = Plan::assemble(base.clone(), group_axes, groups, ctx);
+        plan.mitigated = mitigated;
+        Ok(Some(plan))
     }
 
     fn assemble(base: Scenario, group_axes: Vec<GroupAxisRef>, groups: Vec<Group>, ctx: Arc<BaseContext>) -> Plan {
@@ -540,6 +630,7 @@ impl Plan {
         }
         offsets.push(n);
         Plan {
+            mitigated: base.mitigation.is_some(),
             base,
             group_axes,
             groups,
@@ -591,12 +682,15 @@ impl Plan {
     pub fn shard(&self, i: usize, n: usize) -> Plan {
         let g = self.groups.len();
         let (lo, hi) = (i * g / n, (i + 1) * g / n);
-        Plan::assemble(
-            self.base.clone(),
-            self.group_axes.clone(),
-            self.groups[lo..hi].to_vec(),
-            self.ctx.clone(),
-        )
+        Plan {
+            mitigated: self.mitigated,
+            ..Plan::assemble(
+                self.base.clone(),
+                self.group_axes.clone(),
+                self.groups[lo..hi].to_vec(),
+                self.ctx.clone(),
+            )
+        }
     }
 
     /// The summary value of group axis `k` of a row (the base's when the axis is absent).
@@ -623,6 +717,7 @@ impl Plan {
         let mut parts: Vec<String> = Vec::with_capacity(AXES.len() + 2);
         for d in AXES {
             parts.push(match &d.kind {
+                AxisKind::Strategy | AxisKind::DetectS => continue,
                 AxisKind::FaultKinds => task.fault.map_or("none", |f| f.kind.as_str()).to_string(),
                 AxisKind::Wheels => task.fault.map_or(String::new(), |f| f.wheels.to_string()),
                 AxisKind::Torque => format!("{:?}", task.fault.and_then(|f| f.torque_nm)),
@@ -637,6 +732,14 @@ impl Plan {
         }
         for (k, p) in self.param_axes() {
             parts.push(format!("{p}={:?}", self.value(task, k)));
+        }
+        // the mitigation axes only in a mitigated plan's faulty rows (ids of other plans and
+        // of twins are as before)
+        if let Some(m) = task.fault.and_then(|f| f.mitigation) {
+            parts.push(format!("mitigation={}", m.strategy.as_str()));
+            if let Some(d) = m.detect_s {
+                parts.push(format!("detect_s={d:?}"));
+            }
         }
         let key = parts.join("|");
         let h = fnv1a(&key);
@@ -703,7 +806,20 @@ impl Plan {
         };
         fault.validate().map_err(crate::schema::param_error)?;
         spec.fault = Some(fault);
+        if let Some(m) = f.mitigation {
+            spec.mitigation = Some(self.mitigation_spec(m).resolve()?);
+        }
         Ok(spec)
+    }
+
+    /// The base's `mitigation:` block (or the defaults) with a run's strategy and latency.
+    fn mitigation_spec(&self, m: MitigationPoint) -> MitigationSpec {
+        let base = self.base.mitigation.clone().unwrap_or_default();
+        MitigationSpec {
+            strategy: m.strategy,
+            detect_s: m.detect_s.unwrap_or(base.detect_s),
+            ..base
+        }
     }
 
     /// The user-edge scenario of group `g` with its parameter values (the base when there
@@ -741,6 +857,9 @@ impl Plan {
         );
         s.metrics.fault_time_s = tf;
         s.fault = task.fault.map(|f| fault_spec_of(&s, f, tf));
+        if let Some(m) = task.fault.and_then(|f| f.mitigation) {
+            s.mitigation = Some(self.mitigation_spec(m));
+        }
         s.name = self.run_id(task);
         s.description = self.row_description(task, &s.description, tf);
         Ok(s)
@@ -754,7 +873,19 @@ impl Plan {
         let mut text = match task.fault {
             Some(f) => {
                 let torque = f.torque_nm.map_or(String::new(), |t| format!(", {t} N m at the wheel"));
-                format!("{} fault on {}{torque}, from {onset_s} s", f.kind.as_str(), f.wheels)
+                let mitigation = match f.mitigation {
+                    Some(MitigationPoint {
+                        strategy,
+                        detect_s: Some(d),
+                    }) => format!(", mitigation {} detected after {d} s", strategy.as_str()),
+                    Some(_) => ", no mitigation".to_string(),
+                    None => String::new(),
+                };
+                format!(
+                    "{} fault on {}{torque}, from {onset_s} s{mitigation}",
+                    f.kind.as_str(),
+                    f.wheels
+                )
             }
             None => "faultless twin".to_string(),
         };

@@ -7,7 +7,7 @@ use super::axis::{AxisKind, AXES};
 use super::plan::{Plan, Task};
 use super::row::Row;
 use crate::driver_metrics::DRIVER_METRIC_COLUMNS;
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, MITIGATION_METRIC_COLUMNS};
 
 /// The type of a summary column (for typed sinks and readers).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -32,12 +32,10 @@ pub fn columns(plan: &Plan) -> Vec<(String, ColumnType)> {
         .map(|c| ((*c).to_string(), ColumnType::Text))
         .collect();
     for d in AXES {
-        let t = match d.kind {
-            AxisKind::FaultKinds | AxisKind::Wheels => ColumnType::Text,
-            AxisKind::Torque => ColumnType::OptNumber,
-            AxisKind::Group(_) => ColumnType::Number,
-        };
-        out.push((d.column.to_string(), t));
+        if d.kind.mitigation_only() && !plan.mitigated {
+            continue;
+        }
+        out.push((d.column.to_string(), axis_type(d.kind)));
     }
     for (_, p) in plan.param_axes() {
         out.push((p.to_string(), ColumnType::Number));
@@ -60,7 +58,21 @@ pub fn columns(plan: &Plan) -> Vec<(String, ColumnType)> {
             out.push((c.name.to_string(), t));
         }
     }
+    if plan.mitigated {
+        for c in MITIGATION_METRIC_COLUMNS {
+            out.push((c.to_string(), ColumnType::OptNumber));
+        }
+    }
     out
+}
+
+/// The column type of a built-in axis.
+fn axis_type(k: AxisKind) -> ColumnType {
+    match k {
+        AxisKind::FaultKinds | AxisKind::Wheels | AxisKind::Strategy => ColumnType::Text,
+        AxisKind::Torque | AxisKind::DetectS => ColumnType::OptNumber,
+        AxisKind::Group(_) => ColumnType::Number,
+    }
 }
 
 /// Whether `plan`'s runs have a driver: then the summary also has the driver metrics of
@@ -78,11 +90,9 @@ pub fn columns_of_header(header: &str) -> Vec<(String, ColumnType)> {
             let t = if LEAD_COLUMNS.contains(&n) {
                 ColumnType::Text
             } else if let Some(d) = AXES.iter().find(|d| d.column == n) {
-                match d.kind {
-                    AxisKind::FaultKinds | AxisKind::Wheels => ColumnType::Text,
-                    AxisKind::Torque => ColumnType::OptNumber,
-                    AxisKind::Group(_) => ColumnType::Number,
-                }
+                axis_type(d.kind)
+            } else if MITIGATION_METRIC_COLUMNS.contains(&n) {
+                ColumnType::OptNumber
             } else if n == "unstable" || DRIVER_METRIC_COLUMNS.iter().any(|c| c.name == n && c.is_flag()) {
                 ColumnType::OptBool
             } else if Metrics::NAMES.contains(&n) || DRIVER_METRIC_COLUMNS.iter().any(|c| c.name == n) {
@@ -118,8 +128,14 @@ pub fn quote(s: &str) -> String {
 pub fn param_cells(plan: &Plan, task: &Task<'_>) -> Vec<String> {
     let mut cells = Vec::with_capacity(AXES.len() + 2);
     let mut k = 0;
+    let mitigation = task.fault.and_then(|f| f.mitigation);
     for d in AXES {
+        if d.kind.mitigation_only() && !plan.mitigated {
+            continue;
+        }
         cells.push(match d.kind {
+            AxisKind::Strategy => mitigation.map_or(String::new(), |m| m.strategy.as_str().to_string()),
+            AxisKind::DetectS => mitigation.and_then(|m| m.detect_s).map_or(String::new(), num),
             AxisKind::FaultKinds => task.fault.map_or("none".into(), |f| f.kind.as_str().to_string()),
             AxisKind::Wheels => task.fault.map_or(String::new(), |f| f.wheels.to_string()),
             AxisKind::Torque => task.fault.and_then(|f| f.torque_nm).map_or(String::new(), num),
@@ -153,6 +169,12 @@ pub fn cells(plan: &Plan, row: &Row) -> Vec<String> {
         match row.outcome.as_ref().ok().and_then(|m| m.driver.as_ref()) {
             Some(d) => cells.extend(d.cells()),
             None => cells.extend(std::iter::repeat_n(String::new(), DRIVER_METRIC_COLUMNS.len())),
+        }
+    }
+    if plan.mitigated {
+        match row.outcome.as_ref().ok().and_then(|m| m.mitigation.as_ref()) {
+            Some(m) => cells.extend([num(m.unmitigated_lat_dev_max_m), num(m.lat_dev_reduction_pct)]),
+            None => cells.extend(std::iter::repeat_n(String::new(), MITIGATION_METRIC_COLUMNS.len())),
         }
     }
     cells
