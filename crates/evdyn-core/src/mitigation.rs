@@ -138,8 +138,8 @@ pub struct Mitigation {
     pub friction: f64,
     /// Wheelbase l \[m\].
     wheelbase_m: f64,
-    /// Wheel lateral positions y_i \[m\] (left positive).
-    y_m: [f64; 4],
+    /// The allocation over the wheels' lateral positions y_i (left positive).
+    allocator: Allocator,
     /// Wheel force per motor torque k_g = i_g eta_g / r_w [1/m].
     k_g: f64,
     /// Slip-speed floor v_eps \[m/s\].
@@ -192,7 +192,7 @@ impl Mitigation {
             understeer_s2_m,
             friction,
             wheelbase_m: l,
-            y_m: [0.5 * sf, -0.5 * sf, 0.5 * sr, -0.5 * sr],
+            allocator: Allocator::new(&[0.5 * sf, -0.5 * sf, 0.5 * sr, -0.5 * sr]),
             k_g: vp.gear_ratio * vp.gear_efficiency / vp.wheel_radius_m,
             v_eps_m_s,
         }
@@ -238,10 +238,10 @@ impl Mitigation {
                     lo[i] = (-s.limit_nm[i] - s.demand_nm[i]) * k;
                     hi[i] = (s.limit_nm[i] - s.demand_nm[i]) * k;
                 }
-                let healthy = s.faulty.map(|f| !f);
-                let df = allocate(m_c, &self.y_m, &healthy, &lo, &hi);
+                let healthy = !mask(s.faulty) & 0xf;
+                let df = self.allocator.allocate(m_c, healthy, &lo, &hi);
                 for i in 0..4 {
-                    if healthy[i] {
+                    if healthy & (1 << i) != 0 {
                         let t = s.demand_nm[i] + df[i] / k;
                         torques[i] = math::fmin(math::fmax(t, -s.limit_nm[i]), s.limit_nm[i]);
                     }
@@ -277,64 +277,114 @@ pub fn mirror(faulty: &[bool; 4], limit_nm: &[f64; 4], torques: &mut [f64; 4]) {
 /// their range are clamped, in wheel order, and the rest is solved again for the remaining
 /// moment and force; with the wheels of one side left only the moment is kept (decided by
 /// the signs of y_i, which for equal tracks is the rule `S = 0` of §14.3). Wheels not free
-/// get 0.
+/// get 0. See [`Allocator`] for the form the right-hand side uses.
 pub fn allocate(m_c: f64, y_m: &[f64; 4], free: &[bool; 4], lo: &[f64; 4], hi: &[f64; 4]) -> [f64; 4] {
-    let mut df = [0.0; 4];
-    let mut set = *free;
-    let mut moment = m_c;
-    let mut force = 0.0;
-    while set.iter().any(|&f| f) {
-        let n = set.iter().filter(|&&f| f).count() as f64;
-        let mut ybar = 0.0;
-        for i in 0..4 {
-            if set[i] {
+    Allocator::new(y_m).allocate(m_c, mask(free), lo, hi)
+}
+
+/// The wheel set of `free` as a bit mask (bit i: wheel i).
+#[inline(always)]
+fn mask(free: &[bool; 4]) -> u8 {
+    (0..4).fold(0, |m, i| m | (u8::from(free[i]) << i))
+}
+
+/// The geometry of one set of wheels for the allocation: computed once per vehicle for all
+/// 16 sets, so that a right-hand side only evaluates the formulas.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+struct SetGeom {
+    /// Number of wheels n.
+    n: f64,
+    /// Mean lateral position ybar \[m\].
+    ybar: f64,
+    /// `sum (y_i - ybar)^2` \[m^2\] (0 for a set on one side: then the moment-only rule).
+    s: f64,
+    /// `sum y_i^2` \[m^2\].
+    y2: f64,
+    /// Wheels on both sides and `s > 0`: least squares with the force kept.
+    both_sides: bool,
+}
+
+/// [`allocate`] with the set sums precomputed from the wheel positions (the sums of §14.3 are
+/// formed in wheel order exactly as [`allocate`] would, so the results are identical).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Allocator {
+    y_m: [f64; 4],
+    sets: [SetGeom; 16],
+}
+
+impl Allocator {
+    /// The allocator for wheels at lateral positions `y_m` \[m\] (left positive).
+    pub fn new(y_m: &[f64; 4]) -> Allocator {
+        let mut sets = [SetGeom::default(); 16];
+        for (m, g) in sets.iter_mut().enumerate() {
+            let inside = |i: usize| m & (1 << i) != 0;
+            let mut n = 0.0;
+            let mut ybar = 0.0;
+            for i in (0..4).filter(|&i| inside(i)) {
+                n += 1.0;
                 ybar += y_m[i];
             }
-        }
-        ybar /= n;
-        let mut s = 0.0;
-        let mut y2 = 0.0;
-        let (mut left, mut right) = (false, false);
-        for i in 0..4 {
-            if set[i] {
+            if n == 0.0 {
+                continue;
+            }
+            ybar /= n;
+            let (mut s, mut y2, mut left, mut right) = (0.0, 0.0, false, false);
+            for i in (0..4).filter(|&i| inside(i)) {
                 s += (y_m[i] - ybar) * (y_m[i] - ybar);
                 y2 += y_m[i] * y_m[i];
                 left |= y_m[i] > 0.0;
                 right |= y_m[i] < 0.0;
             }
+            *g = SetGeom {
+                n,
+                ybar,
+                s,
+                y2,
+                both_sides: left && right && s > 0.0,
+            };
         }
-        // both sides left: least squares with the force kept; one side: the moment only
-        // (with equal tracks exactly the rule "S > 0"; with unequal ones two wheels of one
-        // side have S > 0 but tiny, and keeping the force too would ask huge opposite forces)
-        let both_sides = left && right && s > 0.0;
-        for i in 0..4 {
-            if set[i] {
-                df[i] = if both_sides {
-                    force / n - (moment + ybar * force) * (y_m[i] - ybar) / s
-                } else if y2 > 0.0 {
-                    -moment * y_m[i] / y2
-                } else {
-                    0.0
-                };
-            }
-        }
-        let mut violated = [false; 4];
-        for i in 0..4 {
-            violated[i] = set[i] && (df[i] < lo[i] || df[i] > hi[i]);
-        }
-        if !violated.iter().any(|&v| v) {
-            break;
-        }
-        for i in 0..4 {
-            if violated[i] {
-                df[i] = math::fmin(math::fmax(df[i], lo[i]), hi[i]);
-                moment += y_m[i] * df[i];
-                force -= df[i];
-                set[i] = false;
-            }
-        }
+        Allocator { y_m: *y_m, sets }
     }
-    df
+
+    /// The force increments \[N\] of [`allocate`] for the wheels of bit mask `free`.
+    #[inline]
+    pub fn allocate(&self, m_c: f64, free: u8, lo: &[f64; 4], hi: &[f64; 4]) -> [f64; 4] {
+        let y = &self.y_m;
+        let mut df = [0.0; 4];
+        let mut set = free & 0xf;
+        let mut moment = m_c;
+        let mut force = 0.0;
+        while set != 0 {
+            let g = self.sets[usize::from(set)];
+            let mut violated = 0u8;
+            for i in 0..4 {
+                if set & (1 << i) != 0 {
+                    df[i] = if g.both_sides {
+                        force / g.n - (moment + g.ybar * force) * (y[i] - g.ybar) / g.s
+                    } else if g.y2 > 0.0 {
+                        -moment * y[i] / g.y2
+                    } else {
+                        0.0
+                    };
+                    if df[i] < lo[i] || df[i] > hi[i] {
+                        violated |= 1 << i;
+                    }
+                }
+            }
+            if violated == 0 {
+                break;
+            }
+            for i in 0..4 {
+                if violated & (1 << i) != 0 {
+                    df[i] = math::fmin(math::fmax(df[i], lo[i]), hi[i]);
+                    moment += y[i] * df[i];
+                    force -= df[i];
+                }
+            }
+            set &= !violated;
+        }
+        df
+    }
 }
 
 #[cfg(test)]

@@ -76,3 +76,21 @@ def test_simulation_error_carries_time_and_state():
     with pytest.raises(evdyn.SimulationError, match="no steady state") as e:
         evdyn.run(evdyn.Scenario.bundled("paper/cornering").set("road.mu", 0.1).set("maneuver.speed_m_s", 30.0))
     assert e.value.t_s is None
+
+
+def test_mitigation_axes_equal_the_cli(tmp_path):
+    """docs/model.md §14: the strategy and latency axes, the counterpart and the reduction."""
+    axes = {"fault": "brake", "wheels": "RL", "mitigation": ["none", "mirror", "yaw"], "detect-s": [0.05, 0.2]}
+    py = evdyn.sweep("driver/straight_100", axes)
+    cli(tmp_path / "m", "driver/straight_100", "--fault", "brake", "--wheels", "RL", "--mitigation",
+        "none,mirror,yaw", "--detect-s", "0.05,0.2", "--record", "summary")
+    pd.testing.assert_frame_equal(py, evdyn.read_sweep(tmp_path / "m"), check_exact=True)
+    faulty = py[py["fault"] == "brake"]
+    assert list(faulty["mitigation"]) == ["none", "mirror", "mirror", "yaw", "yaw"]
+    none = faulty[faulty["mitigation"] == "none"].iloc[0]
+    acting = faulty[faulty["mitigation"] != "none"]
+    assert np.isnan(none["detect_s"]) and np.isnan(none["lat_dev_reduction_pct"])
+    assert (acting["unmitigated_lat_dev_max_m"] == none["lat_dev_max_m"]).all()
+    expect = 100 * (1 - acting["lat_dev_max_m"].abs() / abs(none["lat_dev_max_m"]))
+    np.testing.assert_allclose(acting["lat_dev_reduction_pct"], expect, rtol=1e-12)
+    assert (acting["lat_dev_reduction_pct"] > 40).all()

@@ -253,7 +253,7 @@ def _exact_floats() -> Dict[str, Any]:
     return {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
 
 
-_TEXT_COLUMNS = {"run_id": str, "status": str, "error": str, "fault": str, "wheels": str}
+_TEXT_COLUMNS = {"run_id": str, "status": str, "error": str, "fault": str, "wheels": str, "mitigation": str}
 
 
 def _typed(df):
