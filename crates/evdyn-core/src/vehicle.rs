@@ -465,9 +465,10 @@ impl<T: TireModel> Vehicle<T> {
 
     /// The motor torques while the mitigation acts (docs/model.md §14.1 order: T_dem (7.2,
     /// 7.1), the fault torque of the faulty wheels (7.4), then the strategy for the healthy
-    /// ones): (after the fault, applied) [N m].
+    /// ones). The limits are evaluated an axle at a time as in [`Vehicle::axle`], so the
+    /// demands are those of a run without mitigation bit for bit.
     #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
+    #[inline(always)]
     fn mitigated_torques(
         &self,
         mi: &Mitigation,
@@ -479,25 +480,29 @@ impl<T: TireModel> Vehicle<T> {
         phase: &Phase,
         v: f64,
         delta: f64,
-    ) -> ([f64; 4], [f64; 4]) {
+    ) -> Mitigated {
         let p = &self.params;
         let mut limit = [0.0; 4];
         let mut demand = [0.0; 4];
-        let mut torque = [0.0; 4];
-        for i in 0..4 {
-            let omega = x[state::OMEGA0 + i];
-            limit[i] = torque_limit_nm(
-                p.gear_ratio * omega,
+        for first in [0, 2] {
+            let omega = F64x2::from_fn(|k| x[state::OMEGA0 + first + k]);
+            let lim = torque_limit_nm(
+                F64x2::splat(p.gear_ratio) * omega,
                 p.motor_peak_torque_nm,
                 p.motor_peak_power_w,
                 self.d.max_speed_rad_s,
             );
-            demand[i] = math::fmin(math::fmax(t_cmd[i], -limit[i]), limit[i]);
-            torque[i] = if faulty[i] {
-                f.motor_torque_nm(t, demand[i], limit[i], phase.stuck_torque_nm.0[i])
-            } else {
-                demand[i]
-            };
+            let dem = F64x2::from_fn(|k| t_cmd[first + k]).fmax(-lim).fmin(lim);
+            for k in 0..2 {
+                limit[first + k] = lim.lane(k);
+                demand[first + k] = dem.lane(k);
+            }
+        }
+        let mut torque = demand;
+        for i in 0..4 {
+            if faulty[i] {
+                torque[i] = f.motor_torque_nm(t, demand[i], limit[i], phase.stuck_torque_nm.0[i]);
+            }
         }
         let faulted = torque;
         mi.torques_nm(
@@ -511,7 +516,11 @@ impl<T: TireModel> Vehicle<T> {
             },
             &mut torque,
         );
-        (faulted, torque)
+        Mitigated {
+            demand,
+            faulted,
+            applied: torque,
+        }
     }
 
     /// The driver of a driven segment: the vehicle's driver and the run's data, when both
@@ -713,28 +722,33 @@ impl<T: TireModel> Vehicle<T> {
         } else {
             (tf.fx_n, tf.fy_n)
         };
-        let limit = torque_limit_nm(
-            k_(p.gear_ratio) * omega,
-            p.motor_peak_torque_nm,
-            p.motor_peak_power_w,
-            d.max_speed_rad_s,
-        );
-        // clamp(T_cmd, -T_max, T_max) (docs/model.md §2)
-        let demand = per_wheel(c.t_cmd).fmax(-limit).fmin(limit);
-        let (fault_torque, torque) = match (c.mitigated, &self.fault) {
-            (Some((faulted, applied)), _) => (per_wheel(faulted), per_wheel(applied)),
-            (None, Some(f)) if (0..L::N).any(|k| c.faulty[first + k]) => {
-                let t = L::from_fn(|k| {
-                    let i = first + k;
-                    if c.faulty[i] {
-                        f.motor_torque_nm(c.t, demand.lane(k), limit.lane(k), c.phase.stuck_torque_nm.0[i])
-                    } else {
-                        demand.lane(k)
+        let (demand, fault_torque, torque) = match c.mitigated {
+            // computed once for the four wheels before the axles (docs/model.md §14.1)
+            Some(mt) => (per_wheel(&mt.demand), per_wheel(&mt.faulted), per_wheel(&mt.applied)),
+            None => {
+                let limit = torque_limit_nm(
+                    k_(p.gear_ratio) * omega,
+                    p.motor_peak_torque_nm,
+                    p.motor_peak_power_w,
+                    d.max_speed_rad_s,
+                );
+                // clamp(T_cmd, -T_max, T_max) (docs/model.md §2)
+                let demand = per_wheel(c.t_cmd).fmax(-limit).fmin(limit);
+                match &self.fault {
+                    Some(f) if (0..L::N).any(|k| c.faulty[first + k]) => {
+                        let t = L::from_fn(|k| {
+                            let i = first + k;
+                            if c.faulty[i] {
+                                f.motor_torque_nm(c.t, demand.lane(k), limit.lane(k), c.phase.stuck_torque_nm.0[i])
+                            } else {
+                                demand.lane(k)
+                            }
+                        });
+                        (demand, t, t)
                     }
-                });
-                (t, t)
+                    _ => (demand, demand, demand),
+                }
             }
-            _ => (demand, demand),
         };
         let sgn = tanh_sat(omega * k_(d.inv_omega_s));
         let t_b = per_wheel(c.brake_nm);
@@ -770,6 +784,16 @@ impl<T: TireModel> Vehicle<T> {
     }
 }
 
+/// The motor torques of the four wheels while a mitigation acts [N m].
+struct Mitigated {
+    /// T_dem,i after the 7.1 clamp.
+    demand: [f64; 4],
+    /// After the fault model (7.4).
+    faulted: [f64; 4],
+    /// Applied, after the strategy (14).
+    applied: [f64; 4],
+}
+
 /// Per-evaluation quantities shared by the four wheels.
 struct WheelCtx<'a> {
     t: f64,
@@ -783,8 +807,8 @@ struct WheelCtx<'a> {
     t_cmd: &'a [f64; 4],
     brake_nm: &'a [f64; 4],
     faulty: &'a [bool; 4],
-    /// While a mitigation acts: the torques after the fault and the applied ones [N m].
-    mitigated: Option<&'a ([f64; 4], [f64; 4])>,
+    /// While a mitigation acts: the wheels' motor torques.
+    mitigated: Option<&'a Mitigated>,
     phase: &'a Phase,
 }
 
