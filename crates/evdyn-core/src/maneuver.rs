@@ -32,6 +32,95 @@ pub enum Steering {
         /// Period T \[s\].
         period_s: f64,
     },
+    /// Slowly increasing steer (docs/model.md §15.4, FMVSS 126 S7.5):
+    /// `delta_H = clamp(rate * max(t - t_s, 0), -max, max)`.
+    Ramp {
+        /// Steering-wheel rate \[rad/s\] (signed; negative steers right).
+        rate_rad_s: f64,
+        /// Start t_s \[s\].
+        start_s: f64,
+        /// Largest magnitude of delta_H \[rad\] (>= 0), held once reached.
+        max_rad: f64,
+    },
+    /// ISO 7401 step steer (docs/model.md §15.5): `delta_H = delta_s * clamp((t - t_s) / t_ramp, 0, 1)`.
+    Step {
+        /// Final angle delta_s \[rad\], positive left.
+        angle_rad: f64,
+        /// Start t_s \[s\].
+        start_s: f64,
+        /// Ramp duration t_ramp \[s\] (> 0).
+        ramp_s: f64,
+    },
+    /// FMVSS 126 sine with dwell (docs/model.md §15.4), with `u = t - t_s`:
+    /// `A sin(2 pi f u)` for `0 <= u < 0.75/f`, `-A` for the dwell `T_dw` after it,
+    /// `A sin(2 pi f (u - T_dw))` up to the completion of steer `u = 1/f + T_dw`, 0 otherwise.
+    /// The pieces join continuously, so the ends of the dwell and the completion are kinks
+    /// only: RK4 steps over them (they need not lie on its grid), RK45 lands on them.
+    SineWithDwell {
+        /// Amplitude A_K \[rad\] (positive: left first).
+        amplitude_rad: f64,
+        /// Start t_s \[s\].
+        start_s: f64,
+        /// Frequency f \[Hz\] (> 0; FMVSS 126: 0.7).
+        frequency_hz: f64,
+        /// Dwell T_dw \[s\] (>= 0; FMVSS 126: 0.5).
+        dwell_s: f64,
+    },
+}
+
+impl Steering {
+    /// The completion of steer t_COS \[s\] of a sine with dwell (`None` for other inputs).
+    pub fn completion_of_steer_s(&self) -> Option<f64> {
+        match *self {
+            Steering::SineWithDwell {
+                start_s,
+                frequency_hz,
+                dwell_s,
+                ..
+            } => Some(start_s + 1.0 / frequency_hz + dwell_s),
+            _ => None,
+        }
+    }
+
+    /// delta_H \[rad\] at `t_s` \[s\] of the inputs that are continuous functions of time
+    /// ([`Steering::Ramp`], [`Steering::Step`], [`Steering::SineWithDwell`]; 0 for the others,
+    /// whose value depends on the phase).
+    #[inline]
+    fn continuous_rad(&self, t_s: f64) -> f64 {
+        match *self {
+            Steering::Ramp {
+                rate_rad_s,
+                start_s,
+                max_rad,
+            } => math::clamp(rate_rad_s * math::fmax(t_s - start_s, 0.0), -max_rad, max_rad),
+            Steering::Step {
+                angle_rad,
+                start_s,
+                ramp_s,
+            } => angle_rad * math::clamp((t_s - start_s) / ramp_s, 0.0, 1.0),
+            Steering::SineWithDwell {
+                amplitude_rad,
+                start_s,
+                frequency_hz,
+                dwell_s,
+            } => {
+                let u = t_s - start_s;
+                let quarter3 = 0.75 / frequency_hz;
+                if u < 0.0 {
+                    0.0
+                } else if u < quarter3 {
+                    amplitude_rad * math::sin(math::TAU * frequency_hz * u)
+                } else if u < quarter3 + dwell_s {
+                    -amplitude_rad
+                } else if u < 1.0 / frequency_hz + dwell_s {
+                    amplitude_rad * math::sin(math::TAU * frequency_hz * (u - dwell_s))
+                } else {
+                    0.0
+                }
+            }
+            Steering::Constant { .. } | Steering::Sine { .. } => 0.0,
+        }
+    }
 }
 
 /// Friction-brake torque ramp: `T_b,i = torque_i * clamp((t - t_on) / t_ramp, 0, 1)`.
@@ -114,6 +203,35 @@ impl Maneuver {
                 check("maneuver.steer.start_s", start_s, true, "")?;
                 positive("maneuver.steer.period_s", period_s)?;
             }
+            Steering::Ramp {
+                rate_rad_s,
+                start_s,
+                max_rad,
+            } => {
+                check("maneuver.steer.rate_rad_s", rate_rad_s, true, "")?;
+                check("maneuver.steer.start_s", start_s, true, "")?;
+                non_negative("maneuver.steer.max_rad", max_rad)?;
+            }
+            Steering::Step {
+                angle_rad,
+                start_s,
+                ramp_s,
+            } => {
+                check("maneuver.steer.angle_rad", angle_rad, true, "")?;
+                check("maneuver.steer.start_s", start_s, true, "")?;
+                positive("maneuver.steer.ramp_s", ramp_s)?;
+            }
+            Steering::SineWithDwell {
+                amplitude_rad,
+                start_s,
+                frequency_hz,
+                dwell_s,
+            } => {
+                check("maneuver.steer.amplitude_rad", amplitude_rad, true, "")?;
+                check("maneuver.steer.start_s", start_s, true, "")?;
+                positive("maneuver.steer.frequency_hz", frequency_hz)?;
+                non_negative("maneuver.steer.dwell_s", dwell_s)?;
+            }
         }
         if let Some(t) = self.speed_control_off_s {
             check("maneuver.speed_control_off_s", t, true, "")?;
@@ -152,6 +270,35 @@ impl Maneuver {
                 amplitude_rad: -amplitude_rad,
                 start_s,
                 period_s,
+            },
+            Steering::Ramp {
+                rate_rad_s,
+                start_s,
+                max_rad,
+            } => Steering::Ramp {
+                rate_rad_s: -rate_rad_s,
+                start_s,
+                max_rad,
+            },
+            Steering::Step {
+                angle_rad,
+                start_s,
+                ramp_s,
+            } => Steering::Step {
+                angle_rad: -angle_rad,
+                start_s,
+                ramp_s,
+            },
+            Steering::SineWithDwell {
+                amplitude_rad,
+                start_s,
+                frequency_hz,
+                dwell_s,
+            } => Steering::SineWithDwell {
+                amplitude_rad: -amplitude_rad,
+                start_s,
+                frequency_hz,
+                dwell_s,
             },
         };
         Maneuver {
@@ -202,8 +349,10 @@ pub const FAULT_SWITCHES: usize = 1;
 pub const SPEED_CONTROL_SWITCHES: usize = 1;
 /// Switch times a brake ramp contributes: its start and its end.
 pub const BRAKE_SWITCHES: usize = 2;
-/// Switch times a sine steer contributes: its start and its end.
-pub const STEER_SWITCHES: usize = 2;
+/// Switch times a steering input contributes: a sine's start and end, a ramp's start and
+/// the time it reaches its largest angle, a step's start and end of ramp, a sine with
+/// dwell's start, dwell start and end and completion of steer.
+pub const STEER_SWITCHES: usize = 4;
 /// Switch times a driver contributes: the end of its reaction window (docs/model.md §13.1).
 pub const DRIVER_SWITCHES: usize = 1;
 
@@ -223,6 +372,10 @@ pub struct Switch {
     pub field: &'static str,
     /// The switch time \[s\].
     pub t_s: f64,
+    /// Only a kink: the input is continuous there (its slope jumps) and evaluated at the
+    /// stage time, so RK4 may step over it (it need not lie on the grid, docs/model.md
+    /// §15.4) while RK45 lands on it.
+    pub kink: bool,
 }
 
 /// Every switch time of `maneuver`, `fault` and `driver` (docs/model.md §11.3, 13.1) in source
@@ -233,7 +386,14 @@ pub fn switch_times(
     fault: Option<&Fault>,
     driver: Option<&Driver>,
 ) -> [Option<Switch>; MAX_BREAKPOINTS] {
-    let at = |field: &'static str, t_s: f64| Some(Switch { field, t_s });
+    let at = |field: &'static str, t_s: f64| {
+        Some(Switch {
+            field,
+            t_s,
+            kink: false,
+        })
+    };
+    let kink = |field: &'static str, t_s: f64| Some(Switch { field, t_s, kink: true });
     let [onset]: [Option<Switch>; FAULT_SWITCHES] = [fault.and_then(|f| at("fault.onset_s", f.onset_s))];
     let [pi_off]: [Option<Switch>; SPEED_CONTROL_SWITCHES] = [maneuver
         .speed_control_off_s
@@ -245,22 +405,65 @@ pub fn switch_times(
         ],
         None => [None; BRAKE_SWITCHES],
     };
-    let [steer_on, steer_off]: [Option<Switch>; STEER_SWITCHES] = match maneuver.steering {
+    let [steer_on, steer_off, steer_2, steer_3]: [Option<Switch>; STEER_SWITCHES] = match maneuver.steering {
         Steering::Sine { start_s, period_s, .. } => [
             at("maneuver.steer.start_s", start_s),
             at("maneuver.steer.period_s", start_s + period_s),
+            None,
+            None,
         ],
         Steering::Constant { .. } => [None; STEER_SWITCHES],
+        Steering::Ramp {
+            rate_rad_s,
+            start_s,
+            max_rad,
+        } => {
+            let full = start_s + max_rad / math::abs(rate_rad_s);
+            [
+                at("maneuver.steer.start_s", start_s),
+                // a zero rate never reaches the cap (inf/NaN: no switch)
+                if full.is_finite() {
+                    kink("maneuver.steer.max_deg", full)
+                } else {
+                    None
+                },
+                None,
+                None,
+            ]
+        }
+        Steering::Step { start_s, ramp_s, .. } => [
+            at("maneuver.steer.start_s", start_s),
+            at("maneuver.steer.ramp_s", start_s + ramp_s),
+            None,
+            None,
+        ],
+        Steering::SineWithDwell {
+            start_s,
+            frequency_hz,
+            dwell_s,
+            ..
+        } => {
+            let dwell_on = start_s + 0.75 / frequency_hz;
+            [
+                at("maneuver.steer.start_s", start_s),
+                kink("maneuver.steer.frequency_hz", dwell_on),
+                kink("maneuver.steer.dwell_s", dwell_on + dwell_s),
+                kink("maneuver.steer.dwell_s", start_s + 1.0 / frequency_hz + dwell_s),
+            ]
+        }
     };
     let [reacted]: [Option<Switch>; DRIVER_SWITCHES] = [match (driver, fault) {
         (Some(d), Some(f)) => d.reaction_end_s(f.onset_s).and_then(|t| at("driver.reaction_s", t)),
         _ => None,
     }];
-    [onset, pi_off, brake_on, brake_full, steer_on, steer_off, reacted]
+    [
+        onset, pi_off, brake_on, brake_full, steer_on, steer_off, steer_2, steer_3, reacted,
+    ]
 }
 
 /// The RK4 grid rule of a run (see [`rk4_step_index`]): every switch time strictly inside
-/// `(t0_s, t1_s)` \[s\] must lie on the grid `t0_s + k dt_s` (`dt_s` \[s\]).
+/// `(t0_s, t1_s)` \[s\] must lie on the grid `t0_s + k dt_s` (`dt_s` \[s\]), except the kinks
+/// of a continuous input ([`Switch::kink`]), which RK4 steps over.
 ///
 /// # Errors
 /// [`SimError::OffGrid`] for the first switch time off the grid, in [`switch_times`] order,
@@ -274,7 +477,7 @@ pub fn check_rk4_grid(
     dt_s: f64,
 ) -> Result<(), SimError> {
     for sw in switch_times(maneuver, fault, driver).into_iter().flatten() {
-        if sw.t_s > t0_s && sw.t_s < t1_s && rk4_step_index(sw.t_s, t0_s, dt_s).is_none() {
+        if !sw.kink && sw.t_s > t0_s && sw.t_s < t1_s && rk4_step_index(sw.t_s, t0_s, dt_s).is_none() {
             return Err(SimError::OffGrid {
                 field: sw.field,
                 t_s: sw.t_s,
@@ -294,8 +497,18 @@ pub struct Breakpoints {
 
 impl Breakpoints {
     /// Collects the breakpoints of `maneuver`, `fault` and `driver` (docs/model.md §11.3, 13.1),
-    /// sorted.
+    /// sorted: every switch time, kinks included (the adaptive integrator lands on them).
     pub fn new(maneuver: &Maneuver, fault: Option<&Fault>, driver: Option<&Driver>) -> Self {
+        Breakpoints::collect(maneuver, fault, driver, true)
+    }
+
+    /// The breakpoints of a fixed-step RK4 run: [`Breakpoints::new`] without the kinks of
+    /// continuous inputs ([`Switch::kink`]), which RK4 steps over (docs/model.md §15.4).
+    pub fn on_grid(maneuver: &Maneuver, fault: Option<&Fault>, driver: Option<&Driver>) -> Self {
+        Breakpoints::collect(maneuver, fault, driver, false)
+    }
+
+    fn collect(maneuver: &Maneuver, fault: Option<&Fault>, driver: Option<&Driver>, kinks: bool) -> Self {
         let mut b = Breakpoints {
             times: [0.0; MAX_BREAKPOINTS],
             len: 0,
@@ -305,6 +518,7 @@ impl Breakpoints {
         for t in switch_times(maneuver, fault, driver)
             .into_iter()
             .flatten()
+            .filter(|s| kinks || !s.kink)
             .map(|s| s.t_s)
         {
             if !b.as_slice().contains(&t) {
@@ -342,7 +556,10 @@ impl Phase {
             Some(_) => RampPhase::Before,
         };
         let steer_active = match maneuver.steering {
-            Steering::Constant { .. } => true,
+            Steering::Constant { .. }
+            | Steering::Ramp { .. }
+            | Steering::Step { .. }
+            | Steering::SineWithDwell { .. } => true,
             Steering::Sine {
                 start_s: ts, period_s, ..
             } => passed(ts) && !passed(ts + period_s),
@@ -383,6 +600,10 @@ impl Maneuver {
                 } else {
                     0.0
                 }
+            }
+            // continuous in time: evaluated at the stage time whatever the phase (§15.4, 15.5)
+            Steering::Ramp { .. } | Steering::Step { .. } | Steering::SineWithDwell { .. } => {
+                self.steering.continuous_rad(t_s)
             }
         }
     }
@@ -476,11 +697,28 @@ mod tests {
             path: crate::path::PathKind::Straight,
         };
         let b = Breakpoints::new(&m, Some(&f), Some(&d));
-        assert_eq!(b.as_slice().len(), MAX_BREAKPOINTS);
         assert_eq!(b.as_slice(), &[0.1, 0.5, 1.0, 1.3, 1.5, 1.7, 2.6]);
+        // a sine with dwell fills every steering slot: then every slot is used
+        let swd = Maneuver {
+            steering: Steering::SineWithDwell {
+                amplitude_rad: 0.3,
+                start_s: 0.1,
+                frequency_hz: 0.5,
+                dwell_s: 0.25,
+            },
+            ..m
+        };
+        let b = Breakpoints::new(&swd, Some(&f), Some(&d));
+        assert_eq!(b.as_slice().len(), MAX_BREAKPOINTS);
+        assert_eq!(b.as_slice(), &[0.1, 0.5, 1.0, 1.3, 1.5, 1.6, 1.7, 1.85, 2.35]);
         assert_eq!(
-            switch_times(&m, Some(&f), Some(&d)).iter().flatten().count(),
+            switch_times(&swd, Some(&f), Some(&d)).iter().flatten().count(),
             MAX_BREAKPOINTS
+        );
+        // RK4 leaves out the three kinks
+        assert_eq!(
+            Breakpoints::on_grid(&swd, Some(&f), Some(&d)).as_slice(),
+            &[0.1, 0.5, 1.0, 1.3, 1.5, 1.7]
         );
         // no window without a fault or with t_r = 0
         assert_eq!(Breakpoints::new(&m, None, Some(&d)).as_slice().len(), 5);
@@ -563,5 +801,139 @@ mod tests {
                 angle_rad: -math::deg_to_rad(74.0)
             }
         );
+    }
+
+    /// The FMVSS 126 steering pieces of docs/model.md §15.4 at chosen times, their continuity
+    /// at the joints, and the kinks that RK4 does not check against its grid.
+    #[test]
+    fn sine_with_dwell_pieces_join_and_kinks_are_off_grid() {
+        let a = 0.5;
+        let st = Steering::SineWithDwell {
+            amplitude_rad: a,
+            start_s: 0.0,
+            frequency_hz: 0.7,
+            dwell_s: 0.5,
+        };
+        let m = Maneuver {
+            steering: st,
+            ..Maneuver::default()
+        };
+        let p = Phase::starting_at(&m, None, 0.0);
+        let at = |t: f64| m.steering_wheel_angle_rad(t, &p);
+        let f = 0.7;
+        assert_eq!(at(-0.1), 0.0);
+        assert!((at(0.25 / f) - a).abs() < 1e-15);
+        assert_eq!(at(0.75 / f + 0.25), -a);
+        assert!((at(0.75 / f + 0.5 + 0.125 / f) - a * (core::f64::consts::TAU * 0.875).sin()).abs() < 1e-15);
+        assert_eq!(at(1.0 / f + 0.5 + 1e-9), 0.0);
+        for joint in [0.0, 0.75 / f, 0.75 / f + 0.5, 1.0 / f + 0.5] {
+            let (l, r) = (at(joint - 1e-9), at(joint + 1e-9));
+            assert!((l - r).abs() < 1e-8, "jump at {joint}: {l} {r}");
+        }
+        assert_eq!(st.completion_of_steer_s(), Some(1.0 / f + 0.5));
+        // dwell start 1.0714.. s, end 1.5714.., t_COS 1.9285..: off the 1 ms grid, not refused
+        check_rk4_grid(&m, None, None, -1.0, 3.0, 1e-3).unwrap();
+        let mut late = m;
+        late.steering = Steering::SineWithDwell {
+            amplitude_rad: a,
+            start_s: 0.0005,
+            frequency_hz: 0.7,
+            dwell_s: 0.5,
+        };
+        assert!(matches!(
+            check_rk4_grid(&late, None, None, -1.0, 3.0, 1e-3),
+            Err(SimError::OffGrid {
+                field: "maneuver.steer.start_s",
+                ..
+            })
+        ));
+    }
+
+    /// Slowly increasing steer and step steer (docs/model.md §15.4, 15.5): values, the cap,
+    /// breakpoints, and the mirror of every new input negating delta_H at every time.
+    #[test]
+    fn ramp_and_step_values_breakpoints_and_mirror() {
+        let rate = math::deg_to_rad(13.5);
+        let ramp = Maneuver {
+            steering: Steering::Ramp {
+                rate_rad_s: rate,
+                start_s: 0.0,
+                max_rad: math::deg_to_rad(270.0),
+            },
+            ..Maneuver::default()
+        };
+        let step = Maneuver {
+            steering: Steering::Step {
+                angle_rad: 0.4,
+                start_s: 0.0,
+                ramp_s: 0.1,
+            },
+            ..Maneuver::default()
+        };
+        let p = Phase::starting_at(&ramp, None, 0.0);
+        assert_eq!(ramp.steering_wheel_angle_rad(-0.5, &p), 0.0);
+        assert!((ramp.steering_wheel_angle_rad(2.0, &p) - 2.0 * rate).abs() < 1e-15);
+        assert_eq!(ramp.steering_wheel_angle_rad(25.0, &p), math::deg_to_rad(270.0));
+        assert_eq!(step.steering_wheel_angle_rad(0.05, &p), 0.2);
+        assert_eq!(step.steering_wheel_angle_rad(3.0, &p), 0.4);
+        // the ramp's cap is a kink at 20 s; the step's corners are ordinary breakpoints
+        assert_eq!(Breakpoints::new(&ramp, None, None).as_slice(), &[0.0, 20.0]);
+        assert_eq!(Breakpoints::on_grid(&ramp, None, None).as_slice(), &[0.0]);
+        assert_eq!(Breakpoints::on_grid(&step, None, None).as_slice(), &[0.0, 0.1]);
+        let mut bad = step;
+        bad.steering = Steering::Step {
+            angle_rad: 0.4,
+            start_s: 0.0,
+            ramp_s: 0.1004,
+        };
+        assert!(matches!(
+            check_rk4_grid(&bad, None, None, -1.0, 3.0, 1e-3),
+            Err(SimError::OffGrid {
+                field: "maneuver.steer.ramp_s",
+                ..
+            })
+        ));
+        let swd = Maneuver {
+            steering: Steering::SineWithDwell {
+                amplitude_rad: 0.5,
+                start_s: 0.0,
+                frequency_hz: 0.7,
+                dwell_s: 0.5,
+            },
+            ..Maneuver::default()
+        };
+        for m in [ramp, step, swd] {
+            m.validate().unwrap();
+            let mm = m.mirrored();
+            assert_eq!(mm.mirrored(), m);
+            for i in 0..300 {
+                let t = -0.5 + i as f64 * 0.01;
+                assert_eq!(mm.steering_wheel_angle_rad(t, &p), -m.steering_wheel_angle_rad(t, &p));
+            }
+        }
+        for bad in [
+            Steering::Step {
+                angle_rad: 0.1,
+                start_s: 0.0,
+                ramp_s: 0.0,
+            },
+            Steering::Ramp {
+                rate_rad_s: 0.1,
+                start_s: 0.0,
+                max_rad: -1.0,
+            },
+            Steering::SineWithDwell {
+                amplitude_rad: 0.1,
+                start_s: 0.0,
+                frequency_hz: 0.0,
+                dwell_s: 0.5,
+            },
+        ] {
+            let m = Maneuver {
+                steering: bad,
+                ..Maneuver::default()
+            };
+            assert!(m.validate().is_err(), "{bad:?}");
+        }
     }
 }

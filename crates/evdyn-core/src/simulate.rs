@@ -10,7 +10,8 @@
 //! right-hand side (docs/model.md §10.3: a_y from the derivative of v_y).
 //!
 //! Decisions where docs/model.md leaves a choice:
-//! - RK4: every breakpoint inside (t0, t1) must lie on the step grid `t0 + k dt` (within
+//! - RK4: every breakpoint inside (t0, t1) except the kinks of continuous steering inputs
+//!   (which it steps over, docs/model.md §15.4) must lie on the step grid `t0 + k dt` (within
 //!   1e-6 of a step, [`crate::integrate::rk4_step_index`]); otherwise the run is rejected
 //!   with [`SimError::OffGrid`], naming the input field, rather than silently shifted. The output grid spacing must be a multiple of dt; a spacing smaller
 //!   than dt is raised to dt.
@@ -230,13 +231,20 @@ pub fn simulate_driven<T: TireModel, O: Observer>(
         });
     }
     IntegrateError::check_finite(t0, x0)?;
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
-    let segs = Segments::new(&bp, t0, t1);
     match cfg.method {
-        Method::Rk4 { dt_s } => run_rk4(veh, drv, x0, (0, None), cfg, dt_s, &segs, obs),
-        Method::Rk45 { .. } => match run_rk45(veh, drv, cfg, &segs, obs, Start::Fresh(x0), None)? {
-            End::Done(stats) | End::Split(Rk45Split { stats, .. }) => Ok(stats),
-        },
+        Method::Rk4 { dt_s } => {
+            // RK4 steps over the kinks of continuous inputs (docs/model.md §15.4)
+            let bp = Breakpoints::on_grid(veh.maneuver(), veh.fault(), veh.driver());
+            let segs = Segments::new(&bp, t0, t1);
+            run_rk4(veh, drv, x0, (0, None), cfg, dt_s, &segs, obs)
+        }
+        Method::Rk45 { .. } => {
+            let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
+            let segs = Segments::new(&bp, t0, t1);
+            match run_rk45(veh, drv, cfg, &segs, obs, Start::Fresh(x0), None)? {
+                End::Done(stats) | End::Split(Rk45Split { stats, .. }) => Ok(stats),
+            }
+        }
     }
 }
 
@@ -274,7 +282,7 @@ pub fn simulate_rk4_range<T: TireModel, O: Observer>(
         });
     }
     IntegrateError::check_finite(cfg.t0_s, x_start)?;
-    let bp = Breakpoints::new(veh.maneuver(), veh.fault(), veh.driver());
+    let bp = Breakpoints::on_grid(veh.maneuver(), veh.fault(), veh.driver());
     let segs = Segments::new(&bp, cfg.t0_s, cfg.t1_s);
     run_rk4(veh, drv, x_start, (k_start, k_end), cfg, dt_s, &segs, obs)
 }

@@ -115,7 +115,7 @@ impl Derived {
                     let (sd, cd) = math::sin_cos(delta);
                     Some((angle_rad, delta, sd, cd))
                 }
-                crate::maneuver::Steering::Sine { .. } => None,
+                _ => None,
             },
         }
     }
