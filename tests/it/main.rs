@@ -7,6 +7,7 @@ mod convergence;
 mod driver;
 mod faults;
 mod linear;
+mod maneuvers;
 mod math_mode;
 mod properties;
 mod rk45_metrics;

@@ -43,6 +43,18 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "driver/iso3888_1",
         include_str!("../../../scenarios/driver/iso3888_1.yaml"),
     ),
+    (
+        "maneuvers/fmvss126",
+        include_str!("../../../scenarios/maneuvers/fmvss126.yaml"),
+    ),
+    (
+        "maneuvers/step_steer",
+        include_str!("../../../scenarios/maneuvers/step_steer.yaml"),
+    ),
+    (
+        "maneuvers/iso4138",
+        include_str!("../../../scenarios/maneuvers/iso4138.yaml"),
+    ),
 ];
 
 /// The YAML of a bundled scenario by name (`paper/cornering`), if it exists.

@@ -10,6 +10,8 @@ pub mod compare;
 pub mod driver_metrics;
 pub mod error;
 pub mod locate;
+pub mod maneuver_metrics;
+pub mod maneuvers;
 pub mod mcap_out;
 pub mod mcap_write;
 pub mod metrics;

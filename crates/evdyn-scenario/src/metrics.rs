@@ -244,6 +244,10 @@ pub struct Metrics {
     /// Driver runs: the metrics of docs/model.md §15.6 (not columns of [`METRIC_COLUMNS`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub driver: Option<crate::driver_metrics::DriverMetrics>,
+    /// Runs steered by a standard maneuver input: its metrics of docs/model.md §15.6 (not
+    /// columns of [`METRIC_COLUMNS`]; see [`crate::maneuver_metrics::columns_of`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub maneuver: Option<crate::maneuver_metrics::ManeuverMetrics>,
 }
 
 /// How one metric is stored, with its accessor: the kind decides the cell text and the
@@ -467,6 +471,8 @@ pub struct MetricObserver<'a, 'b> {
     end: [f64; 5],
     /// The §15.6 metrics of a driver run.
     driver: Option<crate::driver_metrics::DriverAcc>,
+    /// The §15.6 metrics of a standard maneuver input.
+    maneuver: Option<crate::maneuver_metrics::ManeuverAcc>,
 }
 
 impl<'a, 'b> MetricObserver<'a, 'b> {
@@ -509,6 +515,7 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
             may_end_early: true,
             end: [f64::NAN; 5],
             driver: None,
+            maneuver: None,
         }
     }
 
@@ -516,6 +523,13 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
     #[must_use]
     pub fn with_driver(mut self, acc: crate::driver_metrics::DriverAcc) -> Self {
         self.driver = Some(acc);
+        self
+    }
+
+    /// Also computes the maneuver metrics of docs/model.md §15.6 with `acc`.
+    #[must_use]
+    pub fn with_maneuver(mut self, acc: Option<crate::maneuver_metrics::ManeuverAcc>) -> Self {
+        self.maneuver = acc;
         self
     }
 
@@ -551,6 +565,7 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
             self.x.v_end_m_s = v;
             self.x.v_end_kmh = v * 3.6;
         }
+        self.m.maneuver = self.maneuver.take().map(|a| a.finish());
         self.m.driver =
             driver.map(|acc| acc.finish(self.m.lat_dev_max_m, self.m.lane_exit_s, self.m.unstable, twin_gates));
         (self.m, self.x)
@@ -663,6 +678,9 @@ impl Observer for MetricObserver<'_, '_> {
         }
         if x.t_100kmh_s.is_none() && rec.v_m_s >= 100.0 / 3.6 {
             x.t_100kmh_s = Some(rec.t_s);
+        }
+        if let Some(acc) = self.maneuver.as_mut() {
+            acc.add(rec);
         }
         if let Some(acc) = self.driver.as_mut() {
             let twin_ay = twin_at.and_then(|t| t.ay_m_s2.get(k).copied());

@@ -360,7 +360,13 @@ fn metric_observer<'a, 'b>(
         spec.beta_limit_rad,
         series.map(|s| (s, spec.record_every.max(1))),
     )
-    .may_end_early(spec.stop_below_speed_m_s.is_some());
+    .may_end_early(spec.stop_below_speed_m_s.is_some())
+    .with_maneuver(crate::maneuver_metrics::ManeuverAcc::new(
+        spec.maneuver.steering,
+        spec.t0_s,
+        spec.t1_s,
+        METRIC_DT_S,
+    ));
     match driver_acc(spec, drv) {
         Some(acc) => obs.with_driver(acc),
         None => obs,

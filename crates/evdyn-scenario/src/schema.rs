@@ -318,6 +318,56 @@ pub enum SteerSpec {
         /// Period T \[s\].
         period_s: f64,
     },
+    /// Slowly increasing steer (docs/model.md §15.4): `rate * max(t - t_s, 0)`, held at
+    /// `max_deg`.
+    SlowlyIncreasing {
+        /// Steering-wheel rate \[deg/s\] (FMVSS 126: 13.5; negative steers right).
+        rate_deg_s: f64,
+        /// Start t_s \[s\] (default 0).
+        #[serde(default)]
+        start_s: f64,
+        /// Largest angle \[deg\] (default 270).
+        #[serde(default = "default_sis_max_deg")]
+        max_deg: f64,
+    },
+    /// ISO 7401 step steer (docs/model.md §15.5): `angle * clamp((t - t_s) / t_ramp, 0, 1)`.
+    Step {
+        /// Final steering-wheel angle delta_s \[deg\].
+        angle_deg: f64,
+        /// Start t_s \[s\] (default 0).
+        #[serde(default)]
+        start_s: f64,
+        /// Ramp duration t_ramp \[s\] (default 0.1).
+        #[serde(default = "default_step_ramp_s")]
+        ramp_s: f64,
+    },
+    /// FMVSS 126 sine with dwell (docs/model.md §15.4).
+    SineWithDwell {
+        /// Amplitude A_K \[deg\] (positive: left first).
+        amplitude_deg: f64,
+        /// Start t_s \[s\] (default 0).
+        #[serde(default)]
+        start_s: f64,
+        /// Frequency f \[Hz\] (default 0.7).
+        #[serde(default = "default_swd_frequency_hz")]
+        frequency_hz: f64,
+        /// Dwell T_dw \[s\] (default 0.5).
+        #[serde(default = "default_swd_dwell_s")]
+        dwell_s: f64,
+    },
+}
+
+fn default_sis_max_deg() -> f64 {
+    crate::maneuvers::SIS_MAX_DEG
+}
+fn default_step_ramp_s() -> f64 {
+    crate::maneuvers::STEP_RAMP_S
+}
+fn default_swd_frequency_hz() -> f64 {
+    crate::maneuvers::SWD_FREQUENCY_HZ
+}
+fn default_swd_dwell_s() -> f64 {
+    crate::maneuvers::SWD_DWELL_S
 }
 
 /// A value for all four wheels or one per wheel.
@@ -371,6 +421,10 @@ pub struct ManeuverSpec {
     /// End the run when the speed falls below this [m/s].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stop_below_speed_m_s: Option<f64>,
+    /// A standard test procedure of several runs (docs/model.md §15.4, 15.5, ISO 4138) that
+    /// `evdyn run` carries out as one command; absent: one run of `steer`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kind: Option<crate::maneuvers::ProcedureKind>,
 }
 
 impl Default for ManeuverSpec {
@@ -384,6 +438,7 @@ impl Default for ManeuverSpec {
             open_loop_torque_nm: None,
             brake: None,
             stop_below_speed_m_s: None,
+            kind: None,
         }
     }
 }
@@ -898,6 +953,35 @@ impl Scenario {
                 start_s,
                 period_s,
             },
+            SteerSpec::SlowlyIncreasing {
+                rate_deg_s,
+                start_s,
+                max_deg,
+            } => Steering::Ramp {
+                rate_rad_s: math::deg_to_rad(rate_deg_s),
+                start_s,
+                max_rad: math::deg_to_rad(max_deg),
+            },
+            SteerSpec::Step {
+                angle_deg,
+                start_s,
+                ramp_s,
+            } => Steering::Step {
+                angle_rad: math::deg_to_rad(angle_deg),
+                start_s,
+                ramp_s,
+            },
+            SteerSpec::SineWithDwell {
+                amplitude_deg,
+                start_s,
+                frequency_hz,
+                dwell_s,
+            } => Steering::SineWithDwell {
+                amplitude_rad: math::deg_to_rad(amplitude_deg),
+                start_s,
+                frequency_hz,
+                dwell_s,
+            },
         };
         let brake = m.brake.as_ref().map(|b| BrakeRamp {
             torque_nm: b.torque_nm.per_wheel(),
@@ -1084,6 +1168,8 @@ impl Scenario {
         let field = match s.field.as_str() {
             "maneuver.steer.angle_rad" => Some("maneuver.steer.angle_deg".to_string()),
             "maneuver.steer.amplitude_rad" => Some("maneuver.steer.amplitude_deg".to_string()),
+            "maneuver.steer.rate_rad_s" => Some("maneuver.steer.rate_deg_s".to_string()),
+            "maneuver.steer.max_rad" => Some("maneuver.steer.max_deg".to_string()),
             f => ROAD_FRICTION_FIELDS
                 .iter()
                 .position(|&m| m == f)
@@ -1124,7 +1210,11 @@ impl Scenario {
         let lock_deg = MAX_ROAD_WHEEL_ANGLE_DEG * self.vehicle.steering_ratio;
         let (field, angle_deg) = match m.steer {
             SteerSpec::Constant { angle_deg } => ("maneuver.steer.angle_deg", angle_deg),
-            SteerSpec::Sine { amplitude_deg, .. } => ("maneuver.steer.amplitude_deg", amplitude_deg),
+            SteerSpec::Sine { amplitude_deg, .. } | SteerSpec::SineWithDwell { amplitude_deg, .. } => {
+                ("maneuver.steer.amplitude_deg", amplitude_deg)
+            }
+            SteerSpec::SlowlyIncreasing { max_deg, .. } => ("maneuver.steer.max_deg", max_deg),
+            SteerSpec::Step { angle_deg, .. } => ("maneuver.steer.angle_deg", angle_deg),
         };
         if angle_deg.abs() > lock_deg {
             return Err(ScenarioError::new(

@@ -117,20 +117,25 @@ fn any(_: f64) -> Result<(), &'static str> {
 
 fn steer_base(s: &Scenario) -> f64 {
     match s.maneuver.steer {
-        SteerSpec::Constant { angle_deg } => angle_deg,
-        SteerSpec::Sine { amplitude_deg, .. } => amplitude_deg,
+        SteerSpec::Constant { angle_deg } | SteerSpec::Step { angle_deg, .. } => angle_deg,
+        SteerSpec::Sine { amplitude_deg, .. } | SteerSpec::SineWithDwell { amplitude_deg, .. } => amplitude_deg,
+        SteerSpec::SlowlyIncreasing { max_deg, .. } => max_deg,
     }
 }
 fn steer_edge(s: &mut Scenario, v: f64) {
     match &mut s.maneuver.steer {
-        SteerSpec::Constant { angle_deg } => *angle_deg = v,
-        SteerSpec::Sine { amplitude_deg, .. } => *amplitude_deg = v,
+        SteerSpec::Constant { angle_deg } | SteerSpec::Step { angle_deg, .. } => *angle_deg = v,
+        SteerSpec::Sine { amplitude_deg, .. } | SteerSpec::SineWithDwell { amplitude_deg, .. } => *amplitude_deg = v,
+        SteerSpec::SlowlyIncreasing { max_deg, .. } => *max_deg = v,
     }
 }
 fn steer_resolved(s: &mut RunSpec, v: f64) {
     match &mut s.maneuver.steering {
-        Steering::Constant { angle_rad } => *angle_rad = math::deg_to_rad(v),
-        Steering::Sine { amplitude_rad, .. } => *amplitude_rad = math::deg_to_rad(v),
+        Steering::Constant { angle_rad } | Steering::Step { angle_rad, .. } => *angle_rad = math::deg_to_rad(v),
+        Steering::Sine { amplitude_rad, .. } | Steering::SineWithDwell { amplitude_rad, .. } => {
+            *amplitude_rad = math::deg_to_rad(v)
+        }
+        Steering::Ramp { max_rad, .. } => *max_rad = math::deg_to_rad(v),
     }
 }
 fn fault_time_base(s: &Scenario) -> f64 {
