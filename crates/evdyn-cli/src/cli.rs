@@ -464,6 +464,10 @@ fn run_one(args: RunArgs) -> Result<u8> {
     }
     let spec = sc.resolve().map_err(|e| e.in_file(&args.scenario))?;
     print_warnings(&warning::integrator(&sc, args.integrator.given()));
+    if let Some(kind) = sc.maneuver.kind {
+        // a standard procedure of several runs (docs/model.md §15.4, 15.5, ISO 4138)
+        return crate::maneuvers::run(&sc, &spec, kind, args.json);
+    }
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
     }

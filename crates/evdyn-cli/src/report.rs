@@ -25,6 +25,8 @@ pub enum Kind {
     Braking,
     /// Open-loop drive torque without brakes (full-power start).
     Acceleration,
+    /// A standard maneuver input (docs/model.md §15.4, 15.5): its §15.6 metrics.
+    Standard(&'static str),
 }
 
 impl Kind {
@@ -35,6 +37,13 @@ impl Kind {
             Kind::Braking
         } else if m.open_loop_torque_nm.is_some() && m.speed_control_off_s.is_some() {
             Kind::Acceleration
+        } else if let Some(k) = match m.steer {
+            SteerSpec::SlowlyIncreasing { .. } => Some("slowly increasing steer"),
+            SteerSpec::Step { .. } => Some("step steer"),
+            SteerSpec::SineWithDwell { .. } => Some("sine with dwell"),
+            _ => None,
+        } {
+            Kind::Standard(k)
         } else if matches!(m.steer, SteerSpec::Sine { .. }) {
             Kind::LaneChange
         } else {
@@ -48,6 +57,7 @@ impl Kind {
             Kind::LaneChange => "lane change",
             Kind::Braking => "braking",
             Kind::Acceleration => "acceleration",
+            Kind::Standard(k) => k,
         }
     }
 }
@@ -155,6 +165,22 @@ pub fn print(w: &mut impl Write, sc: &Scenario, m: &Metrics, x: &Extras) -> io::
             out.num("max |a_y|", x.ay_abs_max_m_s2, "m/s^2")?;
             out.num("max |yaw rate|", x.yaw_rate_abs_max_deg_s, "deg/s")?;
             out.num("max |beta|", x.beta_abs_max_deg, "deg")?;
+        }
+        Kind::Standard(_) => {
+            if let Some(mm) = &m.maneuver {
+                let cols = evdyn_scenario::maneuver_metrics::columns_of_steer(&sc.maneuver.steer);
+                for c in cols {
+                    match (c.get)(mm) {
+                        evdyn_scenario::maneuver_metrics::Cell::Number(Some(v)) => {
+                            out.num(c.name, v, if c.name.ends_with("_pct") { "%" } else { unit_of(c.name) })?
+                        }
+                        evdyn_scenario::maneuver_metrics::Cell::Flag(Some(b)) => {
+                            out.text(c.name, if b { "yes" } else { "no" })?
+                        }
+                        _ => out.text(c.name, "-")?,
+                    }
+                }
+            }
         }
         Kind::Cornering => {}
     }

@@ -170,6 +170,17 @@ pub fn columns_of(s: &Steering) -> &'static [ManeuverColumn] {
     }
 }
 
+/// [`columns_of`] for a scenario file's steering input.
+pub fn columns_of_steer(s: &crate::schema::SteerSpec) -> &'static [ManeuverColumn] {
+    use crate::schema::SteerSpec as S;
+    match s {
+        S::SlowlyIncreasing { .. } => &SIS_COLUMNS,
+        S::SineWithDwell { .. } => &SWD_COLUMNS,
+        S::Step { .. } => &STEP_COLUMNS,
+        S::Constant { .. } | S::Sine { .. } => &[],
+    }
+}
+
 impl ManeuverMetrics {
     /// The values of `cols` as text.
     pub fn cells(&self, cols: &[ManeuverColumn]) -> Vec<String> {

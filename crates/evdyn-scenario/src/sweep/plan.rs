@@ -214,6 +214,16 @@ impl Plan {
     ) -> Result<Option<Plan>, AxisError> {
         let cancelled = || cancel.load(Ordering::Relaxed);
         let base_spec = base.resolve().map_err(|e| axis_err("base", "", e.to_string()))?;
+        if let Some(k) = base.maneuver.kind {
+            return Err(axis_err(
+                "base",
+                "",
+                format!(
+                    "maneuver.kind {} is a procedure of several runs (evdyn run); sweep a single run of its steer input instead",
+                    k.as_str()
+                ),
+            ));
+        }
         // fault-level axes
         let kinds = match texts.axes.get("fault") {
             Some(t) => axes::parse_faults(t)?,

@@ -7,6 +7,7 @@ use super::axis::{AxisKind, AXES};
 use super::plan::{Plan, Task};
 use super::row::Row;
 use crate::driver_metrics::DRIVER_METRIC_COLUMNS;
+use crate::maneuver_metrics::{self, ManeuverColumn};
 use crate::metrics::Metrics;
 
 /// The type of a summary column (for typed sinks and readers).
@@ -60,7 +61,33 @@ pub fn columns(plan: &Plan) -> Vec<(String, ColumnType)> {
             out.push((c.name.to_string(), t));
         }
     }
+    for c in maneuver_columns(plan) {
+        out.push((c.name.to_string(), maneuver_column_type(c.name)));
+    }
     out
+}
+
+/// The maneuver metrics of docs/model.md §15.6 that `plan`'s runs have (by the base
+/// scenario's steering input; none for the others, whose summary is unchanged), after the
+/// driver metrics.
+pub fn maneuver_columns(plan: &Plan) -> &'static [ManeuverColumn] {
+    maneuver_metrics::columns_of_steer(&plan.base.maneuver.steer)
+}
+
+fn maneuver_column_type(name: &str) -> ColumnType {
+    if name.ends_with("_pass") {
+        ColumnType::OptBool
+    } else {
+        ColumnType::OptNumber
+    }
+}
+
+fn is_maneuver_column(name: &str) -> bool {
+    maneuver_metrics::SIS_COLUMNS
+        .iter()
+        .chain(&maneuver_metrics::SWD_COLUMNS)
+        .chain(&maneuver_metrics::STEP_COLUMNS)
+        .any(|c| c.name == name)
 }
 
 /// Whether `plan`'s runs have a driver: then the summary also has the driver metrics of
@@ -83,6 +110,8 @@ pub fn columns_of_header(header: &str) -> Vec<(String, ColumnType)> {
                     AxisKind::Torque => ColumnType::OptNumber,
                     AxisKind::Group(_) => ColumnType::Number,
                 }
+            } else if is_maneuver_column(n) {
+                maneuver_column_type(n)
             } else if n == "unstable" || DRIVER_METRIC_COLUMNS.iter().any(|c| c.name == n && c.is_flag()) {
                 ColumnType::OptBool
             } else if Metrics::NAMES.contains(&n) || DRIVER_METRIC_COLUMNS.iter().any(|c| c.name == n) {
@@ -153,6 +182,13 @@ pub fn cells(plan: &Plan, row: &Row) -> Vec<String> {
         match row.outcome.as_ref().ok().and_then(|m| m.driver.as_ref()) {
             Some(d) => cells.extend(d.cells()),
             None => cells.extend(std::iter::repeat_n(String::new(), DRIVER_METRIC_COLUMNS.len())),
+        }
+    }
+    let mcols = maneuver_columns(plan);
+    if !mcols.is_empty() {
+        match row.outcome.as_ref().ok().and_then(|m| m.maneuver.as_ref()) {
+            Some(mm) => cells.extend(mm.cells(mcols)),
+            None => cells.extend(std::iter::repeat_n(String::new(), mcols.len())),
         }
     }
     cells
