@@ -44,7 +44,13 @@ pub fn run(sc: &Scenario, spec: &RunSpec, kind: ProcedureKind, json: bool) -> Re
             writeln!(
                 w,
                 "  {:>4} {:>10} {:>18} {:>14} {:>16} {:>14} {:>8}",
-                "K", "A_K_deg", "swd_yaw_peak_deg_s", "swd_yrr_1s_pct", "swd_yrr_175s_pct", "swd_lat_disp_m", "swd_pass"
+                "K",
+                "A_K_deg",
+                "swd_yaw_peak_deg_s",
+                "swd_yrr_1s_pct",
+                "swd_yrr_175s_pct",
+                "swd_lat_disp_m",
+                "swd_pass"
             )?;
             for r in &o.runs {
                 let m = &r.metrics;

@@ -18,15 +18,11 @@
 //! initial state (all equal: straight running at the speed command).
 
 use evdyn_core::steady::{self, Initial};
-use evdyn_core::{
-    math, simulate, Maneuver, Method, Phase, RunConfig, SimError, State, Steering, TireModel, Vehicle,
-};
+use evdyn_core::{math, simulate, Maneuver, Method, Phase, RunConfig, SimError, State, Steering, TireModel, Vehicle};
 use serde::{Deserialize, Serialize};
 
 use crate::error::RunError;
-use crate::maneuver_metrics::{
-    ManeuverAcc, ManeuverMetrics, StepMetrics, SwdMetrics, FMVSS126_AY_M_S2, STEP_AY_M_S2,
-};
+use crate::maneuver_metrics::{ManeuverAcc, ManeuverMetrics, StepMetrics, SwdMetrics, FMVSS126_AY_M_S2, STEP_AY_M_S2};
 use crate::schema::{RunSpec, METRIC_DT_S};
 
 /// FMVSS 126 slowly increasing steer rate \[deg/s\].
