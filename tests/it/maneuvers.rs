@@ -4,6 +4,9 @@
 //! the linear bicycle model's analytic step response and understeer gradient, RK45 against
 //! RK4 (§11.2), and mirror symmetry.
 
+// the vehicle builders return the core's `SimError` as `Vehicle::new` does
+#![allow(clippy::result_large_err)]
+
 use evdyn_core::tire::Linear;
 use evdyn_core::{
     math, simulate, steady, Hsri, HsriParams, Maneuver, Method, Record, RunConfig, State, Steering, Tolerances,

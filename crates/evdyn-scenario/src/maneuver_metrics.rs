@@ -209,7 +209,7 @@ impl Grid<'_> {
     /// y at `t`: linear between the grid points around it; `None` outside the series.
     pub fn at(&self, t: f64) -> Option<f64> {
         let kf = (t - self.t0) / self.dt;
-        if !(kf >= 0.0) || kf > (self.y.len() as f64 - 1.0) + 1e-9 {
+        if kf.is_nan() || kf < 0.0 || kf > (self.y.len() as f64 - 1.0) + 1e-9 {
             return None;
         }
         let k = (kf.floor() as usize).min(self.y.len().saturating_sub(2));

@@ -17,6 +17,9 @@
 //! used). The runs here read only r, a_y and Y ([`ManeuverAcc`]); each starts from its own
 //! initial state (all equal: straight running at the speed command).
 
+// the vehicle builders return the core's `SimError` as `Vehicle::new` does (no alloc there)
+#![allow(clippy::result_large_err)]
+
 use evdyn_core::steady::{self, Initial};
 use evdyn_core::{math, simulate, Maneuver, Method, Phase, RunConfig, SimError, State, Steering, TireModel, Vehicle};
 use serde::{Deserialize, Serialize};
