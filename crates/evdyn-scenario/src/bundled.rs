@@ -51,6 +51,18 @@ pub const BUNDLED: &[(&str, &str)] = &[
         "mitigation/straight_100_yaw",
         include_str!("../../../scenarios/mitigation/straight_100_yaw.yaml"),
     ),
+    (
+        "maneuvers/fmvss126",
+        include_str!("../../../scenarios/maneuvers/fmvss126.yaml"),
+    ),
+    (
+        "maneuvers/step_steer",
+        include_str!("../../../scenarios/maneuvers/step_steer.yaml"),
+    ),
+    (
+        "maneuvers/iso4138",
+        include_str!("../../../scenarios/maneuvers/iso4138.yaml"),
+    ),
 ];
 
 /// The YAML of a bundled scenario by name (`paper/cornering`), if it exists.
