@@ -15,7 +15,7 @@ use evdyn_scenario::sweep::{
 use evdyn_scenario::timeseries::CsvSeries;
 use evdyn_scenario::{bundled, run, warning, Scenario};
 
-use crate::{bench, compare, table};
+use crate::{bench, compare, find, table};
 
 /// Batch fault studies of a four-wheel-drive electric vehicle.
 #[derive(Parser, Debug)]
@@ -36,7 +36,7 @@ pub enum Command {
     Run(RunArgs),
     /// Fan a study out over fault kind, wheels, torque, friction, speed, steering and fault
     /// time on all cores; write summary.csv, one time-series file per run and manifest.yaml.
-    #[command(after_help = SWEEP_HELP)]
+    #[command(after_help = sweep_help())]
     Sweep(Box<SweepArgs>),
     /// Join the outputs of `--shard i/n` sweeps into one summary.
     #[command(after_help = "Example:\n  evdyn merge part0 part1 part2 --out study")]
@@ -95,6 +95,10 @@ optionally `samples:` and `seed:`. Flags override the file; a flag not given cha
 Rows: status ok, infeasible (no steady state: the operating point does not exist) or failed
 (non-finite state, step underflow). Exit status: 0 completed (infeasible rows included), 1 some
 row failed (--strict: some row not ok), 2 bad input or I/O error, 130 interrupted.";
+
+fn sweep_help() -> String {
+    format!("{SWEEP_HELP}\n\n{}", find::FIND_HELP)
+}
 
 /// What to record per run.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -193,6 +197,23 @@ pub struct SweepArgs {
     /// Exit 1 when any row is not `ok` (infeasible operating points included).
     #[arg(long)]
     pub strict: bool,
+    /// Boundary search: bisect this axis over LO..HI for every combination of the others.
+    #[arg(
+        long,
+        value_name = "AXIS=LO..HI",
+        allow_hyphen_values = true,
+        help_heading = "Boundary search"
+    )]
+    pub find: Option<String>,
+    /// The predicate whose boundary --find searches, e.g. "not unstable".
+    #[arg(long, value_name = "PREDICATE", help_heading = "Boundary search")]
+    pub until: Option<String>,
+    /// Tolerance of --find in the axis unit (default: (HI-LO)/1000).
+    #[arg(long = "find-tol", value_name = "TOL", help_heading = "Boundary search")]
+    pub find_tol: Option<f64>,
+    /// Also run HI of a found boundary, flagging a predicate that crosses back (not_monotone).
+    #[arg(long = "find-check", help_heading = "Boundary search")]
+    pub find_check: bool,
 }
 
 /// The axis flags, one per entry of the axis table (`evdyn_scenario::sweep::AXES`), plus
@@ -572,7 +593,9 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         mut axes,
         samples: file_samples,
         seed: file_seed,
+        find: file_find,
     } = sweep::file::load(a.scenario.as_deref())?;
+    let find_spec = find_spec(&a, file_find)?;
     // flags override the sweep file's axes and the scenario's own values; a flag not given
     // changes nothing
     a.axes.apply(&mut axes)?;
@@ -643,6 +666,9 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         ctrlc::set_handler(move || c.store(true, std::sync::atomic::Ordering::Relaxed))
             .context("cannot install the Ctrl-C handler")?;
     }
+    if let Some(spec) = &find_spec {
+        return find::run(&study, spec, a.resume, a.dry_run, &cancel);
+    }
     let plan = match study.plan_cancellable(&cancel) {
         Err(sweep::StudyError::Interrupted) => {
             eprintln!("interrupted while planning; nothing was run");
@@ -700,6 +726,40 @@ fn sweep(a: SweepArgs) -> Result<u8> {
     )?;
     let not_ok = report.failed + if a.strict { report.infeasible } else { 0 };
     Ok(u8::from(not_ok > 0))
+}
+
+/// The boundary search of the flags (`--find`, `--until`, `--find-tol`, `--find-check`) over
+/// the sweep file's `find:` (flags win).
+fn find_spec(a: &SweepArgs, file: Option<sweep::find::FindSpec>) -> Result<Option<sweep::find::FindSpec>> {
+    Ok(match (&a.find, file) {
+        (Some(f), file) => {
+            let until = a
+                .until
+                .clone()
+                .or(file.as_ref().map(|s| s.until.clone()))
+                .context("--find needs --until PREDICATE, e.g. --until \"not unstable\"")?;
+            Some(sweep::find::FindSpec::parse(f, &until, a.find_tol, a.find_check)?)
+        }
+        (None, Some(mut s)) => {
+            if let Some(u) = &a.until {
+                s.until.clone_from(u);
+            }
+            let range = format!("{}={:?}..{:?}", s.axis, s.lo, s.hi);
+            let tol = a.find_tol.or(Some(s.tol));
+            Some(sweep::find::FindSpec::parse(
+                &range,
+                &s.until,
+                tol,
+                s.check || a.find_check,
+            )?)
+        }
+        (None, None) => {
+            if a.until.is_some() || a.find_tol.is_some() || a.find_check {
+                anyhow::bail!("--until, --find-tol and --find-check need --find AXIS=LO..HI");
+            }
+            None
+        }
+    })
 }
 
 fn dry_run(plan: &Plan, record: RecordMode, format: SeriesFormat, encoding: Encoding, jobs: usize) -> Result<u8> {

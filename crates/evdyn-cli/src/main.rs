@@ -7,6 +7,7 @@
 mod bench;
 mod cli;
 mod compare;
+mod find;
 mod report;
 mod table;
 

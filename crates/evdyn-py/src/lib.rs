@@ -221,6 +221,144 @@ fn sweep<'py>(
     Ok((json, names, columns))
 }
 
+/// A boundary search (`evdyn sweep --find ... --until ...`): the report as JSON, with one
+/// entry per combination under `boundaries` (the columns of boundary.csv).
+#[pyfunction]
+#[pyo3(signature = (scenario_json, axes, *, find, until, out_dir, tol = None, check = false, zip = Vec::new(), shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false))]
+#[allow(clippy::too_many_arguments)]
+fn find_boundary(
+    py: Python<'_>,
+    scenario_json: &str,
+    axes: std::collections::BTreeMap<String, String>,
+    find: &str,
+    until: &str,
+    out_dir: &str,
+    tol: Option<f64>,
+    check: bool,
+    zip: Vec<Vec<String>>,
+    shard: Option<(usize, usize)>,
+    jobs: Option<usize>,
+    record: &str,
+    format: &str,
+    encoding: &str,
+    resume: bool,
+) -> PyResult<String> {
+    use evdyn_scenario::sweep::{self, find::FindSpec, ExecOptions, RecordMode, Sampling, SeriesFormat};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let bad = |field: &str, e: String| PyEvdynErr::from(evdyn_scenario::ScenarioError::new(field, e));
+    let base = Scenario::from_yaml_str(scenario_json, None).map_err(PyEvdynErr::from)?;
+    let mut ax = sweep::AxisTexts::default();
+    for (k, v) in axes {
+        ax.set(&k, v).map_err(|e| bad(&format!("axes.{k}"), e.to_string()))?;
+    }
+    for z in zip {
+        ax.add_zip(&z.join(",")).map_err(|e| bad("zip", e.to_string()))?;
+    }
+    if let Some((i, n)) = shard {
+        if n == 0 || i >= n {
+            return Err(bad("shard", "need 0 <= i < n".into()).into());
+        }
+    }
+    let spec = FindSpec::parse(find, until, tol, check).map_err(|e| bad(&e.axis.clone(), e.to_string()))?;
+    let record = parse_enum(
+        "record",
+        record,
+        &[
+            ("summary", RecordMode::Summary),
+            ("all", RecordMode::All),
+            ("failed", RecordMode::Failed),
+        ],
+    )?;
+    let format = parse_enum(
+        "format",
+        format,
+        &[("mcap", SeriesFormat::Mcap), ("csv", SeriesFormat::Csv)],
+    )?;
+    let encoding = parse_enum(
+        "encoding",
+        encoding,
+        &[
+            ("cdr", evdyn_scenario::mcap_out::Encoding::Cdr),
+            ("json", evdyn_scenario::mcap_out::Encoding::Json),
+        ],
+    )?;
+    let study = sweep::Study {
+        base,
+        axes: ax,
+        sampling: Sampling::Grid,
+        shard,
+        exec: ExecOptions {
+            out_dir: out_dir.into(),
+            jobs,
+            record,
+            format,
+            encoding,
+            summary: sweep::SummaryFormat::Csv,
+        },
+    };
+    let cancel = Arc::new(AtomicBool::new(false));
+    let worker = {
+        let (study, cancel, spec) = (study.clone(), cancel.clone(), spec.clone());
+        let argv = vec!["python".to_string(), "evdyn.find_boundary".to_string()];
+        std::thread::spawn(move || sweep::find::run(&study, &spec, resume, &argv, &cancel))
+    };
+    loop {
+        py.detach(|| {
+            for _ in 0..10 {
+                if worker.is_finished() {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+        });
+        if worker.is_finished() {
+            break;
+        }
+        if let Err(e) = py.check_signals() {
+            cancel.store(true, Ordering::Relaxed);
+            let _ = py.detach(|| worker.join());
+            return Err(e);
+        }
+    }
+    let report = worker
+        .join()
+        .map_err(|_| SimulationError::new_err("boundary search worker panicked"))?
+        .map_err(PyEvdynErr::from)?;
+    let rows: Vec<serde_json::Value> = report
+        .boundaries
+        .iter()
+        .map(|b| {
+            let mut m = serde_json::Map::new();
+            for (k, v) in &b.keys {
+                let cell = match v.parse::<f64>() {
+                    Ok(x) if k != "fault" && k != "wheels" => serde_json::json!(x),
+                    _ if v.is_empty() && k == "torque_nm" => serde_json::Value::Null,
+                    _ => serde_json::json!(v),
+                };
+                m.insert(k.clone(), cell);
+            }
+            m.insert("axis".into(), serde_json::json!(spec.axis));
+            m.insert("boundary".into(), serde_json::json!(b.boundary));
+            m.insert("bracket_lo".into(), serde_json::json!(b.bracket.map(|x| x.0)));
+            m.insert("bracket_hi".into(), serde_json::json!(b.bracket.map(|x| x.1)));
+            m.insert("holds_below".into(), serde_json::json!(b.holds_below));
+            m.insert("runs".into(), serde_json::json!(b.runs));
+            m.insert("status".into(), serde_json::json!(b.status.as_str()));
+            serde_json::Value::Object(m)
+        })
+        .collect();
+    Ok(serde_json::json!({
+        "interrupted": report.interrupted,
+        "rows": report.rows,
+        "new_rows": report.new_rows,
+        "replayed_rows": report.replayed_rows,
+        "max_runs": report.max_runs,
+        "boundaries": rows,
+    })
+    .to_string())
+}
+
 /// A summary column as Python: numbers as a float64 array (NaN for empty), text as a list of
 /// str, booleans as a list of `True`/`False`/`None`.
 fn column_to_py(py: Python<'_>, c: evdyn_scenario::sweep::columns::Column) -> PyResult<Bound<'_, PyAny>> {
@@ -349,6 +487,7 @@ fn _evdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(metric_names, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(find_boundary, m)?)?;
     m.add_function(wrap_pyfunction!(axes, m)?)?;
     m.add_function(wrap_pyfunction!(read_run_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(manifest_json, m)?)?;

@@ -26,6 +26,7 @@ __all__ = [
     "SimulationError",
     "bundled_scenarios",
     "compare",
+    "find_boundary",
     "metric_names",
     "read_run",
     "read_sweep",
@@ -355,6 +356,78 @@ def sweep(
         if report["interrupted"]:
             raise KeyboardInterrupt("sweep interrupted")
         df = _frame(names, columns)
+        df.attrs["report"] = report
+        if tmp is None:
+            df.attrs["out_dir"] = out
+        return df
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+
+
+def find_boundary(
+    scenario: ScenarioLike,
+    find: str,
+    until: str,
+    axes: Optional[Dict[str, Any]] = None,
+    *,
+    tol: Optional[float] = None,
+    check: bool = False,
+    jobs: Optional[int] = None,
+    record: str = "summary",
+    shard: Optional[Tuple[int, int]] = None,
+    out_dir: Union[str, os.PathLike, None] = None,
+    format: str = "mcap",
+    encoding: str = "cdr",
+    resume: bool = False,
+    zip: Optional[list] = None,
+):
+    """Boundary search (``evdyn sweep --find FIND --until UNTIL``, docs/boundary.md): for every
+    combination of ``axes``, bisects the axis of ``find`` (``"mu=0.2..1.0"``,
+    ``"driver.reaction_s=0.2..2.0"``) for the value where the predicate ``until`` (e.g.
+    ``"not unstable"``, ``"abs(lat_dev_max_m) < 1.0125"``, ``"controllable"``) stops holding,
+    to ``tol`` (default: 1/1000 of the range). Returns the boundary table as a DataFrame (the
+    columns of boundary.csv: the other axes, ``axis``, ``boundary``, ``bracket_lo``,
+    ``bracket_hi``, ``holds_below``, ``runs``, ``status``); ``df.attrs["report"]`` holds the
+    run counts. Every run is an ordinary summary row in ``out_dir`` (read it with
+    ``read_sweep``). Bad predicates raise ScenarioError before anything runs.
+    """
+    import tempfile
+
+    import pandas as pd
+
+    sc = _as_scenario(scenario)
+    if axes is not None and not isinstance(axes, dict):
+        raise ScenarioError(f"axes: expected a dict of axis name to values, got {type(axes).__name__}", "axes")
+    ax = {_text("axes", k): _axis_text(v) for k, v in (axes or {}).items()}
+    _text("find", find)
+    _text("until", until)
+    if tol is not None and (isinstance(tol, bool) or not isinstance(tol, (int, float))):
+        raise ScenarioError(f"tol: expected a number, got {tol!r}", "tol")
+    if not isinstance(check, bool):
+        raise ScenarioError(f"check: expected True or False, got {check!r}", "check")
+    if not isinstance(resume, bool):
+        raise ScenarioError(f"resume: expected True or False, got {resume!r}", "resume")
+    jobs = None if jobs is None else _count("jobs", jobs, 1, 4096)
+    shard = _shard(shard)
+    tmp = None
+    if out_dir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="evdyn-find-")
+        out = os.path.join(tmp.name, "out")
+    else:
+        out = os.fspath(out_dir)
+    try:
+        report = json.loads(
+            _evdyn.find_boundary(
+                json.dumps(sc._data), ax, find=find, until=until, out_dir=out,
+                tol=None if tol is None else float(tol), check=check,
+                zip=[list(z) for z in (zip or [])], shard=shard, jobs=jobs, record=record,
+                format=format, encoding=encoding, resume=resume,
+            )
+        )
+        if report["interrupted"]:
+            raise KeyboardInterrupt("boundary search interrupted")
+        df = pd.DataFrame(report.pop("boundaries"))
         df.attrs["report"] = report
         if tmp is None:
             df.attrs["out_dir"] = out

@@ -55,6 +55,25 @@ def sweep(
 ) -> Any:
     """Runs a sweep (CLI grammar, rows and determinism); returns the summary DataFrame."""
 
+def find_boundary(
+    scenario: ScenarioLike,
+    find: str,
+    until: str,
+    axes: Dict[str, Any] | None = None,
+    *,
+    tol: float | None = None,
+    check: bool = False,
+    jobs: int | None = None,
+    record: str = "summary",
+    shard: tuple[int, int] | None = None,
+    out_dir: str | os.PathLike[str] | None = None,
+    format: str = "mcap",
+    encoding: str = "cdr",
+    resume: bool = False,
+    zip: list[list[str]] | None = None,
+) -> Any:
+    """Boundary search (docs/boundary.md); returns the boundary table as a DataFrame."""
+
 def axes() -> list[dict[str, Any]]:
     """The built-in sweep axes (name, aliases, unit, help, level)."""
 

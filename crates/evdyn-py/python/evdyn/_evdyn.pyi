@@ -36,6 +36,23 @@ def sweep(
     summary_format: str = "csv",
     resume: bool = False,
 ) -> Tuple[str, List[str], List[Any]]: ...
+def find_boundary(
+    scenario_json: str,
+    axes: dict[str, str],
+    *,
+    find: str,
+    until: str,
+    out_dir: str,
+    tol: Optional[float] = None,
+    check: bool = False,
+    zip: List[List[str]] = ...,
+    shard: Optional[Tuple[int, int]] = None,
+    jobs: Optional[int] = None,
+    record: str = "summary",
+    format: str = "mcap",
+    encoding: str = "cdr",
+    resume: bool = False,
+) -> str: ...
 def axes() -> List[Tuple[str, List[str], str, str, str]]: ...
 def read_run_mcap(path: str) -> Tuple[List[str], List[npt.NDArray[np.float64]], str, List[Tuple[str, float]], str, str]: ...
 def manifest_json(dir: str) -> str: ...

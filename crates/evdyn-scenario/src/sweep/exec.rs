@@ -301,7 +301,7 @@ impl Worker<'_> {
     }
 }
 
-fn write_series(
+pub(crate) fn write_series(
     plan: &Plan,
     opts: &ExecOptions,
     task: &Task<'_>,

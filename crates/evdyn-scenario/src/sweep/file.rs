@@ -3,7 +3,9 @@
 //! (`mu: 0.3..1.0`, `wheels: RL,RR`; numbers and lists work too), a `vary:` map of parameter
 //! axes by dotted scenario path (`vehicle.cg_height_m: 0.5..0.6/3`), `zip:` (a list of axis
 //! names, or a list of such lists, that vary together), plus optional `samples:` and `seed:`
-//! for a Latin-hypercube sample. A plain scenario file is a sweep with no axes.
+//! for a Latin-hypercube sample, and `find:` for a boundary search ([`super::find`]:
+//! `{axis: driver.reaction_s, range: 0.2..2.0, until: controllable, tol: 0.001, check: false}`).
+//! A plain scenario file is a sweep with no axes.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -27,6 +29,19 @@ struct SweepFile {
     zip: Vec<Value>,
     samples: Option<usize>,
     seed: Option<u64>,
+    find: Option<FindFile>,
+}
+
+/// A sweep file's `find:` section.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct FindFile {
+    axis: String,
+    range: String,
+    until: String,
+    tol: Option<f64>,
+    #[serde(default)]
+    check: bool,
 }
 
 /// What a sweep file (or plain scenario) gives.
@@ -40,6 +55,8 @@ pub struct SweepInput {
     pub samples: Option<usize>,
     /// Sample seed.
     pub seed: Option<u64>,
+    /// A boundary search.
+    pub find: Option<super::find::FindSpec>,
 }
 
 /// An axis value as grammar text.
@@ -65,6 +82,7 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
         axes: AxisTexts::default(),
         samples: None,
         seed: None,
+        find: None,
     };
     let Some(p) = path else {
         return Ok(plain(Scenario::bundled("paper/cornering")?));
@@ -76,7 +94,9 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
     let text =
         std::fs::read_to_string(file).map_err(|e| ScenarioError::new("", format!("cannot read: {e}")).in_file(file))?;
     ScenarioError::check_yaml_depth(&text).map_err(|e| e.in_file(file))?;
-    let is_sweep = text.lines().any(|l| l.starts_with("axes:") || l.starts_with("base:"));
+    let is_sweep = text
+        .lines()
+        .any(|l| l.starts_with("axes:") || l.starts_with("base:") || l.starts_with("find:"));
     if !is_sweep {
         return Ok(plain(Scenario::from_yaml_str(&text, Some(file))?));
     }
@@ -148,10 +168,18 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
         axes.add_zip(&names)
             .map_err(|e| ScenarioError::new(field, e.reason).in_file(file))?;
     }
+    let find = match &sf.find {
+        None => None,
+        Some(f) => Some(
+            super::find::FindSpec::parse(&format!("{}={}", f.axis, f.range), &f.until, f.tol, f.check)
+                .map_err(|e| ScenarioError::new("find", e.to_string()).in_file(file))?,
+        ),
+    };
     Ok(SweepInput {
         base,
         axes,
         samples: sf.samples,
         seed: sf.seed,
+        find,
     })
 }

@@ -36,6 +36,9 @@ pub struct SweepDef {
     /// Summary files: `csv` (also when absent, as before this field), `parquet` or `both`.
     #[serde(default = "csv_name", skip_serializing_if = "is_csv")]
     pub summary: String,
+    /// A boundary search (`--find`), when this is one ([`super::find`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub find: Option<super::find::FindSpec>,
 }
 
 fn csv_name() -> String {

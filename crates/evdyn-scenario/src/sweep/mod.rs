@@ -7,11 +7,13 @@ pub mod axis;
 pub mod columns;
 pub mod exec;
 pub mod file;
+pub mod find;
 pub mod group;
 pub mod manifest;
 pub mod param;
 pub mod parquet_out;
 pub mod plan;
+pub mod predicate;
 pub mod row;
 pub mod sink;
 pub mod summary;
@@ -109,6 +111,7 @@ impl Study {
             format: manifest::format_name(self.exec.format).into(),
             encoding: manifest::encoding_name(self.exec.encoding).into(),
             summary: self.exec.summary.as_str().into(),
+            find: None,
         }
     }
 

@@ -599,6 +599,12 @@ impl Plan {
         )
     }
 
+    /// A plan of the same axes over other groups (a boundary search's probes).
+    #[must_use]
+    pub fn with_groups(&self, groups: Vec<Group>) -> Plan {
+        Plan::assemble(self.base.clone(), self.group_axes.clone(), groups, self.ctx.clone())
+    }
+
     /// The summary value of group axis `k` of a row (the base's when the axis is absent).
     pub fn value(&self, task: &Task<'_>, k: usize) -> f64 {
         task.values[k].unwrap_or_else(|| match &self.group_axes[k] {

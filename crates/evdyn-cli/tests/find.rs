@@ -1,0 +1,317 @@
+//! Boundary search through the CLI (docs/boundary.md): the boundary equals a dense grid's,
+//! in a small fraction of its runs; constant predicates give the everywhere statuses; a
+//! predicate that crosses back is flagged with --find-check; bad predicates are refused before
+//! any run; the outputs do not depend on --jobs; --resume replays rows instead of running them.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use assert_cmd::Command;
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+
+fn evdyn() -> Command {
+    let mut c = Command::cargo_bin("evdyn").unwrap();
+    c.current_dir(ROOT);
+    c
+}
+
+/// The rows of a CSV file as maps column -> cell.
+fn rows(path: &Path) -> Vec<HashMap<String, String>> {
+    let mut rdr = csv::Reader::from_path(path).unwrap();
+    let head: Vec<String> = rdr.headers().unwrap().iter().map(str::to_string).collect();
+    rdr.records()
+        .map(|r| {
+            head.iter()
+                .cloned()
+                .zip(r.unwrap().iter().map(str::to_string))
+                .collect()
+        })
+        .collect()
+}
+
+fn find(dir: &Path, args: &[&str]) -> std::process::Output {
+    let out = evdyn()
+        .arg("sweep")
+        .args(args)
+        .args(["--record", "summary", "--out"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Critical friction of a rear brake fault in the paper's cornering: the search's boundary
+/// is the dense grid's (the same grid points, so the same value) in at most
+/// 1 + ceil(log2(801)) = 11 faulty runs against the grid's 801 (RL crosses inside the range;
+/// RR stays stable down to mu 0.2: holds_everywhere, as on the grid).
+#[test]
+fn critical_friction_equals_the_dense_grid() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (f, g) = (tmp.path().join("find"), tmp.path().join("grid"));
+    let common = ["paper/brake_rl", "--wheels", "RL,RR"];
+    let mut a = common.to_vec();
+    a.extend([
+        "--find",
+        "mu=0.2..1.0",
+        "--until",
+        "not unstable",
+        "--find-tol",
+        "0.001",
+    ]);
+    find(&f, &a);
+    let mut a = common.to_vec();
+    a.extend(["--mu", "0.2..1.0/801"]);
+    find(&g, &a);
+    let grid = rows(&g.join("summary.csv"));
+    let bounds = rows(&f.join("boundary.csv"));
+    assert_eq!(bounds.len(), 2);
+    let mut found = 0;
+    for b in &bounds {
+        let wheel = &b["wheels"];
+        let runs: usize = b["runs"].parse().unwrap();
+        assert!(runs <= 11, "{runs} runs");
+        // the grid's answer: the smallest mu at which the predicate holds, with every larger
+        // mu holding too (monotone here)
+        let mut pts: Vec<(f64, bool)> = grid
+            .iter()
+            .filter(|r| &r["wheels"] == wheel)
+            .map(|r| (r["mu"].parse().unwrap(), r["unstable"] == "false"))
+            .collect();
+        pts.sort_by(|x, y| x.0.total_cmp(&y.0));
+        assert_eq!(pts.len(), 801);
+        assert!(runs * 20 <= pts.len(), "{runs} runs is more than 1/20 of the grid's");
+        let first = pts.iter().position(|p| p.1).expect("holds somewhere");
+        assert!(pts[first..].iter().all(|p| p.1), "monotone on the grid");
+        if first == 0 {
+            assert_eq!(b["status"], "holds_everywhere", "{b:?}");
+            continue;
+        }
+        found += 1;
+        assert_eq!(b["status"], "found", "{b:?}");
+        assert_eq!(b["holds_below"], "false", "friction: holds above the boundary");
+        let boundary: f64 = b["boundary"].parse().unwrap();
+        let (lo, hi): (f64, f64) = (b["bracket_lo"].parse().unwrap(), b["bracket_hi"].parse().unwrap());
+        assert!(
+            (boundary - pts[first].0).abs() <= 0.001 + 1e-12,
+            "{boundary} vs {}",
+            pts[first].0
+        );
+        assert_eq!(boundary, pts[first].0, "same grid, same value");
+        assert_eq!(lo, pts[first - 1].0);
+        assert!(hi - lo <= 0.001 + 1e-12);
+    }
+    assert!(found >= 1, "a boundary inside the range for some wheel: {bounds:?}");
+    // every search run is a row of the grid with the same id and the same metrics
+    let by_id: HashMap<&str, &HashMap<String, String>> = grid.iter().map(|r| (r["run_id"].as_str(), r)).collect();
+    let ran = rows(&f.join("summary.csv"));
+    let faulty = ran.iter().filter(|r| r["fault"] != "none").count();
+    let runs: usize = bounds.iter().map(|b| b["runs"].parse::<usize>().unwrap()).sum();
+    assert_eq!(faulty, runs, "one faulty row per evaluation");
+    for r in &ran {
+        assert_eq!(by_id.get(r["run_id"].as_str()), Some(&r), "{}", r["run_id"]);
+    }
+}
+
+/// A predicate true (false) on the whole range: holds_everywhere (fails_everywhere), with both
+/// ends run; a predicate that fails on a window inside the range is a boundary without the
+/// check and not_monotone with it (HI holds like LO).
+#[test]
+fn statuses_of_constant_and_non_monotone_predicates() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = [
+        "paper/cornering",
+        "--integrator",
+        "rk45",
+        "--find",
+        "mu=0.2..1.0",
+        "--find-tol",
+        "0.1",
+    ];
+    for (until, check, status) in [
+        ("mu > 0", false, "holds_everywhere"),
+        ("mu < 0", false, "fails_everywhere"),
+        ("mu < 0.45 or mu > 0.75", false, "found"),
+        ("mu < 0.45 or mu > 0.75", true, "not_monotone"),
+    ] {
+        let dir = tmp.path().join(format!("{status}-{check}"));
+        let mut a = base.to_vec();
+        a.extend(["--until", until]);
+        if check {
+            a.push("--find-check");
+        }
+        find(&dir, &a);
+        let b = rows(&dir.join("boundary.csv"));
+        assert_eq!(b.len(), 1);
+        assert_eq!(b[0]["status"], status, "{until}");
+        let ran: Vec<f64> = rows(&dir.join("summary.csv"))
+            .iter()
+            .map(|r| r["mu"].parse().unwrap())
+            .collect();
+        assert!(ran.contains(&0.2));
+        match status {
+            "holds_everywhere" | "fails_everywhere" => {
+                assert!(ran.contains(&1.0), "HI run: {ran:?}");
+                assert_eq!(b[0]["boundary"], "");
+            }
+            "found" => {
+                // N = 8 cells of 0.1: the first failing grid value is 0.5, the last holding 0.4
+                assert_eq!(
+                    (b[0]["bracket_lo"].as_str(), b[0]["bracket_hi"].as_str()),
+                    ("0.4", "0.5")
+                );
+                assert_eq!(b[0]["boundary"], "0.4");
+                assert!(!ran.contains(&1.0), "HI not run without the check: {ran:?}");
+            }
+            _ => assert!(ran.contains(&1.0)),
+        }
+    }
+}
+
+/// Unknown metrics and type errors are refused (exit 2) naming the token, before any run:
+/// the output directory is not even created.
+#[test]
+fn bad_predicates_are_refused_before_any_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (until, token) in [
+        ("lat_dev_max < 1", "lat_dev_max"),
+        ("unstable > 0.5", "unstable"),
+        ("lat_dev_max_m", "lat_dev_max_m"),
+        ("controllable", "controllable"),
+        ("abs(unstable) < 1", "unstable"),
+        ("mu = 0.5", "="),
+    ] {
+        let dir = tmp.path().join("never");
+        let out = evdyn()
+            .args([
+                "sweep",
+                "paper/brake_rl",
+                "--find",
+                "mu=0.2..1.0",
+                "--until",
+                until,
+                "--out",
+            ])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{until}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("{token:?}")), "{until}: {err}");
+        assert!(!dir.exists(), "{until}: nothing may run");
+    }
+    // the searched axis given values too, and --until without --find
+    let out = evdyn()
+        .args([
+            "sweep",
+            "--mu",
+            "0.5",
+            "--find",
+            "mu=0.2..1.0",
+            "--until",
+            "not unstable",
+            "--out",
+        ])
+        .arg(tmp.path().join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = evdyn()
+        .args(["sweep", "--until", "not unstable", "--out"])
+        .arg(tmp.path().join("y"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+/// --jobs 1 and --jobs 2 write the same bytes; --resume of a complete search runs nothing and
+/// rewrites the same bytes; a search resumed from a cut journal runs only the missing rows.
+#[test]
+fn deterministic_in_the_thread_count_and_resumable() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args = [
+        "paper/brake_rl",
+        "--integrator",
+        "rk45",
+        "--wheels",
+        "RL,RR,FL",
+        "--speed",
+        "10,13.9",
+        "--find",
+        "mu=0.2..1.0",
+        "--until",
+        "not unstable",
+        "--find-tol",
+        "0.01",
+    ];
+    let read = |d: &Path| {
+        (
+            std::fs::read(d.join("summary.csv")).unwrap(),
+            std::fs::read(d.join("boundary.csv")).unwrap(),
+        )
+    };
+    let (d1, d2) = (tmp.path().join("j1"), tmp.path().join("j2"));
+    let mut a = args.to_vec();
+    a.extend(["--jobs", "1"]);
+    find(&d1, &a);
+    let mut a = args.to_vec();
+    a.extend(["--jobs", "2"]);
+    find(&d2, &a);
+    let (s1, b1) = read(&d1);
+    assert_eq!((s1.clone(), b1.clone()), read(&d2));
+    assert_eq!(rows(&d1.join("boundary.csv")).len(), 6);
+    // resume of a complete search
+    let mut a = args.to_vec();
+    a.push("--resume");
+    let out = find(&d1, &a);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("(0 run now"), "{text}");
+    assert_eq!(read(&d1), (s1.clone(), b1.clone()));
+    // an interrupted search: the journal holds the first 7 rows, the final files are gone
+    let lines: Vec<&str> = std::str::from_utf8(&s1).unwrap().lines().collect();
+    let total = lines.len() - 1;
+    std::fs::remove_file(d1.join("summary.csv")).unwrap();
+    std::fs::remove_file(d1.join("boundary.csv")).unwrap();
+    std::fs::write(d1.join("summary.csv.partial"), lines[..8].join("\n") + "\n").unwrap();
+    let out = find(&d1, &a);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains(&format!("({} run now, 7 replayed)", total - 7)), "{text}");
+    assert_eq!(read(&d1), (s1, b1));
+}
+
+/// A sweep file's `find:` is the flags' search.
+#[test]
+fn sweep_file_find_section() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("study.yaml");
+    std::fs::write(
+        &file,
+        "base: paper/brake_rl\naxes: {wheels: RL}\nfind: {axis: mu, range: 0.2..1.0, until: not unstable, tol: 0.05}\n",
+    )
+    .unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    find(&a, &[file.to_str().unwrap()]);
+    find(
+        &b,
+        &[
+            "paper/brake_rl",
+            "--wheels",
+            "RL",
+            "--find",
+            "mu=0.2..1.0",
+            "--until",
+            "not unstable",
+            "--find-tol",
+            "0.05",
+        ],
+    );
+    assert_eq!(
+        std::fs::read(a.join("boundary.csv")).unwrap(),
+        std::fs::read(b.join("boundary.csv")).unwrap()
+    );
+}
