@@ -315,3 +315,80 @@ fn sweep_file_find_section() {
         std::fs::read(b.join("boundary.csv")).unwrap()
     );
 }
+
+/// The FTTI-like case of docs/model.md §15.1: the longest driver reaction time that keeps the
+/// car controllable, to 1 ms over a 0.5 s range, in at most 10 runs (plus one faultless twin
+/// per probed value: the reaction time is a group-level axis). The bracket's two values, run
+/// as an ordinary sweep, are controllable and not, with the search's run ids.
+#[test]
+fn reaction_time_to_one_millisecond_in_ten_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (f, g) = (tmp.path().join("find"), tmp.path().join("check"));
+    find(
+        &f,
+        &[
+            "driver/straight_100",
+            "--find",
+            "reaction-s=1.0..1.5",
+            "--until",
+            "controllable",
+            "--find-tol",
+            "0.001",
+        ],
+    );
+    let b = &rows(&f.join("boundary.csv"))[0];
+    assert_eq!(
+        (b["status"].as_str(), b["holds_below"].as_str()),
+        ("found", "true"),
+        "{b:?}"
+    );
+    let runs: usize = b["runs"].parse().unwrap();
+    assert!(runs <= 10, "{runs} runs");
+    let ran = rows(&f.join("summary.csv"));
+    assert_eq!(ran.len(), 2 * runs, "a twin per probe");
+    let (lo, hi) = (b["bracket_lo"].clone(), b["bracket_hi"].clone());
+    let (l, h): (f64, f64) = (lo.parse().unwrap(), hi.parse().unwrap());
+    assert!(h > l && h - l <= 0.001 + 1e-12);
+    assert_eq!(b["boundary"], lo);
+    find(&g, &["driver/straight_100", "--reaction-s", &format!("{lo},{hi}")]);
+    let by_id: HashMap<&str, &HashMap<String, String>> = ran.iter().map(|r| (r["run_id"].as_str(), r)).collect();
+    for r in rows(&g.join("summary.csv")).iter().filter(|r| r["fault"] != "none") {
+        let want = if r["driver.reaction_s"] == lo { "true" } else { "false" };
+        assert_eq!(r["controllable"], want, "{r:?}");
+        assert_eq!(by_id.get(r["run_id"].as_str()), Some(&r));
+    }
+}
+
+/// On the fault-level torque axis the group's twin is run once for the whole search, for
+/// every wheel searched.
+#[test]
+fn a_torque_search_shares_one_twin() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = tmp.path().join("find");
+    find(
+        &f,
+        &[
+            "paper/brake_rl",
+            "--integrator",
+            "rk45",
+            "--wheels",
+            "RL,RR",
+            "--find",
+            "torque=0..400",
+            "--until",
+            "abs(lat_dev_max_m) < 0.5",
+            "--find-tol",
+            "1",
+        ],
+    );
+    let b = rows(&f.join("boundary.csv"));
+    assert!(!b[0].contains_key("torque_nm"), "the searched axis is not a key column");
+    let runs: usize = b.iter().map(|r| r["runs"].parse::<usize>().unwrap()).sum();
+    let ran = rows(&f.join("summary.csv"));
+    assert_eq!(ran.iter().filter(|r| r["fault"] == "none").count(), 1);
+    assert_eq!(ran.len(), runs + 1);
+    for r in &b {
+        assert_eq!(r["status"], "found", "{r:?}");
+        assert!(r["runs"].parse::<usize>().unwrap() <= 10);
+    }
+}
