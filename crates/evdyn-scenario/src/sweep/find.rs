@@ -749,7 +749,12 @@ fn plan(
             .group_axes
             .iter()
             .position(|a| a.name() == spec.axis)
-            .expect("the searched axis is an axis of its plan");
+            .ok_or_else(|| {
+                find_err(
+                    &spec.axis,
+                    "a fault-level axis other than the torque cannot be searched (search a group-level axis)",
+                )
+            })?;
         Searched::Group(k)
     };
     let mut cells = Vec::new();
