@@ -392,3 +392,51 @@ fn a_torque_search_shares_one_twin() {
         assert!(r["runs"].parse::<usize>().unwrap() <= 10);
     }
 }
+
+/// The FTTI search of issue 12 on docs/model.md §15.1: the detection latency (a fault-level
+/// axis of a mitigated plan) to 1 ms over 0..0.5 s in at most 10 runs per strategy and wheel;
+/// every row has the summary's columns, and each run equals the plain sweep's row of that
+/// latency.
+#[test]
+fn detection_latency_to_one_millisecond_in_ten_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (f, g) = (tmp.path().join("find"), tmp.path().join("check"));
+    let common = ["driver/straight_100", "--mitigation", "mirror,yaw", "--wheels", "RL"];
+    let mut a = common.to_vec();
+    a.extend([
+        "--find",
+        "mitigation.detect_s=0..0.5",
+        "--until",
+        "controllable",
+        "--find-tol",
+        "0.001",
+    ]);
+    find(&f, &a);
+    let b = rows(&f.join("boundary.csv"));
+    assert_eq!(b.len(), 2);
+    for r in &b {
+        assert!(r["runs"].parse::<usize>().unwrap() <= 10, "{r:?}");
+        assert_eq!(r["axis"], "detect-s");
+    }
+    let ran = rows(&f.join("summary.csv"));
+    let lats: Vec<String> = ran
+        .iter()
+        .filter(|r| r["fault"] != "none")
+        .map(|r| r["detect_s"].clone())
+        .collect();
+    assert!(lats.iter().all(|d| d.parse::<f64>().is_ok()), "{lats:?}");
+    let mut a = common.to_vec();
+    let list = lats[..3].join(",");
+    a.extend(["--detect-s", &list]);
+    find(&g, &a);
+    let by_id: HashMap<&str, &HashMap<String, String>> = ran.iter().map(|r| (r["run_id"].as_str(), r)).collect();
+    let plain = rows(&g.join("summary.csv"));
+    let mut matched = 0;
+    for r in plain.iter().filter(|r| r["fault"] != "none") {
+        if let Some(s) = by_id.get(r["run_id"].as_str()) {
+            assert_eq!(*s, r);
+            matched += 1;
+        }
+    }
+    assert!(matched >= 3, "{matched}");
+}

@@ -41,7 +41,7 @@ use super::axes::{self, AxisError};
 use super::axis::{self, AxisKind, AXES};
 use super::exec::{self, RecordMode};
 use super::group::{self, Prepared};
-use super::plan::{FaultPoint, Group, GroupAxisRef, Plan, Sampling};
+use super::plan::{FaultPoint, Group, GroupAxisRef, MitigationPoint, Plan, Sampling};
 use super::predicate::Predicate;
 use super::row::Row;
 use super::sink::{PARTIAL, SUMMARY};
@@ -82,7 +82,9 @@ fn find_err(text: &str, reason: impl Into<String>) -> AxisError {
 fn canonical(key: &str) -> Result<String, String> {
     if let Some(d) = axis::builtin(key) {
         return match d.kind {
-            AxisKind::FaultKinds | AxisKind::Wheels => Err(format!("{} is not a numeric axis", d.name)),
+            AxisKind::FaultKinds | AxisKind::Wheels | AxisKind::Strategy => {
+                Err(format!("{} is not a numeric axis", d.name))
+            }
             _ => Ok(d.name.to_string()),
         };
     }
@@ -330,6 +332,8 @@ enum Searched {
     Group(usize),
     /// The brake torque of the faulty runs.
     Torque,
+    /// The detection latency of the mitigated faulty runs.
+    DetectS,
 }
 
 struct Ctx<'a> {
@@ -408,7 +412,8 @@ impl Ctx<'_> {
         };
         // run id -> cells, for every row of this cell so far
         let mut seen: HashMap<String, Vec<String>> = HashMap::new();
-        let mut twin_cache: Option<(Vec<Option<f64>>, Arc<Prepared>)> = None;
+        type Cache = (Vec<Option<f64>>, Arc<[FaultPoint]>, Arc<Prepared>);
+        let mut twin_cache: Option<Cache> = None;
         let record = self.opts.record != RecordMode::Summary;
         loop {
             if self.stop() {
@@ -441,13 +446,21 @@ impl Ctx<'_> {
                         batches.push((values, members));
                     }
                 }
-                Searched::Torque => {
+                Searched::Torque | Searched::DetectS => {
+                    let detect = matches!(self.searched, Searched::DetectS);
                     let members = probes
                         .iter()
                         .map(|&(c, k)| {
-                            let f = cell.combos[c].map(|f| FaultPoint {
-                                torque_nm: Some(self.spec.value(k)),
-                                ..f
+                            let v = self.spec.value(k);
+                            let f = cell.combos[c].map(|f| match (detect, f.mitigation) {
+                                (true, Some(m)) => FaultPoint {
+                                    mitigation: Some(MitigationPoint { detect_s: Some(v), ..m }),
+                                    ..f
+                                },
+                                _ => FaultPoint {
+                                    torque_nm: Some(v),
+                                    ..f
+                                },
                             });
                             (c, k, f)
                         })
@@ -462,7 +475,7 @@ impl Ctx<'_> {
                     faults: faults.into(),
                 }]);
                 let mut prepared: Option<Arc<Prepared>> = match &twin_cache {
-                    Some((v, p)) if *v == values => Some(p.clone()),
+                    Some((v, f, p)) if *v == values && **f == *mini.groups[0].faults => Some(p.clone()),
                     _ => None,
                 };
                 let mut prepare = |prepared: &mut Option<Arc<Prepared>>| -> Arc<Prepared> {
@@ -470,7 +483,7 @@ impl Ctx<'_> {
                         return p.clone();
                     }
                     let p = Arc::new(group::prepare(&mini, 0, record));
-                    twin_cache = Some((values.clone(), p.clone()));
+                    twin_cache = Some((values.clone(), mini.groups[0].faults.clone(), p.clone()));
                     *prepared = Some(p.clone());
                     p
                 };
@@ -744,6 +757,8 @@ fn plan(
     let pred = Predicate::parse(&spec.until, &summary::columns(&p0)).map_err(until_err)?;
     let searched = if spec.axis == "torque" {
         Searched::Torque
+    } else if spec.axis == "detect-s" {
+        Searched::DetectS
     } else {
         let k = p0
             .group_axes
@@ -752,7 +767,7 @@ fn plan(
             .ok_or_else(|| {
                 find_err(
                     &spec.axis,
-                    "a fault-level axis other than the torque cannot be searched (search a group-level axis)",
+                    "this fault-level axis cannot be searched (numeric axes: torque, detect-s and the group axes)",
                 )
             })?;
         Searched::Group(k)
@@ -769,6 +784,20 @@ fn plan(
                 } else {
                     g.faults.iter().copied().map(Some).collect()
                 };
+                cells.push(Cell {
+                    values: g.values.clone(),
+                    combos,
+                });
+            }
+            Searched::DetectS => {
+                // the strategies that act, at LO (strategy none never detects: not searched)
+                let combos = g
+                    .faults
+                    .iter()
+                    .filter(|f| f.mitigation.is_some_and(|m| m.detect_s == Some(spec.lo)))
+                    .copied()
+                    .map(Some)
+                    .collect();
                 cells.push(Cell {
                     values: g.values.clone(),
                     combos,
@@ -816,6 +845,16 @@ fn key_columns(study: &Study, p0: &Plan, searched: &Searched) -> Vec<(String, Op
     if !matches!(searched, Searched::Torque) {
         cols.push(("torque_nm".into(), None));
     }
+    if p0
+        .groups
+        .iter()
+        .any(|g| g.faults.iter().any(|f| f.mitigation.is_some()))
+    {
+        cols.push(("mitigation".into(), None));
+        if !matches!(searched, Searched::DetectS) {
+            cols.push(("detect_s".into(), None));
+        }
+    }
     for (k, a) in p0.group_axes.iter().enumerate() {
         let swept = match a {
             GroupAxisRef::Builtin(i) => study.axes.axes.contains_key(AXES[*i].name),
@@ -847,6 +886,13 @@ fn boundary_rows(
                         (_, Some(k)) => cell.values[*k].map_or(String::new(), num),
                         ("fault", None) => combo.map_or("none".into(), |f| f.kind.as_str().to_string()),
                         ("wheels", None) => combo.map_or(String::new(), |f| f.wheels.to_string()),
+                        ("mitigation", None) => combo
+                            .and_then(|f| f.mitigation)
+                            .map_or(String::new(), |m| m.strategy.as_str().to_string()),
+                        ("detect_s", None) => combo
+                            .and_then(|f| f.mitigation)
+                            .and_then(|m| m.detect_s)
+                            .map_or(String::new(), num),
                         _ => combo.and_then(|f| f.torque_nm).map_or(String::new(), num),
                     };
                     (name.clone(), v)

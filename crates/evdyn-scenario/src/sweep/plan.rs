@@ -696,7 +696,10 @@ impl Plan {
     /// A plan of the same axes over other groups (a boundary search's probes).
     #[must_use]
     pub fn with_groups(&self, groups: Vec<Group>) -> Plan {
-        Plan::assemble(self.base.clone(), self.group_axes.clone(), groups, self.ctx.clone())
+        Plan {
+            mitigated: self.mitigated,
+            ..Plan::assemble(self.base.clone(), self.group_axes.clone(), groups, self.ctx.clone())
+        }
     }
 
     /// The summary value of group axis `k` of a row (the base's when the axis is absent).
