@@ -359,7 +359,7 @@ fn reaction_time_to_one_millisecond_in_ten_runs() {
     }
 }
 
-/// On the fault-level torque axis the group's twin is run once for the whole search, for
+/// On the fault-level torque axis the group's twin is one summary row for the whole search, for
 /// every wheel searched.
 #[test]
 fn a_torque_search_shares_one_twin() {

@@ -24,8 +24,10 @@
 //!
 //! Twins: on a group-level axis (mu, speed, steering, fault time, any `--vary` path) every
 //! probed value is a new group with its own faultless twin, shared by the faulty runs that
-//! probe the same value; on the fault-level torque axis the group's twin is run once for the
-//! whole search.
+//! probe the same value; on the fault-level axes (torque, detection latency) all combinations
+//! of a group probe inside that group and its twin is one summary row, recomputed per round
+//! (a prepared group is reused only for the very same runs: it keeps the unmitigated
+//! counterparts of its faulty runs by position).
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs;
