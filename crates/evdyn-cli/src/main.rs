@@ -7,6 +7,7 @@
 mod bench;
 mod cli;
 mod compare;
+mod find;
 mod maneuvers;
 mod report;
 mod table;
