@@ -83,6 +83,8 @@ Examples:
   evdyn sweep ... --shard 0/4 --out part0        # then: evdyn merge part0 part1 part2 part3 --out all
   evdyn sweep ... --out results --resume          # finish an interrupted sweep
   evdyn sweep ... --dry-run                        # count runs, estimate time and size
+  evdyn sweep scenarios/driver/straight_100.yaml --fault brake --wheels RL,RR --population 1000 \\
+      --seed 1 --record summary --out pop      # share of controllable drivers -> population.csv
 
 Any numeric scenario field is an axis by its dotted path: --vary vehicle.mass_kg=1300..1600:100
 (repeatable; summary column = the path). --zip mu,speed makes axes of equal length vary
@@ -151,6 +153,10 @@ pub struct SweepArgs {
     /// Seed of the sample (default: the sweep file's, else 0).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Driver population: run every fault case with N drivers drawn from the documented
+    /// t_r, T_p, T_n distributions (docs/populations.md); writes population.csv.
+    #[arg(long, value_name = "N", conflicts_with = "samples")]
+    pub population: Option<usize>,
     /// Integrator overrides.
     #[command(flatten)]
     pub integrator: IntegratorOverride,
@@ -587,12 +593,16 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         base.record.rate_hz = r;
     }
     base.resolve()?;
-    let sampling = match a.samples.or(file_samples) {
-        Some(samples) => Sampling::LatinHypercube {
+    let sampling = match (a.population, a.samples.or(file_samples)) {
+        (Some(drivers), _) => Sampling::Population {
+            drivers,
+            seed: a.seed.or(file_seed).unwrap_or(0),
+        },
+        (None, Some(samples)) => Sampling::LatinHypercube {
             samples,
             seed: a.seed.or(file_seed).unwrap_or(0),
         },
-        None => Sampling::Grid,
+        (None, None) => Sampling::Grid,
     };
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
     let record = match a.record {
@@ -682,6 +692,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         return Ok(0);
     }
     table.print(&mut w)?;
+    crate::population::print(&mut w, &a.out)?;
     writeln!(
         w,
         "{} rows ({} failed, {} infeasible{}) in {wall:.2} s on {jobs} thread(s), {:.0} rows/s -> {}",

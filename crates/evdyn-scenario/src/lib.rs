@@ -16,6 +16,7 @@ pub mod metrics;
 pub mod report;
 pub mod run;
 pub mod schema;
+pub mod stats;
 pub mod sweep;
 pub mod timeseries;
 pub mod warning;

@@ -12,6 +12,7 @@ pub mod manifest;
 pub mod param;
 pub mod parquet_out;
 pub mod plan;
+pub mod population;
 pub mod row;
 pub mod sink;
 pub mod summary;
@@ -161,7 +162,13 @@ impl Study {
             return Ok((plan, report));
         }
         manifest::prepare(dir, &def, plan.len(), resume, command_line)?;
-        let report = execute(&plan, &self.exec, sinks, cancel, progress)?;
+        // a driver population also counts its verdicts per fault case (population.csv)
+        let mut pop = population::PopulationSink::new(dir);
+        let mut all: Vec<&mut dyn Sink> = sinks.iter_mut().map(|s| &mut **s as &mut dyn Sink).collect();
+        if plan.is_population() {
+            all.push(&mut pop);
+        }
+        let report = execute(&plan, &self.exec, &mut all, cancel, progress)?;
         if !report.interrupted {
             manifest::write(&self.exec.out_dir, &def, plan.len(), true, command_line)?;
         }

@@ -43,6 +43,14 @@ pub enum Sampling {
         /// Seed of the (ChaCha8) generator.
         seed: u64,
     },
+    /// A driver population ([`super::population`]): the grid of the other axes, every fault
+    /// case run with each of `drivers` drivers drawn from the documented distributions.
+    Population {
+        /// Number of drivers.
+        drivers: usize,
+        /// Seed of the (ChaCha8) generator.
+        seed: u64,
+    },
 }
 
 /// A fault of one run.
@@ -54,6 +62,8 @@ pub struct FaultPoint {
     pub wheels: WheelSet,
     /// Brake torque at the wheel [N m] (brake only).
     pub torque_nm: Option<f64>,
+    /// The driver of a population sweep, with its reaction time (`None` otherwise).
+    pub driver: Option<super::population::DriverDraw>,
 }
 
 /// A group axis of a plan.
@@ -140,6 +150,8 @@ struct BaseContext {
     spec: RunSpec,
     /// The base's serialised form, when there are parameter axes.
     value: Option<serde_json::Value>,
+    /// A driver population (its faulty runs carry their driver).
+    population: bool,
 }
 
 fn points(items: &Option<Vec<Item>>, default: f64) -> Vec<f64> {
@@ -214,6 +226,15 @@ impl Plan {
     ) -> Result<Option<Plan>, AxisError> {
         let cancelled = || cancel.load(Ordering::Relaxed);
         let base_spec = base.resolve().map_err(|e| axis_err("base", "", e.to_string()))?;
+        // a population varies T_p and T_n per group: parameter axes over their clip ranges
+        let pop_texts;
+        let texts = match sampling {
+            Sampling::Population { .. } => {
+                pop_texts = super::population::axis_texts(base, texts)?;
+                &pop_texts
+            }
+            _ => texts,
+        };
         // fault-level axes
         let kinds = match texts.axes.get("fault") {
             Some(t) => axes::parse_faults(t)?,
@@ -372,12 +393,14 @@ impl Plan {
                             kind,
                             wheels: w,
                             torque_nm: Some(t),
+                            driver: None,
                         }));
                     } else {
                         out.push(FaultPoint {
                             kind,
                             wheels: w,
                             torque_nm: None,
+                            driver: None,
                         });
                     }
                 }
@@ -428,6 +451,65 @@ impl Plan {
                     }
                 }
                 groups
+            }
+            Sampling::Population { drivers, seed } => {
+                let faults = faults_grid();
+                let pos = |p: &str| group_axes.iter().position(|a| a.column() == p);
+                let (Some(tp), Some(tn)) = (
+                    pos(super::population::TWIN_PATHS[0]),
+                    pos(super::population::TWIN_PATHS[1]),
+                ) else {
+                    unreachable!("population::axis_texts adds both")
+                };
+                if faults.is_empty() {
+                    return Err(axis_err(
+                        "population",
+                        "",
+                        "a driver population needs a fault (--fault, --wheels)",
+                    ));
+                }
+                if !(1..=super::population::MAX_DRIVERS).contains(&drivers) {
+                    return Err(axis_err(
+                        "population",
+                        &drivers.to_string(),
+                        format!("must be 1..={}", super::population::MAX_DRIVERS),
+                    ));
+                }
+                let mut rest = expanded.clone();
+                rest[tp] = None;
+                rest[tn] = None;
+                let dims = grid_dims(&group_axes, &rest, texts)?;
+                let n: f64 = dims.iter().map(|d| d.points.len() as f64).product();
+                let rows = n * (drivers * (1 + faults.len())) as f64;
+                if rows > MAX_PLAN_ROWS as f64 {
+                    return Err(axis_err(
+                        "plan",
+                        "",
+                        format!("up to {rows:.3e} runs; a sweep has at most {MAX_PLAN_ROWS} (fewer drivers or a coarser axis)"),
+                    ));
+                }
+                let mut pts: Vec<Vec<Option<f64>>> = Vec::new();
+                let mut idx = vec![0usize; dims.len()];
+                for _ in 0..n as usize {
+                    let mut values = defaults.clone();
+                    for (d, &k) in dims.iter().zip(&idx) {
+                        for (&a, &v) in d.axes.iter().zip(&d.points[k]) {
+                            values[a] = v;
+                        }
+                    }
+                    pts.push(values);
+                    for j in (0..dims.len()).rev() {
+                        idx[j] += 1;
+                        if idx[j] < dims[j].points.len() {
+                            break;
+                        }
+                        idx[j] = 0;
+                    }
+                }
+                if cancelled() {
+                    return Ok(None);
+                }
+                super::population::groups(&pts, [tp, tn], &faults, &super::population::draw(drivers, seed))
             }
             Sampling::LatinHypercube { samples, seed } => {
                 if samples == 0 {
@@ -508,6 +590,7 @@ impl Plan {
                             kind,
                             wheels: w,
                             torque_nm: (kind == FaultKindName::Brake).then_some(qs[i]),
+                            driver: None,
                         }]
                     };
                     let values = (0..group_axes.len())
@@ -527,6 +610,7 @@ impl Plan {
         let ctx = Arc::new(BaseContext {
             spec: base_spec,
             value: base_value,
+            population: matches!(sampling, Sampling::Population { .. }),
         });
         Ok(Some(Plan::assemble(base.clone(), group_axes, groups, ctx)))
     }
@@ -546,6 +630,12 @@ impl Plan {
             offsets,
             ctx,
         }
+    }
+
+    /// True for a driver population ([`Sampling::Population`]): its faulty runs carry their
+    /// driver and the summary has the `driver` and `reaction_s` columns.
+    pub fn is_population(&self) -> bool {
+        self.ctx.population
     }
 
     /// Number of rows (runs, twins included).
@@ -638,6 +728,9 @@ impl Plan {
         for (k, p) in self.param_axes() {
             parts.push(format!("{p}={:?}", self.value(task, k)));
         }
+        if let Some(d) = task.fault.and_then(|f| f.driver) {
+            parts.push(format!("driver={}|reaction_s={:?}", d.index, d.reaction_s));
+        }
         let key = parts.join("|");
         let h = fnv1a(&key);
         match task.fault {
@@ -703,6 +796,9 @@ impl Plan {
         };
         fault.validate().map_err(crate::schema::param_error)?;
         spec.fault = Some(fault);
+        if let (Some(d), Some(drv)) = (f.driver, spec.driver.as_mut()) {
+            drv.params.reaction_s = d.reaction_s;
+        }
         Ok(spec)
     }
 
@@ -741,6 +837,9 @@ impl Plan {
         );
         s.metrics.fault_time_s = tf;
         s.fault = task.fault.map(|f| fault_spec_of(&s, f, tf));
+        if let (Some(d), Some(drv)) = (task.fault.and_then(|f| f.driver), s.driver.as_mut()) {
+            drv.reaction_s = d.reaction_s;
+        }
         s.name = self.run_id(task);
         s.description = self.row_description(task, &s.description, tf);
         Ok(s)
@@ -754,7 +853,14 @@ impl Plan {
         let mut text = match task.fault {
             Some(f) => {
                 let torque = f.torque_nm.map_or(String::new(), |t| format!(", {t} N m at the wheel"));
-                format!("{} fault on {}{torque}, from {onset_s} s", f.kind.as_str(), f.wheels)
+                let driver = f.driver.map_or(String::new(), |d| {
+                    format!(", driver {} reacting after {} s", d.index, d.reaction_s)
+                });
+                format!(
+                    "{} fault on {}{torque}, from {onset_s} s{driver}",
+                    f.kind.as_str(),
+                    f.wheels
+                )
             }
             None => "faultless twin".to_string(),
         };

@@ -9,6 +9,10 @@ use super::row::Row;
 use crate::driver_metrics::DRIVER_METRIC_COLUMNS;
 use crate::metrics::Metrics;
 
+/// The columns of a driver population's summary after the parameter axes: the driver's
+/// index and reaction time of a faulty run (empty for twins; docs/populations.md).
+pub const POPULATION_COLUMNS: [&str; 2] = [super::population::DRIVER_COLUMN, super::population::REACTION_COLUMN];
+
 /// The type of a summary column (for typed sinks and readers).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ColumnType {
@@ -41,6 +45,11 @@ pub fn columns(plan: &Plan) -> Vec<(String, ColumnType)> {
     }
     for (_, p) in plan.param_axes() {
         out.push((p.to_string(), ColumnType::Number));
+    }
+    if plan.is_population() {
+        for c in POPULATION_COLUMNS {
+            out.push((c.to_string(), ColumnType::OptNumber));
+        }
     }
     for n in Metrics::NAMES {
         let t = if n == "unstable" {
@@ -77,6 +86,8 @@ pub fn columns_of_header(header: &str) -> Vec<(String, ColumnType)> {
         .map(|n| {
             let t = if LEAD_COLUMNS.contains(&n) {
                 ColumnType::Text
+            } else if POPULATION_COLUMNS.contains(&n) {
+                ColumnType::OptNumber
             } else if let Some(d) = AXES.iter().find(|d| d.column == n) {
                 match d.kind {
                     AxisKind::FaultKinds | AxisKind::Wheels => ColumnType::Text,
@@ -132,6 +143,11 @@ pub fn param_cells(plan: &Plan, task: &Task<'_>) -> Vec<String> {
     }
     for (k, _) in plan.param_axes() {
         cells.push(num(plan.value(task, k)));
+    }
+    if plan.is_population() {
+        let d = task.fault.and_then(|f| f.driver);
+        cells.push(d.map_or(String::new(), |d| d.index.to_string()));
+        cells.push(d.map_or(String::new(), |d| num(d.reaction_s)));
     }
     cells
 }
