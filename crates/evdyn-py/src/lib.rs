@@ -83,7 +83,7 @@ where
 /// as JSON. The GIL is released while Rust works; Ctrl-C (KeyboardInterrupt) stops it
 /// within ~50 ms, keeping finished rows (resume with `resume=True`).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, axes, *, out_dir, zip = Vec::new(), samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", summary_format = "csv", resume = false))]
+#[pyo3(signature = (scenario_json, axes, *, out_dir, zip = Vec::new(), samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", summary_format = "csv", resume = false, population = None))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -100,6 +100,7 @@ fn sweep<'py>(
     encoding: &str,
     summary_format: &str,
     resume: bool,
+    population: Option<usize>,
 ) -> PyResult<(String, Vec<String>, Vec<Bound<'py, PyAny>>)> {
     use evdyn_scenario::sweep::{self, ExecOptions, RecordMode, Sampling, SeriesFormat};
     use std::sync::atomic::{AtomicBool, Ordering};
@@ -144,7 +145,17 @@ fn sweep<'py>(
     let study = sweep::Study {
         base,
         axes: ax,
-        sampling: samples.map_or(Sampling::Grid, |samples| Sampling::LatinHypercube { samples, seed }),
+        sampling: match (population, samples) {
+            (Some(drivers), None) => Sampling::Population { drivers, seed },
+            (Some(_), Some(_)) => {
+                return Err(PyEvdynErr::from(evdyn_scenario::ScenarioError::new(
+                    "population",
+                    "a driver population and a Latin-hypercube sample exclude each other (drop samples)",
+                ))
+                .into())
+            }
+            (None, samples) => samples.map_or(Sampling::Grid, |samples| Sampling::LatinHypercube { samples, seed }),
+        },
         shard,
         exec: ExecOptions {
             out_dir: out_dir.into(),

@@ -29,6 +29,8 @@ __all__ = [
     "metric_names",
     "read_run",
     "read_sweep",
+    "population",
+    "read_population",
     "report",
     "run",
     "simulate",
@@ -299,6 +301,7 @@ def sweep(
     resume: bool = False,
     zip: Optional[list] = None,
     summary_format: str = "csv",
+    population: Optional[int] = None,
 ):
     """Runs a sweep (the CLI's engine and grammar) and returns its summary as a DataFrame.
 
@@ -315,6 +318,11 @@ def sweep(
     ``out_dir`` the files go to a temporary directory that is removed afterwards (use
     ``record="summary"``). The GIL is released while Rust works; Ctrl-C raises
     KeyboardInterrupt promptly.
+
+    ``population=N`` (the CLI's ``--population N``) runs every fault case with N drivers drawn
+    from the documented reaction-time, preview and lag distributions (docs/populations.md); the
+    per-case shares, Clopper-Pearson intervals and classes are in ``df.attrs["population"]``
+    (see ``evdyn.population``).
     """
     import tempfile
 
@@ -327,6 +335,7 @@ def sweep(
     ax = {_text("axes", k): _axis_text(v) for k, v in (axes or {}).items()}
     jobs = None if jobs is None else _count("jobs", jobs, 1, 4096)
     samples = None if samples is None else _count("samples", samples, 1)
+    population = None if population is None else _count("population", population, 1)
     seed = _count("seed", seed, 0)
     shard = _shard(shard)
     for name, v in (("record", record), ("format", format), ("encoding", encoding), ("summary_format", summary_format)):
@@ -350,12 +359,15 @@ def sweep(
             json.dumps(sc._data), ax, out_dir=out, zip=[list(z) for z in (zip or [])], samples=samples,
             seed=seed, shard=shard, jobs=jobs, record=record,
             format=format, encoding=encoding, summary_format=summary_format, resume=resume,
+            population=population,
         )
         report = json.loads(report)
         if report["interrupted"]:
             raise KeyboardInterrupt("sweep interrupted")
         df = _frame(names, columns)
         df.attrs["report"] = report
+        if population is not None:
+            df.attrs["population"] = read_population(out)
         if tmp is None:
             df.attrs["out_dir"] = out
         return df
@@ -378,6 +390,43 @@ sweep.__doc__ = sweep.__doc__.replace(
         for a in _evdyn.axes()
     ),
 )
+
+
+def population(
+    scenario: ScenarioLike,
+    axes: Optional[Dict[str, Any]] = None,
+    *,
+    drivers: int,
+    seed: int = 0,
+    **kwargs,
+):
+    """Runs a driver population (``evdyn.sweep(..., population=drivers)``) and returns one row
+    per fault case: its key columns (``fault``, ``wheels``, ``torque_nm``, the other axes), the
+    counts ``drivers`` (runs with a verdict; failed runs count as not controllable),
+    ``controllable``, ``failed``, ``infeasible``, the ``share``, its 95 % Clopper-Pearson
+    interval ``ci95_lower``/``ci95_upper`` and the ISO 26262 ``class`` it supports (C1: lower
+    bound >= 0.99, C2: >= 0.90, else C3; docs/populations.md). The summary of every run is in
+    ``attrs["summary"]``. Other keyword arguments are ``sweep``'s."""
+    df = sweep(scenario, axes, population=drivers, seed=seed, **kwargs)
+    pop = df.attrs.pop("population")
+    pop.attrs["summary"] = df
+    return pop
+
+
+def read_population(path: Union[str, os.PathLike]):
+    """Loads ``population.csv`` of a population sweep directory (or the file itself) as a
+    DataFrame (see ``evdyn.population``)."""
+    import pandas as pd
+
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        path = os.path.join(path, "population.csv")
+    df = pd.read_csv(path, dtype={"fault": str, "wheels": str, "class": str}, keep_default_na=False, na_values={
+        c: [""] for c in ("torque_nm", "share", "ci95_lower", "ci95_upper")})
+    for c in ("drivers", "controllable", "failed", "infeasible"):
+        df[c] = df[c].astype("int64")
+    df.attrs["population_file"] = path
+    return df
 
 
 def read_sweep(path: Union[str, os.PathLike]):

@@ -52,8 +52,22 @@ def sweep(
     resume: bool = False,
     zip: list[list[str]] | None = None,
     summary_format: str = "csv",
+    population: int | None = None,
 ) -> Any:
     """Runs a sweep (CLI grammar, rows and determinism); returns the summary DataFrame."""
+
+def population(
+    scenario: ScenarioLike,
+    axes: Dict[str, Any] | None = None,
+    *,
+    drivers: int,
+    seed: int = 0,
+    **kwargs: Any,
+) -> Any:
+    """Runs a driver population; returns the controllable share per fault case."""
+
+def read_population(path: str | os.PathLike[str]) -> Any:
+    """Loads population.csv of a population sweep as a DataFrame."""
 
 def axes() -> list[dict[str, Any]]:
     """The built-in sweep axes (name, aliases, unit, help, level)."""

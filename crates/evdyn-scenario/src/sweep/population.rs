@@ -531,6 +531,68 @@ mod tests {
         assert!((at_min - 0.0104).abs() < 0.004, "{at_min}");
     }
 
+    fn pop_plan(drivers: usize) -> Plan {
+        let base = crate::Scenario::bundled("driver/straight_100").unwrap();
+        let mut a = super::super::AxisTexts::default();
+        a.set("wheels", "RL,RR").unwrap();
+        a.set("torque", "100,255").unwrap();
+        Plan::new(&base, &a, super::super::Sampling::Population { drivers, seed: 9 }).unwrap()
+    }
+
+    #[test]
+    fn groups_share_a_twin_per_cell_and_carry_each_driver_once_per_fault_case() {
+        let p = pop_plan(60);
+        let d = draw(60, 9);
+        let col = |name: &str| p.group_axes.iter().position(|a| a.column() == name).unwrap();
+        let (tp, tn) = (col(PREVIEW.path), col(LAG.path));
+        let mut seen = BTreeMap::new();
+        for g in &p.groups {
+            assert_eq!(g.faults.len() % 4, 0, "4 fault cases x the cell's drivers");
+            for f in g.faults.iter() {
+                let dd = f.driver.unwrap();
+                let i = dd.index as usize;
+                // the driver's own draw: its t_r on the faulty run, its T_p, T_n on the group
+                assert_eq!(dd.reaction_s, d[i][0]);
+                assert_eq!((g.values[tp], g.values[tn]), (Some(d[i][1]), Some(d[i][2])));
+                *seen
+                    .entry((i, f.wheels.to_string(), f.torque_nm.unwrap().to_bits()))
+                    .or_insert(0) += 1;
+            }
+        }
+        assert_eq!(seen.len(), 60 * 4);
+        assert!(seen.values().all(|&c| c == 1));
+        let cells: std::collections::BTreeSet<[u64; 2]> = d.iter().map(|x| [x[1].to_bits(), x[2].to_bits()]).collect();
+        assert_eq!(p.groups.len(), cells.len(), "one group per distinct (T_p, T_n)");
+        assert!(p.groups.len() < 60, "cells repeat, so twins are shared");
+        let ids: std::collections::BTreeSet<String> = (0..p.len()).map(|i| p.run_id(&p.task(i))).collect();
+        assert_eq!(ids.len(), p.len(), "ids unique");
+        assert!(p.is_population());
+    }
+
+    #[test]
+    fn a_shared_twin_gives_what_a_run_of_its_own_gives() {
+        // the row's spec equals its user-edge scenario resolved, and the faulty run against the
+        // cell's shared twin equals a standalone run of that scenario (which runs its own twin)
+        let p = pop_plan(6);
+        p.validate().unwrap();
+        let g = (0..p.groups.len()).max_by_key(|&g| p.groups[g].faults.len()).unwrap();
+        let prepared = super::super::group::prepare(&p, g, false);
+        let twin = p.twin_spec(g).unwrap();
+        for j in [0, p.groups[g].faults.len() - 1] {
+            let f = &p.groups[g].faults[j];
+            let task = p.task(p.group_start(g) + 1 + j);
+            let sc = p.row_scenario(&task).unwrap();
+            assert_eq!(sc.driver.as_ref().unwrap().reaction_s, f.driver.unwrap().reaction_s);
+            let mut expect = sc.resolve().unwrap();
+            let spec = p.fault_spec(&twin, g, f).unwrap();
+            expect.name.clone_from(&spec.name);
+            assert_eq!(spec, expect);
+            let shared = super::super::group::fault_row(&p, g, j, &prepared, None).unwrap();
+            let alone = crate::run::run(&expect, None, None).unwrap().metrics;
+            assert_eq!(shared, alone, "fault {j}");
+        }
+    }
+
     #[test]
     fn values_round_and_clip() {
         assert_eq!(REACTION.value(0.0), 1.0);
