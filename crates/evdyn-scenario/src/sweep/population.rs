@@ -274,6 +274,15 @@ pub fn case_columns(plan: &Plan) -> Vec<String> {
             .filter(|a| !TWIN_PATHS.contains(&a.column()))
             .map(|a| a.column().to_string()),
     );
+    // a mitigated plan's faulty runs differ by strategy and latency too (fault-level axes)
+    if plan
+        .groups
+        .iter()
+        .flat_map(|g| g.faults.iter())
+        .any(|f| f.mitigation.is_some())
+    {
+        out.extend(["mitigation".to_string(), "detect_s".to_string()]);
+    }
     out
 }
 
@@ -289,6 +298,10 @@ fn key_of(plan: &Plan, index: usize) -> Option<Vec<String>> {
         if !TWIN_PATHS.contains(&a.column()) {
             key.push(format!("{:?}", plan.value(&task, k)));
         }
+    }
+    if let Some(m) = f.mitigation {
+        key.push(m.strategy.as_str().to_string());
+        key.push(m.detect_s.map_or(String::new(), |d| format!("{d:?}")));
     }
     Some(key)
 }
