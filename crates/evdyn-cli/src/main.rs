@@ -9,6 +9,7 @@ mod cli;
 mod compare;
 mod find;
 mod maneuvers;
+mod population;
 mod report;
 mod table;
 

@@ -19,6 +19,7 @@ pub mod mitigation_spec;
 pub mod report;
 pub mod run;
 pub mod schema;
+pub mod stats;
 pub mod sweep;
 pub mod timeseries;
 pub mod warning;

@@ -35,6 +35,7 @@ def sweep(
     encoding: str = "cdr",
     summary_format: str = "csv",
     resume: bool = False,
+    population: Optional[int] = None,
 ) -> Tuple[str, List[str], List[Any]]: ...
 def find_boundary(
     scenario_json: str,

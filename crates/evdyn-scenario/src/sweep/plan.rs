@@ -44,6 +44,14 @@ pub enum Sampling {
         /// Seed of the (ChaCha8) generator.
         seed: u64,
     },
+    /// A driver population ([`super::population`]): the grid of the other axes, every fault
+    /// case run with each of `drivers` drivers drawn from the documented distributions.
+    Population {
+        /// Number of drivers.
+        drivers: usize,
+        /// Seed of the (ChaCha8) generator.
+        seed: u64,
+    },
 }
 
 /// A fault of one run.
@@ -55,6 +63,8 @@ pub struct FaultPoint {
     pub wheels: WheelSet,
     /// Brake torque at the wheel [N m] (brake only).
     pub torque_nm: Option<f64>,
+    /// The driver of a population sweep, with its reaction time (`None` otherwise).
+    pub driver: Option<super::population::DriverDraw>,
     /// The drive controller's strategy and detection latency, in a mitigated plan (`None`
     /// in a plan without mitigation axes or base `mitigation:`).
     pub mitigation: Option<MitigationPoint>,
@@ -156,6 +166,8 @@ struct BaseContext {
     spec: RunSpec,
     /// The base's serialised form, when there are parameter axes.
     value: Option<serde_json::Value>,
+    /// A driver population (its faulty runs carry their driver).
+    population: bool,
 }
 
 fn points(items: &Option<Vec<Item>>, default: f64) -> Vec<f64> {
@@ -240,6 +252,15 @@ impl Plan {
                 ),
             ));
         }
+        // a population varies T_p and T_n per group: parameter axes over their clip ranges
+        let pop_texts;
+        let texts = match sampling {
+            Sampling::Population { .. } => {
+                pop_texts = super::population::axis_texts(base, texts)?;
+                &pop_texts
+            }
+            _ => texts,
+        };
         // fault-level axes
         let kinds = match texts.axes.get("fault") {
             Some(t) => axes::parse_faults(t)?,
@@ -462,6 +483,7 @@ impl Plan {
                             wheels: w,
                             torque_nm: t,
                             mitigation,
+                            driver: None,
                         }));
                     }
                 }
@@ -512,6 +534,65 @@ impl Plan {
                     }
                 }
                 groups
+            }
+            Sampling::Population { drivers, seed } => {
+                let faults = faults_grid();
+                let pos = |p: &str| group_axes.iter().position(|a| a.column() == p);
+                let (Some(tp), Some(tn)) = (
+                    pos(super::population::TWIN_PATHS[0]),
+                    pos(super::population::TWIN_PATHS[1]),
+                ) else {
+                    unreachable!("population::axis_texts adds both")
+                };
+                if faults.is_empty() {
+                    return Err(axis_err(
+                        "population",
+                        "",
+                        "a driver population needs a fault (--fault, --wheels)",
+                    ));
+                }
+                if !(1..=super::population::MAX_DRIVERS).contains(&drivers) {
+                    return Err(axis_err(
+                        "population",
+                        &drivers.to_string(),
+                        format!("must be 1..={}", super::population::MAX_DRIVERS),
+                    ));
+                }
+                let mut rest = expanded.clone();
+                rest[tp] = None;
+                rest[tn] = None;
+                let dims = grid_dims(&group_axes, &rest, texts)?;
+                let n: f64 = dims.iter().map(|d| d.points.len() as f64).product();
+                let rows = n * (drivers * (1 + faults.len())) as f64;
+                if rows > MAX_PLAN_ROWS as f64 {
+                    return Err(axis_err(
+                        "plan",
+                        "",
+                        format!("up to {rows:.3e} runs; a sweep has at most {MAX_PLAN_ROWS} (fewer drivers or a coarser axis)"),
+                    ));
+                }
+                let mut pts: Vec<Vec<Option<f64>>> = Vec::new();
+                let mut idx = vec![0usize; dims.len()];
+                for _ in 0..n as usize {
+                    let mut values = defaults.clone();
+                    for (d, &k) in dims.iter().zip(&idx) {
+                        for (&a, &v) in d.axes.iter().zip(&d.points[k]) {
+                            values[a] = v;
+                        }
+                    }
+                    pts.push(values);
+                    for j in (0..dims.len()).rev() {
+                        idx[j] += 1;
+                        if idx[j] < dims[j].points.len() {
+                            break;
+                        }
+                        idx[j] = 0;
+                    }
+                }
+                if cancelled() {
+                    return Ok(None);
+                }
+                super::population::groups(&pts, [tp, tn], &faults, &super::population::draw(drivers, seed))
             }
             Sampling::LatinHypercube { samples, seed } => {
                 if samples == 0 {
@@ -606,6 +687,7 @@ impl Plan {
                             wheels: w,
                             torque_nm: (kind == FaultKindName::Brake).then_some(qs[i]),
                             mitigation,
+                            driver: None,
                         }]
                     };
                     let values = (0..group_axes.len())
@@ -625,6 +707,7 @@ impl Plan {
         let ctx = Arc::new(BaseContext {
             spec: base_spec,
             value: base_value,
+            population: matches!(sampling, Sampling::Population { .. }),
         });
         let mut plan = Plan::assemble(base.clone(), group_axes, groups, ctx);
         plan.mitigated = mitigated;
@@ -647,6 +730,12 @@ impl Plan {
             offsets,
             ctx,
         }
+    }
+
+    /// True for a driver population ([`Sampling::Population`]): its faulty runs carry their
+    /// driver and the summary has the `driver` and `reaction_s` columns.
+    pub fn is_population(&self) -> bool {
+        self.ctx.population
     }
 
     /// Number of rows (runs, twins included).
@@ -760,6 +849,9 @@ impl Plan {
                 parts.push(format!("detect_s={d:?}"));
             }
         }
+        if let Some(d) = task.fault.and_then(|f| f.driver) {
+            parts.push(format!("driver={}|reaction_s={:?}", d.index, d.reaction_s));
+        }
         let key = parts.join("|");
         let h = fnv1a(&key);
         match task.fault {
@@ -828,6 +920,9 @@ impl Plan {
         if let Some(m) = f.mitigation {
             spec.mitigation = Some(self.mitigation_spec(m).resolve()?);
         }
+        if let (Some(d), Some(drv)) = (f.driver, spec.driver.as_mut()) {
+            drv.params.reaction_s = d.reaction_s;
+        }
         Ok(spec)
     }
 
@@ -879,6 +974,9 @@ impl Plan {
         if let Some(m) = task.fault.and_then(|f| f.mitigation) {
             s.mitigation = Some(self.mitigation_spec(m));
         }
+        if let (Some(d), Some(drv)) = (task.fault.and_then(|f| f.driver), s.driver.as_mut()) {
+            drv.reaction_s = d.reaction_s;
+        }
         s.name = self.run_id(task);
         s.description = self.row_description(task, &s.description, tf);
         Ok(s)
@@ -900,8 +998,11 @@ impl Plan {
                     Some(_) => ", no mitigation".to_string(),
                     None => String::new(),
                 };
+                let driver = f.driver.map_or(String::new(), |d| {
+                    format!(", driver {} reacting after {} s", d.index, d.reaction_s)
+                });
                 format!(
-                    "{} fault on {}{torque}, from {onset_s} s{mitigation}",
+                    "{} fault on {}{torque}, from {onset_s} s{mitigation}{driver}",
                     f.kind.as_str(),
                     f.wheels
                 )
