@@ -4,9 +4,9 @@
 per point (docs/boundary.md), the same as
 
     evdyn sweep driver/straight_100 --fault brake --wheels FL,FR,RL,RR --mitigation mirror,yaw \\
-        --mu 0.4..1.0:0.1 --find detect-s=0..0.5 --until controllable --find-tol 0.001
+        --mu 0.2..1.0:0.05 --find detect-s=0..0.5 --until controllable --find-tol 0.001
 
-    python examples/ftti.py [--out ftti.png] [--mu 0.4..1.0:0.1] [--wheels FL,FR,RL,RR]
+    python examples/ftti.py [--out ftti.png] [--mu 0.2..1.0:0.05] [--wheels FL,FR,RL,RR]
 """
 
 import argparse
@@ -25,7 +25,7 @@ LATENCY_MAX_S = 0.5
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="ftti.png")
-    ap.add_argument("--mu", default="0.4..1.0:0.1")
+    ap.add_argument("--mu", default="0.2..1.0:0.05")
     ap.add_argument("--wheels", default="FL,FR,RL,RR")
     ap.add_argument("--strategies", default="mirror,yaw")
     a = ap.parse_args()
@@ -49,7 +49,7 @@ def main() -> None:
             ax.plot(r["mu"], 1e3 * ftti, marker="o", label=f"brake on {w}")
         ax.set(title=f"mitigation {st}", xlabel="road friction mu [-]", ylim=(-10, 1e3 * LATENCY_MAX_S + 20))
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("FTTI: longest detection latency [ms]")
+    axes[0][0].set_ylabel("FTTI: longest detection latency [ms]\n(500: holds up to 0.5 s; RL = RR, FL = FR)")
     axes[0][-1].legend(loc="lower right")
     runs = int(b["runs"].sum())
     fig.suptitle(f"Fault-tolerant time interval, driver t_r = 1.0 s, 100 km/h ({len(b)} boundaries, {runs} runs)")
