@@ -25,9 +25,9 @@
 //! Twins: on a group-level axis (mu, speed, steering, fault time, any `--vary` path) every
 //! probed value is a new group with its own faultless twin, shared by the faulty runs that
 //! probe the same value; on the fault-level axes (torque, detection latency) all combinations
-//! of a group probe inside that group and its twin is one summary row, recomputed per round
-//! (a prepared group is reused only for the very same runs: it keeps the unmitigated
-//! counterparts of its faulty runs by position).
+//! of a group probe inside that group, whose trim and twin are computed once for the whole
+//! search (each round gets the prepared twin with fresh unmitigated-counterpart slots for its
+//! own faulty runs, [`Prepared::for_faults`]).
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs;
@@ -476,8 +476,11 @@ impl Ctx<'_> {
                     values: values.clone(),
                     faults: faults.into(),
                 }]);
+                // one trim and twin per group values for the whole search: a fault-level
+                // search probes new faulty runs against the twin of the first round
                 let mut prepared: Option<Arc<Prepared>> = match &twin_cache {
                     Some((v, f, p)) if *v == values && **f == *mini.groups[0].faults => Some(p.clone()),
+                    Some((v, _, p)) if *v == values => Some(Arc::new(p.for_faults(&mini.groups[0].faults))),
                     _ => None,
                 };
                 let mut prepare = |prepared: &mut Option<Arc<Prepared>>| -> Arc<Prepared> {

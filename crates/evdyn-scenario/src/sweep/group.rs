@@ -14,6 +14,7 @@ use crate::run::{self, InitInfo, SeriesSink};
 use crate::schema::RunSpec;
 
 /// What a group's faulty runs start from.
+#[derive(Clone)]
 pub struct Ready {
     /// The twin's resolved spec (the faulty specs are built from it).
     pub spec: RunSpec,
@@ -61,6 +62,25 @@ fn slots(faults: &[FaultPoint]) -> (Vec<Option<usize>>, Vec<OnceLock<Option<f64>
         })
         .collect();
     (slot_of, keys.iter().map(|_| OnceLock::new()).collect())
+}
+
+impl Prepared {
+    /// The same trim and twin for another list of faulty runs of the group (a boundary
+    /// search probes new fault-level values each round against one twin): the twin's data
+    /// is copied, the unmitigated counterparts start empty for the new list.
+    pub fn for_faults(&self, faults: &[FaultPoint]) -> Prepared {
+        let (slot_of, counterparts) = slots(faults);
+        Prepared {
+            twin_row: self.twin_row.clone(),
+            ready: match &self.ready {
+                Ok(r) => Ok(r.clone()),
+                Err(e) => Err(e.clone()),
+            },
+            twin_records: self.twin_records.clone(),
+            slot_of,
+            counterparts,
+        }
+    }
 }
 
 /// Trims group `g` and runs its twin (recording its series when `record`).
