@@ -16,6 +16,7 @@ ROOT = Path(__file__).resolve().parents[3]
         ("sweep_heatmap.py", ["--mu", "0.7..1.0/3", "--torque", "100..300/3", "--wheels", "RL,RR"]),
         ("dask_sweep.py", ["--workers", "2", "--shards", "2", "--mu", "0.8,1.0", "--speed", "10,13.9"]),
         ("ftti.py", ["--mu", "0.3,0.4", "--wheels", "RL"]),
+        ("maneuvers.py", []),
     ],
 )
 def test_example_writes_its_figure(tmp_path, script, args):
