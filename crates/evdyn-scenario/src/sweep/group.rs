@@ -40,6 +40,8 @@ pub struct Prepared {
     /// The unmitigated counterparts' `lat_dev_max_m` \[m\] (`None`: that run failed), each
     /// computed once, by the first row that needs it (or by the `none` row itself).
     counterparts: Vec<OnceLock<Option<f64>>>,
+    /// The fault of each counterpart slot (without its mitigation).
+    keys: Vec<FaultPoint>,
 }
 
 /// The fault of a run without its mitigation: the key of its counterpart.
@@ -48,7 +50,9 @@ fn unmitigated(f: &FaultPoint) -> FaultPoint {
 }
 
 /// The counterpart slots of a group's faulty runs (see [`Prepared`]).
-fn slots(faults: &[FaultPoint]) -> (Vec<Option<usize>>, Vec<OnceLock<Option<f64>>>) {
+type Slots = (Vec<Option<usize>>, Vec<OnceLock<Option<f64>>>, Vec<FaultPoint>);
+
+fn slots(faults: &[FaultPoint]) -> Slots {
     let mut keys: Vec<FaultPoint> = Vec::new();
     let slot_of = faults
         .iter()
@@ -61,15 +65,26 @@ fn slots(faults: &[FaultPoint]) -> (Vec<Option<usize>>, Vec<OnceLock<Option<f64>
             }))
         })
         .collect();
-    (slot_of, keys.iter().map(|_| OnceLock::new()).collect())
+    (slot_of, keys.iter().map(|_| OnceLock::new()).collect(), keys)
 }
 
 impl Prepared {
     /// The same trim and twin for another list of faulty runs of the group (a boundary
     /// search probes new fault-level values each round against one twin): the twin's data
-    /// is copied, the unmitigated counterparts start empty for the new list.
+    /// is copied, and the unmitigated counterparts already computed for a fault of the new
+    /// list are kept (a detection-latency search runs each fault's counterpart once).
     pub fn for_faults(&self, faults: &[FaultPoint]) -> Prepared {
-        let (slot_of, counterparts) = slots(faults);
+        let (slot_of, counterparts, keys) = slots(faults);
+        for (cell, key) in counterparts.iter().zip(&keys) {
+            let known = self
+                .keys
+                .iter()
+                .position(|k| k == key)
+                .and_then(|j| self.counterparts[j].get());
+            if let Some(v) = known {
+                let _ = cell.set(*v);
+            }
+        }
         Prepared {
             twin_row: self.twin_row.clone(),
             ready: match &self.ready {
@@ -79,13 +94,14 @@ impl Prepared {
             twin_records: self.twin_records.clone(),
             slot_of,
             counterparts,
+            keys,
         }
     }
 }
 
 /// Trims group `g` and runs its twin (recording its series when `record`).
 pub fn prepare(plan: &Plan, g: usize, record: bool) -> Prepared {
-    let (slot_of, counterparts) = slots(&plan.groups[g].faults);
+    let (slot_of, counterparts, keys) = slots(&plan.groups[g].faults);
     let fail = |e: RunError| {
         let e = RowError::of(e, false);
         Prepared {
@@ -94,6 +110,7 @@ pub fn prepare(plan: &Plan, g: usize, record: bool) -> Prepared {
             twin_records: Vec::new(),
             slot_of: Vec::new(),
             counterparts: Vec::new(),
+            keys: Vec::new(),
         }
     };
     let spec = match plan.twin_spec(g) {
@@ -115,6 +132,7 @@ pub fn prepare(plan: &Plan, g: usize, record: bool) -> Prepared {
             twin_records,
             slot_of,
             counterparts,
+            keys: keys.clone(),
         },
         Err(e) => Prepared {
             twin_row: Err(RowError::of(e.clone(), false)),
@@ -122,6 +140,7 @@ pub fn prepare(plan: &Plan, g: usize, record: bool) -> Prepared {
             twin_records,
             slot_of,
             counterparts,
+            keys: keys.clone(),
         },
     }
 }
