@@ -456,7 +456,10 @@ fn linear_tire_iso4138_gradient_is_the_linear_value() {
     s.vehicle.drag_coefficient = 0.0;
     let tire = linear_tire();
     let make = |m| Vehicle::new(s.vehicle, s.slip, tire, m, None);
-    let k_lin = maneuvers::linear_k_us(&s.vehicle, tire.cornering_front_n_rad, tire.cornering_rear_n_rad);
+    let k_lin = evdyn_core::mitigation::linear_understeer_s2_m(
+        &s.vehicle,
+        (tire.cornering_front_n_rad, tire.cornering_rear_n_rad),
+    );
     assert!((k_lin - -4.378399e-4).abs() < 1e-9, "the §14.3 value: {k_lin}");
     let out = maneuvers::iso4138(&make, &s.maneuver, maneuvers::ISO4138_RADIUS_M, Some(k_lin)).unwrap();
     println!(

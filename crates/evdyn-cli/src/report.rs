@@ -64,7 +64,8 @@ impl Kind {
 
 /// The unit of a metric, from the suffix of its name.
 fn unit_of(name: &str) -> &'static str {
-    const SUFFIXES: [(&str, &str); 6] = [
+    const SUFFIXES: [(&str, &str); 7] = [
+        ("_pct", "%"),
         ("_deg_s", "deg/s"),
         ("_m_s2", "m/s^2"),
         ("_m_s", "m/s"),
@@ -172,7 +173,7 @@ pub fn print(w: &mut impl Write, sc: &Scenario, m: &Metrics, x: &Extras) -> io::
                 for c in cols {
                     match (c.get)(mm) {
                         evdyn_scenario::maneuver_metrics::Cell::Number(Some(v)) => {
-                            out.num(c.name, v, if c.name.ends_with("_pct") { "%" } else { unit_of(c.name) })?
+                            out.num(c.name, v, unit_of(c.name))?
                         }
                         evdyn_scenario::maneuver_metrics::Cell::Flag(Some(b)) => {
                             out.text(c.name, if b { "yes" } else { "no" })?

@@ -2,16 +2,10 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use predicates::prelude::*;
 
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn evdyn() -> Command {
-    let mut c = Command::cargo_bin("evdyn").unwrap();
-    c.current_dir(ROOT);
-    c
-}
+mod common;
+use common::evdyn;
 
 /// A sweep file over brake and ripple faults on RL and RR at two frictions; `min_torque_nm`
 /// is the ripple's minimum motor torque (not a swept axis, so the run ids stay the same).

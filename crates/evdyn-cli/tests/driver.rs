@@ -2,15 +2,8 @@
 //! metrics, a sweep over the reaction time carries them in its summary, and the row at
 //! t_r = 1.0 s is §15.7's reference case.
 
-use assert_cmd::Command;
-
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn evdyn() -> Command {
-    let mut c = Command::cargo_bin("evdyn").unwrap();
-    c.current_dir(ROOT);
-    c
-}
+mod common;
+use common::evdyn;
 
 #[test]
 fn run_prints_the_driver_metrics() {

@@ -6,29 +6,8 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use assert_cmd::Command;
-
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn evdyn() -> Command {
-    let mut c = Command::cargo_bin("evdyn").unwrap();
-    c.current_dir(ROOT);
-    c
-}
-
-/// The rows of a CSV file as maps column -> cell.
-fn rows(path: &Path) -> Vec<HashMap<String, String>> {
-    let mut rdr = csv::Reader::from_path(path).unwrap();
-    let head: Vec<String> = rdr.headers().unwrap().iter().map(str::to_string).collect();
-    rdr.records()
-        .map(|r| {
-            head.iter()
-                .cloned()
-                .zip(r.unwrap().iter().map(str::to_string))
-                .collect()
-        })
-        .collect()
-}
+mod common;
+use common::{evdyn, rows};
 
 fn find(dir: &Path, args: &[&str]) -> std::process::Output {
     let out = evdyn()

@@ -7,16 +7,10 @@ use std::path::Path;
 use std::process::Stdio;
 use std::time::Duration;
 
-use assert_cmd::Command;
 use predicates::prelude::*;
 
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn evdyn() -> Command {
-    let mut c = Command::cargo_bin("evdyn").unwrap();
-    c.current_dir(ROOT);
-    c
-}
+mod common;
+use common::{evdyn, ROOT};
 
 fn scenario_file(dir: &Path, name: &str, yaml: &str) -> String {
     let p = dir.join(name);

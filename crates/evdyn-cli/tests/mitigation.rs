@@ -4,24 +4,12 @@
 
 use std::collections::HashMap;
 
-use assert_cmd::Command;
-
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn evdyn() -> Command {
-    let mut c = Command::cargo_bin("evdyn").unwrap();
-    c.current_dir(ROOT);
-    c
-}
+mod common;
+use common::evdyn;
 
 /// The summary as rows of name -> cell.
 fn summary(dir: &std::path::Path) -> Vec<HashMap<String, String>> {
-    let text = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    lines
-        .map(|l| header.iter().cloned().zip(l.split(',').map(String::from)).collect())
-        .collect()
+    common::rows(&dir.join("summary.csv"))
 }
 
 #[test]

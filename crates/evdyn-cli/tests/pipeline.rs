@@ -4,16 +4,9 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
-
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+mod common;
+use common::evdyn;
 const PINNED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/pinned");
-
-fn evdyn() -> Command {
-    let mut c = Command::cargo_bin("evdyn").unwrap();
-    c.current_dir(ROOT);
-    c
-}
 
 fn sweep(out: &Path, args: &[&str]) -> String {
     evdyn().arg("sweep").args(args).arg("--out").arg(out).assert().success();

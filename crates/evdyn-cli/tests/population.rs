@@ -5,16 +5,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use assert_cmd::Command;
 use predicates::prelude::*;
 
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn evdyn() -> Command {
-    let mut c = Command::cargo_bin("evdyn").unwrap();
-    c.current_dir(ROOT);
-    c
-}
+mod common;
+use common::evdyn;
 
 /// A small population: two fault cases (RL, RR), 24 drivers.
 const POP: &[&str] = &[
@@ -35,11 +29,7 @@ const POP: &[&str] = &[
 type Csv = (Vec<String>, Vec<Vec<String>>);
 
 fn read_csv(path: &Path) -> Csv {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
-    let rows = lines.map(|l| l.split(',').map(str::to_string).collect()).collect();
-    (header, rows)
+    common::table(path)
 }
 
 fn col(header: &[String], name: &str) -> usize {

@@ -5,16 +5,10 @@
 use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
-use assert_cmd::Command;
 use predicates::prelude::*;
 
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn evdyn() -> Command {
-    let mut c = Command::cargo_bin("evdyn").unwrap();
-    c.current_dir(ROOT);
-    c
-}
+mod common;
+use common::{evdyn, ROOT};
 
 /// A sweep with two fault kinds on two wheels over friction and speed, with infeasible
 /// rows (mu 0.1 cannot hold the paper's cornering).
@@ -240,4 +234,49 @@ fn the_page_renders_in_headless_chromium_without_errors() {
         "{} bytes",
         png.len()
     );
+}
+
+#[test]
+fn driver_and_mitigation_metrics_are_metrics_not_axes() {
+    // a driven, mitigated sweep: its driver and mitigation metric columns must neither become
+    // heatmap axes nor part of the twin key (each faulty run finds its twin's series)
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m");
+    evdyn()
+        .args(["sweep", "driver/straight_100", "--fault", "brake", "--wheels", "RL,RR"])
+        .args(["--mitigation", "none,yaw", "--detect-s", "0.1", "--mu", "0.5,1.0"])
+        .args(["--record", "all", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    evdyn()
+        .args(["report"])
+        .arg(&out)
+        .args(["--x", "lat_dev_reduction_pct"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "(its axes: torque_nm, mitigation, detect_s, mu, speed_m_s, steer_deg, fault_time_s)",
+        ));
+    evdyn()
+        .args(["report"])
+        .arg(&out)
+        .args(["--metric", "lat_dev_reduction_pct", "--worst", "2"])
+        .assert()
+        .success();
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_eq!(count(&page, "<figure class=\"timeseries\""), 2);
+    assert_eq!(count(&page, "not-recorded"), 0, "every faulty run has its twin");
+    assert!(page.contains("lat_dev_reduction_pct (%)"));
+    // compare gates the driver and mitigation metrics too
+    evdyn()
+        .arg("compare")
+        .arg(&out)
+        .arg(&out)
+        .args(["--tol", "lane_exit_s=0", "--format", "json"])
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("\"lat_dev_reduction_pct\"").and(predicate::str::contains("\"controllable\"")),
+        );
 }

@@ -70,6 +70,23 @@ pub enum Steering {
 }
 
 impl Steering {
+    /// The signed magnitude that sets the input's direction (+ left): the angle of a constant
+    /// or step steer, the amplitude of a sine, the rate of a ramp. Negating it mirrors the
+    /// input; the other fields are times, frequencies and non-negative limits.
+    pub fn signed_mut(&mut self) -> &mut f64 {
+        match self {
+            Steering::Constant { angle_rad } | Steering::Step { angle_rad, .. } => angle_rad,
+            Steering::Sine { amplitude_rad, .. } | Steering::SineWithDwell { amplitude_rad, .. } => amplitude_rad,
+            Steering::Ramp { rate_rad_s, .. } => rate_rad_s,
+        }
+    }
+
+    /// The value of [`Steering::signed_mut`].
+    pub fn signed(&self) -> f64 {
+        let mut s = *self;
+        *s.signed_mut()
+    }
+
     /// The completion of steer t_COS \[s\] of a sine with dwell (`None` for other inputs).
     pub fn completion_of_steer_s(&self) -> Option<f64> {
         match *self {
@@ -261,47 +278,8 @@ impl Maneuver {
     /// The mirror image: steering negated, left and right wheel inputs swapped.
     #[must_use]
     pub fn mirrored(&self) -> Maneuver {
-        let steering = match self.steering {
-            Steering::Constant { angle_rad } => Steering::Constant { angle_rad: -angle_rad },
-            Steering::Sine {
-                amplitude_rad,
-                start_s,
-                period_s,
-            } => Steering::Sine {
-                amplitude_rad: -amplitude_rad,
-                start_s,
-                period_s,
-            },
-            Steering::Ramp {
-                rate_rad_s,
-                start_s,
-                max_rad,
-            } => Steering::Ramp {
-                rate_rad_s: -rate_rad_s,
-                start_s,
-                max_rad,
-            },
-            Steering::Step {
-                angle_rad,
-                start_s,
-                ramp_s,
-            } => Steering::Step {
-                angle_rad: -angle_rad,
-                start_s,
-                ramp_s,
-            },
-            Steering::SineWithDwell {
-                amplitude_rad,
-                start_s,
-                frequency_hz,
-                dwell_s,
-            } => Steering::SineWithDwell {
-                amplitude_rad: -amplitude_rad,
-                start_s,
-                frequency_hz,
-                dwell_s,
-            },
-        };
+        let mut steering = self.steering;
+        *steering.signed_mut() = -*steering.signed_mut();
         Maneuver {
             steering,
             open_loop_torque_nm: self.open_loop_torque_nm.mirrored(),

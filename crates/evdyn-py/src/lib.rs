@@ -79,6 +79,129 @@ where
     })
 }
 
+/// What `sweep` and `find_boundary` share: the study's inputs as Python passes them.
+struct StudyArgs<'a> {
+    scenario_json: &'a str,
+    axes: std::collections::BTreeMap<String, String>,
+    zip: Vec<Vec<String>>,
+    shard: Option<(usize, usize)>,
+    out_dir: &'a str,
+    jobs: Option<usize>,
+    record: &'a str,
+    format: &'a str,
+    encoding: &'a str,
+}
+
+fn bad_input(field: &str, reason: String) -> PyEvdynErr {
+    PyEvdynErr::from(evdyn_scenario::ScenarioError::new(field, reason))
+}
+
+impl StudyArgs<'_> {
+    /// The study, every argument checked (names as Python passes them), and its warnings
+    /// (inputs that change nothing) raised as Python `UserWarning`s.
+    fn study(
+        self,
+        py: Python<'_>,
+        sampling: evdyn_scenario::sweep::Sampling,
+        summary: evdyn_scenario::sweep::SummaryFormat,
+    ) -> PyResult<evdyn_scenario::sweep::Study> {
+        use evdyn_scenario::sweep::{self, ExecOptions, RecordMode, SeriesFormat};
+        let base = Scenario::from_yaml_str(self.scenario_json, None).map_err(PyEvdynErr::from)?;
+        let mut ax = sweep::AxisTexts::default();
+        for (k, v) in self.axes {
+            ax.set(&k, v)
+                .map_err(|e| bad_input(&format!("axes.{k}"), e.to_string()))?;
+        }
+        for z in self.zip {
+            ax.add_zip(&z.join(",")).map_err(|e| bad_input("zip", e.to_string()))?;
+        }
+        if let Some((i, n)) = self.shard {
+            if n == 0 || i >= n {
+                return Err(bad_input("shard", "need 0 <= i < n".into()).into());
+            }
+        }
+        let record = parse_enum(
+            "record",
+            self.record,
+            &[
+                ("summary", RecordMode::Summary),
+                ("all", RecordMode::All),
+                ("failed", RecordMode::Failed),
+            ],
+        )?;
+        let format = parse_enum(
+            "format",
+            self.format,
+            &[("mcap", SeriesFormat::Mcap), ("csv", SeriesFormat::Csv)],
+        )?;
+        let encoding = parse_enum(
+            "encoding",
+            self.encoding,
+            &[
+                ("cdr", evdyn_scenario::mcap_out::Encoding::Cdr),
+                ("json", evdyn_scenario::mcap_out::Encoding::Json),
+            ],
+        )?;
+        let study = sweep::Study {
+            base,
+            axes: ax,
+            sampling,
+            shard: self.shard,
+            exec: ExecOptions {
+                out_dir: self.out_dir.into(),
+                jobs: self.jobs,
+                record,
+                format,
+                encoding,
+                summary,
+            },
+        };
+        for w in evdyn_scenario::warning::study(&study, evdyn_scenario::warning::Given::default()) {
+            let msg = std::ffi::CString::new(w.to_string()).unwrap_or_default();
+            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
+        }
+        Ok(study)
+    }
+}
+
+/// Runs `work` on a worker thread with the GIL released; Ctrl-C (KeyboardInterrupt) sets
+/// the cancel flag it is given, which stops it within ~50 ms, and is raised once it has
+/// stopped (finished rows kept).
+fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    what: &str,
+    work: impl FnOnce(&std::sync::atomic::AtomicBool) -> T + Send + 'static,
+) -> PyResult<T> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let cancel = Arc::new(AtomicBool::new(false));
+    let worker = {
+        let cancel = cancel.clone();
+        std::thread::spawn(move || work(&cancel))
+    };
+    loop {
+        py.detach(|| {
+            for _ in 0..10 {
+                if worker.is_finished() {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+        });
+        if worker.is_finished() {
+            break;
+        }
+        if let Err(e) = py.check_signals() {
+            cancel.store(true, Ordering::Relaxed);
+            let _ = py.detach(|| worker.join());
+            return Err(e);
+        }
+    }
+    worker
+        .join()
+        .map_err(|_| SimulationError::new_err(format!("{what} worker panicked")))
+}
+
 /// Runs a sweep into `out_dir` (the CLI's engine, files and determinism); returns the report
 /// as JSON. The GIL is released while Rust works; Ctrl-C (KeyboardInterrupt) stops it
 /// within ~50 ms, keeping finished rows (resume with `resume=True`).
@@ -102,116 +225,47 @@ fn sweep<'py>(
     resume: bool,
     population: Option<usize>,
 ) -> PyResult<(String, Vec<String>, Vec<Bound<'py, PyAny>>)> {
-    use evdyn_scenario::sweep::{self, ExecOptions, RecordMode, Sampling, SeriesFormat};
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::Arc;
-    let base = Scenario::from_yaml_str(scenario_json, None).map_err(PyEvdynErr::from)?;
-    let mut ax = sweep::AxisTexts::default();
-    for (k, v) in axes {
-        ax.set(&k, v)
-            .map_err(|e| PyEvdynErr::from(evdyn_scenario::ScenarioError::new(format!("axes.{k}"), e.to_string())))?;
-    }
-    for z in zip {
-        ax.add_zip(&z.join(","))
-            .map_err(|e| PyEvdynErr::from(evdyn_scenario::ScenarioError::new("zip", e.to_string())))?;
-    }
-    if let Some((i, n)) = shard {
-        if n == 0 || i >= n {
-            return Err(PyEvdynErr::from(evdyn_scenario::ScenarioError::new("shard", "need 0 <= i < n")).into());
+    use evdyn_scenario::sweep::{self, Sampling};
+    let sampling = match (population, samples) {
+        (Some(drivers), None) => Sampling::Population { drivers, seed },
+        (Some(_), Some(_)) => {
+            return Err(bad_input(
+                "population",
+                "a driver population and a Latin-hypercube sample exclude each other (drop samples)".into(),
+            )
+            .into())
         }
-    }
-    let record = parse_enum(
-        "record",
-        record,
-        &[
-            ("summary", RecordMode::Summary),
-            ("all", RecordMode::All),
-            ("failed", RecordMode::Failed),
-        ],
-    )?;
-    let format = parse_enum(
-        "format",
-        format,
-        &[("mcap", SeriesFormat::Mcap), ("csv", SeriesFormat::Csv)],
-    )?;
-    let encoding = parse_enum(
-        "encoding",
-        encoding,
-        &[
-            ("cdr", evdyn_scenario::mcap_out::Encoding::Cdr),
-            ("json", evdyn_scenario::mcap_out::Encoding::Json),
-        ],
-    )?;
-    let study = sweep::Study {
-        base,
-        axes: ax,
-        sampling: match (population, samples) {
-            (Some(drivers), None) => Sampling::Population { drivers, seed },
-            (Some(_), Some(_)) => {
-                return Err(PyEvdynErr::from(evdyn_scenario::ScenarioError::new(
-                    "population",
-                    "a driver population and a Latin-hypercube sample exclude each other (drop samples)",
-                ))
-                .into())
-            }
-            (None, samples) => samples.map_or(Sampling::Grid, |samples| Sampling::LatinHypercube { samples, seed }),
-        },
-        shard,
-        exec: ExecOptions {
-            out_dir: out_dir.into(),
-            jobs,
-            record,
-            format,
-            encoding,
-            summary: sweep::SummaryFormat::parse(summary_format).ok_or_else(|| {
-                PyEvdynErr::from(evdyn_scenario::ScenarioError::new(
-                    "summary_format",
-                    format!("{summary_format:?} is not one of csv, parquet, both"),
-                ))
-            })?,
-        },
+        (None, samples) => samples.map_or(Sampling::Grid, |samples| Sampling::LatinHypercube { samples, seed }),
     };
-    // inputs that change nothing (a torque axis without a brake fault): Python warnings
-    for w in evdyn_scenario::warning::study(&study, evdyn_scenario::warning::Given::default()) {
-        let msg = std::ffi::CString::new(w.to_string()).unwrap_or_default();
-        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &msg, 1)?;
-    }
+    let summary = sweep::SummaryFormat::parse(summary_format).ok_or_else(|| {
+        bad_input(
+            "summary_format",
+            format!("{summary_format:?} is not one of csv, parquet, both"),
+        )
+    })?;
+    let args = StudyArgs {
+        scenario_json,
+        axes,
+        zip,
+        shard,
+        out_dir,
+        jobs,
+        record,
+        format,
+        encoding,
+    };
+    let study = args.study(py, sampling, summary)?;
     // planning (which reports bad input before anything runs) happens on the worker too, so
     // that Ctrl-C stops a large plan as it stops the runs
-    let cancel = Arc::new(AtomicBool::new(false));
-    let worker = {
-        let (study, cancel) = (study.clone(), cancel.clone());
+    let dir = std::path::PathBuf::from(out_dir);
+    let (report, table) = interruptible(py, "sweep", move |cancel| {
         let argv = vec!["python".to_string(), "evdyn.sweep".to_string()];
-        let dir = std::path::PathBuf::from(out_dir);
-        std::thread::spawn(move || {
-            let mut rows = sweep::columns::ColumnSink::new(&dir);
-            study
-                .run(resume, &argv, &cancel, &mut [&mut rows], &mut |_, _| {})
-                .map(|(_, report)| (report, rows.table))
-        })
-    };
-    loop {
-        py.detach(|| {
-            for _ in 0..10 {
-                if worker.is_finished() {
-                    break;
-                }
-                std::thread::sleep(std::time::Duration::from_millis(5));
-            }
-        });
-        if worker.is_finished() {
-            break;
-        }
-        if let Err(e) = py.check_signals() {
-            cancel.store(true, Ordering::Relaxed);
-            let _ = py.detach(|| worker.join());
-            return Err(e);
-        }
-    }
-    let (report, table) = worker
-        .join()
-        .map_err(|_| SimulationError::new_err("sweep worker panicked"))?
-        .map_err(PyEvdynErr::from)?;
+        let mut rows = sweep::columns::ColumnSink::new(&dir);
+        study
+            .run(resume, &argv, cancel, &mut [&mut rows], &mut |_, _| {})
+            .map(|(_, report)| (report, rows.table))
+    })?
+    .map_err(PyEvdynErr::from)?;
     let json = serde_json::json!({
         "total": report.total,
         "resumed": report.resumed,
@@ -233,7 +287,8 @@ fn sweep<'py>(
 }
 
 /// A boundary search (`evdyn sweep --find ... --until ...`): the report as JSON, with one
-/// entry per combination under `boundaries` (the columns of boundary.csv).
+/// entry per combination under `boundaries` (the columns of boundary.csv; empty cells as
+/// null, numbers as numbers).
 #[pyfunction]
 #[pyo3(signature = (scenario_json, axes, *, find, until, out_dir, tol = None, check = false, zip = Vec::new(), shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false))]
 #[allow(clippy::too_many_arguments)]
@@ -254,97 +309,39 @@ fn find_boundary(
     encoding: &str,
     resume: bool,
 ) -> PyResult<String> {
-    use evdyn_scenario::sweep::{self, find::FindSpec, ExecOptions, RecordMode, Sampling, SeriesFormat};
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::Arc;
-    let bad = |field: &str, e: String| PyEvdynErr::from(evdyn_scenario::ScenarioError::new(field, e));
-    let base = Scenario::from_yaml_str(scenario_json, None).map_err(PyEvdynErr::from)?;
-    let mut ax = sweep::AxisTexts::default();
-    for (k, v) in axes {
-        ax.set(&k, v).map_err(|e| bad(&format!("axes.{k}"), e.to_string()))?;
-    }
-    for z in zip {
-        ax.add_zip(&z.join(",")).map_err(|e| bad("zip", e.to_string()))?;
-    }
-    if let Some((i, n)) = shard {
-        if n == 0 || i >= n {
-            return Err(bad("shard", "need 0 <= i < n".into()).into());
-        }
-    }
-    let spec = FindSpec::parse(find, until, tol, check).map_err(|e| bad(&e.axis.clone(), e.to_string()))?;
-    let record = parse_enum(
-        "record",
-        record,
-        &[
-            ("summary", RecordMode::Summary),
-            ("all", RecordMode::All),
-            ("failed", RecordMode::Failed),
-        ],
-    )?;
-    let format = parse_enum(
-        "format",
-        format,
-        &[("mcap", SeriesFormat::Mcap), ("csv", SeriesFormat::Csv)],
-    )?;
-    let encoding = parse_enum(
-        "encoding",
-        encoding,
-        &[
-            ("cdr", evdyn_scenario::mcap_out::Encoding::Cdr),
-            ("json", evdyn_scenario::mcap_out::Encoding::Json),
-        ],
-    )?;
-    let study = sweep::Study {
-        base,
-        axes: ax,
-        sampling: Sampling::Grid,
+    use evdyn_scenario::sweep::{self, find::FindSpec, summary::ColumnType, Sampling};
+    let args = StudyArgs {
+        scenario_json,
+        axes,
+        zip,
         shard,
-        exec: ExecOptions {
-            out_dir: out_dir.into(),
-            jobs,
-            record,
-            format,
-            encoding,
-            summary: sweep::SummaryFormat::Csv,
-        },
+        out_dir,
+        jobs,
+        record,
+        format,
+        encoding,
     };
-    let cancel = Arc::new(AtomicBool::new(false));
-    let worker = {
-        let (study, cancel, spec) = (study.clone(), cancel.clone(), spec.clone());
-        let argv = vec!["python".to_string(), "evdyn.find_boundary".to_string()];
-        std::thread::spawn(move || sweep::find::run(&study, &spec, resume, &argv, &cancel))
+    let study = args.study(py, Sampling::Grid, sweep::SummaryFormat::Csv)?;
+    let spec = FindSpec::parse(find, until, tol, check).map_err(|e| bad_input(&e.axis.clone(), e.to_string()))?;
+    let report = {
+        let spec = spec.clone();
+        interruptible(py, "boundary search", move |cancel| {
+            let argv = vec!["python".to_string(), "evdyn.find_boundary".to_string()];
+            sweep::find::run(&study, &spec, resume, &argv, cancel)
+        })?
+        .map_err(PyEvdynErr::from)?
     };
-    loop {
-        py.detach(|| {
-            for _ in 0..10 {
-                if worker.is_finished() {
-                    break;
-                }
-                std::thread::sleep(std::time::Duration::from_millis(5));
-            }
-        });
-        if worker.is_finished() {
-            break;
-        }
-        if let Err(e) = py.check_signals() {
-            cancel.store(true, Ordering::Relaxed);
-            let _ = py.detach(|| worker.join());
-            return Err(e);
-        }
-    }
-    let report = worker
-        .join()
-        .map_err(|_| SimulationError::new_err("boundary search worker panicked"))?
-        .map_err(PyEvdynErr::from)?;
     let rows: Vec<serde_json::Value> = report
         .boundaries
         .iter()
         .map(|b| {
             let mut m = serde_json::Map::new();
             for (k, v) in &b.keys {
+                // typed as the summary types the same column
+                let text = sweep::summary::columns_of_header(k)[0].1 == ColumnType::Text;
                 let cell = match v.parse::<f64>() {
-                    Ok(x) if k != "fault" && k != "wheels" => serde_json::json!(x),
-                    _ if v.is_empty() && k == "torque_nm" => serde_json::Value::Null,
+                    _ if v.is_empty() => serde_json::Value::Null,
+                    Ok(x) if !text => serde_json::json!(x),
                     _ => serde_json::json!(v),
                 };
                 m.insert(k.clone(), cell);
@@ -481,6 +478,21 @@ fn compare(py: Python<'_>, base: &str, new: &str, tol: Vec<String>, format: &str
     render::render(&c, fmt).map_err(EvdynError::new_err)
 }
 
+/// The type of each summary column by name, as the CLI's readers type them: `text`,
+/// `number` (float64, NaN for an empty cell) or `bool` (True/False/None).
+#[pyfunction]
+fn column_types(names: Vec<String>) -> Vec<&'static str> {
+    use evdyn_scenario::sweep::summary::{columns_of_header, ColumnType};
+    columns_of_header(&names.join(","))
+        .into_iter()
+        .map(|(_, t)| match t {
+            ColumnType::Text => "text",
+            ColumnType::Number | ColumnType::OptNumber => "number",
+            ColumnType::OptBool => "bool",
+        })
+        .collect()
+}
+
 /// The metric names of docs/model.md §10.3, in contract order.
 #[pyfunction]
 fn metric_names() -> Vec<&'static str> {
@@ -497,6 +509,7 @@ fn _evdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bundled_names, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(metric_names, m)?)?;
+    m.add_function(wrap_pyfunction!(column_types, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(find_boundary, m)?)?;
     m.add_function(wrap_pyfunction!(axes, m)?)?;

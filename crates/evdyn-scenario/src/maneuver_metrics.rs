@@ -230,12 +230,7 @@ impl Grid<'_> {
 
 /// The sign of a steering input's direction (+1 left, -1 right; +1 for zero).
 fn direction(s: &Steering) -> f64 {
-    let v = match *s {
-        Steering::Ramp { rate_rad_s, .. } => rate_rad_s,
-        Steering::Step { angle_rad, .. } | Steering::Constant { angle_rad } => angle_rad,
-        Steering::SineWithDwell { amplitude_rad, .. } | Steering::Sine { amplitude_rad, .. } => amplitude_rad,
-    };
-    if v < 0.0 {
+    if s.signed() < 0.0 {
         -1.0
     } else {
         1.0

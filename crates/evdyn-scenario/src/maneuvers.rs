@@ -514,13 +514,6 @@ pub fn regression_slope(xy: &[(f64, f64)]) -> f64 {
     sxy / sxx
 }
 
-/// The linear bicycle understeer gradient (m/l)(l_R/(2 C_F) - l_F/(2 C_R)) \[s^2/m\] of the
-/// vehicle and per-tire cornering stiffnesses `c_f`, `c_r` [N/rad] (docs/model.md §14.3).
-pub fn linear_k_us(p: &evdyn_core::VehicleParams, c_f: f64, c_r: f64) -> f64 {
-    let l = p.wheelbase_m;
-    (p.mass_kg / l) * (p.cg_to_rear_m() / (2.0 * c_f) - p.cg_to_front_m / (2.0 * c_r))
-}
-
 /// The result of a procedure.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -545,10 +538,12 @@ pub fn run_procedure(kind: ProcedureKind, spec: &RunSpec) -> Result<ProcedureOut
         ProcedureKind::Fmvss126 => ProcedureOutput::Fmvss126(fmvss126(&make, &spec.maneuver, &cfg)?),
         ProcedureKind::StepSteer => ProcedureOutput::StepSteer(step_steer(&make, &spec.maneuver, &cfg)?),
         ProcedureKind::Iso4138 => {
-            let k = linear_k_us(
+            let k = evdyn_core::mitigation::linear_understeer_s2_m(
                 &spec.vehicle,
-                spec.tire.cornering_stiffness_front_n_rad,
-                spec.tire.cornering_stiffness_rear_n_rad,
+                (
+                    spec.tire.cornering_stiffness_front_n_rad,
+                    spec.tire.cornering_stiffness_rear_n_rad,
+                ),
             );
             ProcedureOutput::Iso4138(iso4138(&make, &spec.maneuver, ISO4138_RADIUS_M, Some(k))?)
         }

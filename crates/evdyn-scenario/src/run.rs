@@ -211,17 +211,22 @@ pub fn run_from(
     let mut out = run_against(spec, x0, init.clone(), twin.as_ref(), series)?;
     // a mitigation that acts is compared with the same fault without it (docs/model.md §14)
     if spec.fault.is_some() && spec.mitigation.is_some_and(|m| m.strategy.acts()) {
-        let mut u = spec.clone();
-        u.mitigation = None;
-        if let Ok(plain) = run_against(&u, x0, init, twin.as_ref(), None) {
-            out.metrics.mitigation = Some(crate::metrics::MitigationMetrics::new(
-                out.metrics.lat_dev_max_m,
-                plain.metrics.lat_dev_max_m,
-            ));
+        if let Some(u) = unmitigated_lat_dev_max_m(spec, x0, init, twin.as_ref()) {
+            out.metrics.mitigation = Some(crate::metrics::MitigationMetrics::new(out.metrics.lat_dev_max_m, u));
         }
     }
     out.wall_s = start.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// `lat_dev_max_m` \[m\] of `spec` without its mitigation: the unmitigated counterpart a
+/// mitigated run is compared with (docs/model.md §14.4); `None` when that run fails.
+pub fn unmitigated_lat_dev_max_m(spec: &RunSpec, x0: &State, init: InitInfo, twin: Option<&TwinTrack>) -> Option<f64> {
+    let mut u = spec.clone();
+    u.mitigation = None;
+    run_against(&u, x0, init, twin, None)
+        .ok()
+        .map(|o| o.metrics.lat_dev_max_m)
 }
 
 /// Runs the faultless twin of `spec` (its fault removed): its own metrics (a faultless run is

@@ -7,6 +7,7 @@ names are the same contract as the CLI's (docs/model.md §10.1, 10.3).
 from __future__ import annotations
 
 import copy
+import contextlib
 import json
 import os
 from typing import Any, Dict, Optional, Tuple, Union
@@ -256,19 +257,20 @@ def _exact_floats() -> Dict[str, Any]:
     return {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
 
 
-_TEXT_COLUMNS = {"run_id": str, "status": str, "error": str, "fault": str, "wheels": str, "mitigation": str}
+_BOOLS = {"true": True, "false": False, True: True, False: False, "": None, None: None}
 
 
 def _typed(df):
-    """One set of dtypes for every summary frame: text columns str, numbers float64 (NaN for
-    an empty cell), ``unstable`` True/False/None."""
+    """One set of dtypes for every summary frame, by the column types of the Rust readers
+    (``_evdyn.column_types``): text columns str, numbers float64 (NaN for an empty cell),
+    flags (``unstable``, ``controllable``, ``*_pass``) True/False/None."""
     import pandas as pd
 
-    for c in df.columns:
-        if c in _TEXT_COLUMNS:
+    for c, t in zip(df.columns, _evdyn.column_types([str(c) for c in df.columns])):
+        if t == "text":
             df[c] = df[c].astype(object)
-        elif c == "unstable":
-            df[c] = df[c].map({"true": True, "false": False, True: True, False: False, "": None, None: None})
+        elif t == "bool":
+            df[c] = df[c].map(_BOOLS).astype(object)
         elif df[c].dtype != np.float64:
             df[c] = pd.to_numeric(df[c].replace("", np.nan), errors="coerce").astype(np.float64)
     return df
@@ -277,7 +279,12 @@ def _typed(df):
 def _read_summary(path: str):
     import pandas as pd
 
-    df = pd.read_csv(path, dtype=_TEXT_COLUMNS, keep_default_na=False, na_values={"torque_nm": [""]}, **_exact_floats())
+    with open(path, encoding="utf-8") as f:
+        names = f.readline().rstrip("\r\n").split(",")
+    types = _evdyn.column_types(names)
+    text = {n: str for n, t in zip(names, types) if t != "number"}
+    empty = {n: [""] for n, t in zip(names, types) if t == "number"}
+    df = pd.read_csv(path, dtype=text, keep_default_na=False, na_values=empty, **_exact_floats())
     return _typed(df)
 
 
@@ -285,6 +292,43 @@ def _frame(names, columns):
     import pandas as pd
 
     return _typed(pd.DataFrame({n: c for n, c in zip(names, columns)}, columns=list(names)))
+
+
+def _study_args(axes, jobs, shard, zip, resume, **texts):
+    """The arguments ``sweep`` and ``find_boundary`` share, checked: (axis texts, jobs,
+    shard, zip as lists)."""
+    if axes is not None and not isinstance(axes, dict):
+        raise ScenarioError(
+            f"axes: expected a dict of axis name to values (e.g. {{\"mu\": \"0.3..1.0\"}}), got {type(axes).__name__} {axes!r}",
+            "axes",
+        )
+    ax = {_text("axes", k): _axis_text(v) for k, v in (axes or {}).items()}
+    jobs = None if jobs is None else _count("jobs", jobs, 1, 4096)
+    shard = _shard(shard)
+    for name, v in texts.items():
+        _text(name, v)
+    if not isinstance(resume, bool):
+        raise ScenarioError(f"resume: expected True or False, got {resume!r}", "resume")
+    if zip is not None and (
+        not isinstance(zip, (list, tuple)) or not all(isinstance(z, (list, tuple)) and all(isinstance(a, str) for a in z) for z in zip)
+    ):
+        raise ScenarioError(f"zip: expected a list of lists of axis names (e.g. [[\"mu\", \"speed\"]]), got {zip!r}", "zip")
+    return ax, jobs, shard, [list(z) for z in (zip or [])]
+
+
+@contextlib.contextmanager
+def _out_dir(out_dir, prefix):
+    """Yields (the output directory, whether it is the caller's): ``out_dir``, or a
+    temporary directory removed afterwards."""
+    import tempfile
+
+    if out_dir is not None and not isinstance(out_dir, (str, os.PathLike)):
+        raise ScenarioError(f"out_dir: expected a path, got {type(out_dir).__name__}", "out_dir")
+    if out_dir is not None:
+        yield os.fspath(out_dir), True
+        return
+    with tempfile.TemporaryDirectory(prefix=prefix) as tmp:
+        yield os.path.join(tmp, "out"), False
 
 
 def sweep(
@@ -325,39 +369,15 @@ def sweep(
     per-case shares, Clopper-Pearson intervals and classes are in ``df.attrs["population"]``
     (see ``evdyn.population``).
     """
-    import tempfile
-
     sc = _as_scenario(scenario)
-    if axes is not None and not isinstance(axes, dict):
-        raise ScenarioError(
-            f"axes: expected a dict of axis name to values (e.g. {{\"mu\": \"0.3..1.0\"}}), got {type(axes).__name__} {axes!r}",
-            "axes",
-        )
-    ax = {_text("axes", k): _axis_text(v) for k, v in (axes or {}).items()}
-    jobs = None if jobs is None else _count("jobs", jobs, 1, 4096)
+    ax, jobs, shard, zip = _study_args(axes, jobs, shard, zip, resume, record=record, format=format, encoding=encoding)
     samples = None if samples is None else _count("samples", samples, 1)
     population = None if population is None else _count("population", population, 1)
     seed = _count("seed", seed, 0)
-    shard = _shard(shard)
-    for name, v in (("record", record), ("format", format), ("encoding", encoding), ("summary_format", summary_format)):
-        _text(name, v)
-    if not isinstance(resume, bool):
-        raise ScenarioError(f"resume: expected True or False, got {resume!r}", "resume")
-    if zip is not None and (
-        not isinstance(zip, (list, tuple)) or not all(isinstance(z, (list, tuple)) and all(isinstance(a, str) for a in z) for z in zip)
-    ):
-        raise ScenarioError(f"zip: expected a list of lists of axis names (e.g. [[\"mu\", \"speed\"]]), got {zip!r}", "zip")
-    if out_dir is not None and not isinstance(out_dir, (str, os.PathLike)):
-        raise ScenarioError(f"out_dir: expected a path, got {type(out_dir).__name__}", "out_dir")
-    tmp = None
-    if out_dir is None:
-        tmp = tempfile.TemporaryDirectory(prefix="evdyn-sweep-")
-        out = os.path.join(tmp.name, "out")
-    else:
-        out = os.fspath(out_dir)
-    try:
+    _text("summary_format", summary_format)
+    with _out_dir(out_dir, "evdyn-sweep-") as (out, keep):
         report, names, columns = _evdyn.sweep(
-            json.dumps(sc._data), ax, out_dir=out, zip=[list(z) for z in (zip or [])], samples=samples,
+            json.dumps(sc._data), ax, out_dir=out, zip=zip, samples=samples,
             seed=seed, shard=shard, jobs=jobs, record=record,
             format=format, encoding=encoding, summary_format=summary_format, resume=resume,
             population=population,
@@ -369,12 +389,9 @@ def sweep(
         df.attrs["report"] = report
         if population is not None:
             df.attrs["population"] = read_population(out)
-        if tmp is None:
+        if keep:
             df.attrs["out_dir"] = out
         return df
-    finally:
-        if tmp is not None:
-            tmp.cleanup()
 
 
 def find_boundary(
@@ -404,36 +421,22 @@ def find_boundary(
     run counts. Every run is an ordinary summary row in ``out_dir`` (read it with
     ``read_sweep``). Bad predicates raise ScenarioError before anything runs.
     """
-    import tempfile
-
     import pandas as pd
 
     sc = _as_scenario(scenario)
-    if axes is not None and not isinstance(axes, dict):
-        raise ScenarioError(f"axes: expected a dict of axis name to values, got {type(axes).__name__}", "axes")
-    ax = {_text("axes", k): _axis_text(v) for k, v in (axes or {}).items()}
+    ax, jobs, shard, zip = _study_args(axes, jobs, shard, zip, resume, record=record, format=format, encoding=encoding)
     _text("find", find)
     _text("until", until)
     if tol is not None and (isinstance(tol, bool) or not isinstance(tol, (int, float))):
         raise ScenarioError(f"tol: expected a number, got {tol!r}", "tol")
     if not isinstance(check, bool):
         raise ScenarioError(f"check: expected True or False, got {check!r}", "check")
-    if not isinstance(resume, bool):
-        raise ScenarioError(f"resume: expected True or False, got {resume!r}", "resume")
-    jobs = None if jobs is None else _count("jobs", jobs, 1, 4096)
-    shard = _shard(shard)
-    tmp = None
-    if out_dir is None:
-        tmp = tempfile.TemporaryDirectory(prefix="evdyn-find-")
-        out = os.path.join(tmp.name, "out")
-    else:
-        out = os.fspath(out_dir)
-    try:
+    with _out_dir(out_dir, "evdyn-find-") as (out, keep):
         report = json.loads(
             _evdyn.find_boundary(
                 json.dumps(sc._data), ax, find=find, until=until, out_dir=out,
                 tol=None if tol is None else float(tol), check=check,
-                zip=[list(z) for z in (zip or [])], shard=shard, jobs=jobs, record=record,
+                zip=zip, shard=shard, jobs=jobs, record=record,
                 format=format, encoding=encoding, resume=resume,
             )
         )
@@ -441,12 +444,9 @@ def find_boundary(
             raise KeyboardInterrupt("boundary search interrupted")
         df = pd.DataFrame(report.pop("boundaries"))
         df.attrs["report"] = report
-        if tmp is None:
+        if keep:
             df.attrs["out_dir"] = out
         return df
-    finally:
-        if tmp is not None:
-            tmp.cleanup()
 
 
 def axes() -> list:

@@ -24,10 +24,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::metrics::Metrics;
 use crate::sweep::columns::{Column, Table};
 use crate::sweep::row::Status;
-use crate::sweep::summary::{columns_of_header, LEAD_COLUMNS};
+use crate::sweep::summary::{self, columns_of_header, LEAD_COLUMNS};
 use crate::sweep::{parquet_out, sink};
 
 /// Why two summaries cannot be compared.
@@ -124,10 +123,10 @@ impl Tolerances {
             .split_once('=')
             .ok_or_else(|| bad("expected METRIC=ABS[,REL%], e.g. lat_dev_max_m=1e-3,0.1%".into()))?;
         let metric = metric.trim();
-        if metric != "*" && !Metrics::NAMES.contains(&metric) {
+        if metric != "*" && !summary::is_metric(metric) {
             return Err(bad(format!(
                 "unknown metric {metric:?} (known: {}, or * for all)",
-                Metrics::NAMES.join(", ")
+                summary::metric_names().join(", ")
             )));
         }
         let number = |s: &str, what: &str| -> Result<f64, CompareError> {
@@ -251,7 +250,7 @@ impl Summary {
             .names
             .iter()
             .map(String::as_str)
-            .filter(|n| !LEAD_COLUMNS.contains(n) && !Metrics::NAMES.contains(n))
+            .filter(|n| !LEAD_COLUMNS.contains(n) && !summary::is_metric(n))
             .collect()
     }
 
@@ -443,7 +442,7 @@ pub fn compare(base: &Summary, new: &Summary, tol: &Tolerances) -> Result<Compar
         .table
         .names
         .iter()
-        .filter(|n| Metrics::NAMES.contains(&n.as_str()) && new.column(n).is_some())
+        .filter(|n| summary::is_metric(n) && new.column(n).is_some())
         .map(|name| {
             let t = tol.of(name);
             let mut m = MetricReport {

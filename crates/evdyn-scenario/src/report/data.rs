@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 use evdyn_core::{Observer, Record};
 
 use super::ReportError;
-use crate::metrics::{Metrics, TwinTrack};
+use crate::metrics::TwinTrack;
 use crate::sweep::axis::{AxisKind, AXES};
 use crate::sweep::columns::{Column, Table};
 use crate::sweep::manifest::{read_manifest, Manifest};
-use crate::sweep::summary::{columns_of_header, LEAD_COLUMNS};
+use crate::sweep::summary::{self, columns_of_header, LEAD_COLUMNS};
 use crate::sweep::{parquet_out, sink};
 use crate::timeseries::{columns, VEHICLE_COLUMNS};
 
@@ -27,6 +27,8 @@ pub struct Sweep {
     pub table: Table,
     /// The summary file read.
     pub summary_path: PathBuf,
+    /// Per row: a faulty run (not a twin).
+    faulty: Vec<bool>,
 }
 
 /// The summary column of the axis of kind `pred` (fault kinds, wheels).
@@ -87,11 +89,19 @@ impl Sweep {
             t.push_csv(&summary_path, None).map_err(ReportError::Input)?;
             t
         };
+        let faulty = match table.names.iter().position(|n| n == fault_column()) {
+            Some(k) => match &table.columns[k] {
+                Column::Text(v) => v.iter().map(|f| f != TWIN_FAULT).collect(),
+                _ => vec![false; table.len()],
+            },
+            None => vec![false; table.len()],
+        };
         Ok(Sweep {
             dir: dir.to_path_buf(),
             manifest,
             table,
             summary_path,
+            faulty,
         })
     }
 
@@ -128,7 +138,7 @@ impl Sweep {
 
     /// True for a faulty run (not a twin).
     pub fn is_faulty(&self, row: usize) -> bool {
-        self.text(fault_column())[row] != TWIN_FAULT
+        self.faulty[row]
     }
 
     /// The numeric parameter columns (built-in axes but fault kind and wheels, then
@@ -142,7 +152,8 @@ impl Sweep {
                 !LEAD_COLUMNS.contains(&n.as_str())
                     && n.as_str() != fault_column()
                     && n.as_str() != wheels_column()
-                    && !Metrics::NAMES.contains(&n.as_str())
+                    && !summary::POPULATION_COLUMNS.contains(&n.as_str())
+                    && !summary::is_metric(n)
             })
             .map(|(i, n)| (i, n.as_str()))
             .collect()

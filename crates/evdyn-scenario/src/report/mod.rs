@@ -19,8 +19,8 @@ use std::path::{Path, PathBuf};
 use data::{RunSeries, Sweep};
 use plot::{Line, LineKind, Panel};
 
-use crate::metrics::Metrics;
 use crate::sweep::axis::AXES;
+use crate::sweep::summary::{self, ColumnType};
 
 /// The metric a report shows unless told otherwise.
 pub const DEFAULT_METRIC: &str = "lat_dev_max_m";
@@ -71,7 +71,8 @@ pub enum ReportError {
 /// The unit of a quantity from its name's suffix (`_deg_s` is deg/s, `_m_s2` m/s², ...);
 /// empty when the name carries none.
 pub fn unit_of(name: &str) -> &'static str {
-    const SUFFIXES: [(&str, &str); 12] = [
+    const SUFFIXES: [(&str, &str); 13] = [
+        ("_pct", "%"),
         ("_deg_s", "deg/s"),
         ("_rad_s", "rad/s"),
         ("_m_s2", "m/s²"),
@@ -186,10 +187,11 @@ fn choose_axes(axes: &[Axis], opts: &ReportOptions) -> Result<(Option<usize>, Op
 
 /// Checks a metric name: a numeric metric of the summary.
 fn check_metric(name: &str) -> Result<(), ReportError> {
-    if Metrics::NAMES.contains(&name) && name != "unstable" {
+    let numeric = |n: &str| summary::metric_type(n) == Some(ColumnType::OptNumber);
+    if numeric(name) {
         return Ok(());
     }
-    let known: Vec<&str> = Metrics::NAMES.iter().copied().filter(|n| *n != "unstable").collect();
+    let known: Vec<&str> = summary::metric_names().into_iter().filter(|n| numeric(n)).collect();
     Err(ReportError::Input(format!(
         "--metric {name:?} is not a metric (one of: {})",
         known.join(", ")

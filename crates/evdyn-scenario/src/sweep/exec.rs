@@ -45,6 +45,17 @@ pub enum RecordMode {
     Failed,
 }
 
+impl RecordMode {
+    /// Whether `row` gets a time-series file.
+    pub fn writes(self, row: &Row) -> bool {
+        match self {
+            RecordMode::Summary => false,
+            RecordMode::All => true,
+            RecordMode::Failed => row.outcome.is_err(),
+        }
+    }
+}
+
 /// Time-series file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum SeriesFormat {
@@ -277,12 +288,7 @@ impl Worker<'_> {
                     outcome,
                 }
             };
-            let write = match self.opts.record {
-                RecordMode::Summary => false,
-                RecordMode::All => true,
-                RecordMode::Failed => row.outcome.is_err(),
-            };
-            if write {
+            if self.opts.record.writes(&row) {
                 let recs = if i == start {
                     &prepared.twin_records
                 } else {

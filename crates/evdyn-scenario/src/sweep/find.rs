@@ -46,7 +46,7 @@ use super::group::{self, Prepared};
 use super::plan::{FaultPoint, Group, GroupAxisRef, MitigationPoint, Plan, Sampling};
 use super::predicate::Predicate;
 use super::row::Row;
-use super::sink::{PARTIAL, SUMMARY};
+use super::sink::{self, PARTIAL, SUMMARY};
 use super::{manifest, summary, Study, StudyError};
 use crate::schema::FaultKindName;
 use crate::timeseries::AtomicFile;
@@ -357,14 +357,6 @@ struct CellOut {
     replayed: usize,
 }
 
-fn render(cells: &[String]) -> String {
-    let mut c = cells.to_vec();
-    if c.len() > 2 {
-        c[2] = summary::quote(&c[2]);
-    }
-    c.join(",")
-}
-
 impl Ctx<'_> {
     fn stop(&self) -> bool {
         self.cancel.load(Ordering::Relaxed) || self.failed_io.lock().map_or(true, |e| e.is_some())
@@ -376,21 +368,17 @@ impl Ctx<'_> {
         }
     }
 
-    /// A new row: its run file (as the record mode wants), its journal line.
-    fn emit(&self, mini: &Plan, row: &Row, records: &[evdyn_core::Record]) -> Vec<String> {
+    /// A new row: its run file (as the record mode wants), its journal line; returns its
+    /// cells and that line.
+    fn emit(&self, mini: &Plan, row: &Row, records: &[evdyn_core::Record]) -> (Vec<String>, String) {
         let task = mini.task(row.index);
-        let write = match self.opts.record {
-            RecordMode::Summary => false,
-            RecordMode::All => true,
-            RecordMode::Failed => row.outcome.is_err(),
-        };
-        if write {
+        if self.opts.record.writes(row) {
             if let Err(e) = exec::write_series(mini, self.opts, &task, row, records) {
                 self.io_fail(e);
             }
         }
         let cells = summary::cells(mini, row);
-        let line = render(&cells);
+        let line = summary::render(&cells);
         match self.journal.lock() {
             Ok(mut j) => {
                 if let Err(e) = writeln!(j, "{line}") {
@@ -401,7 +389,7 @@ impl Ctx<'_> {
             Err(_) => self.io_fail(std::io::Error::other("journal lock poisoned")),
         }
         self.new_rows.fetch_add(1, Ordering::Relaxed);
-        cells
+        (cells, line)
     }
 
     fn search_cell(&self, cell: &Cell) -> Option<CellOut> {
@@ -499,9 +487,9 @@ impl Ctx<'_> {
                         row_cells.push(c.clone());
                         continue;
                     }
-                    let cells = if let Some(c) = self.replay.get(&id) {
+                    let (cells, line) = if let Some(c) = self.replay.get(&id) {
                         out.replayed += 1;
-                        c.clone()
+                        (c.clone(), summary::render(c))
                     } else {
                         let p = prepare(&mut prepared);
                         if i == 0 {
@@ -524,7 +512,7 @@ impl Ctx<'_> {
                             self.emit(&mini, &row, &records)
                         }
                     };
-                    out.lines.push(render(&cells));
+                    out.lines.push(line);
                     seen.insert(id, cells.clone());
                     row_cells.push(cells);
                 }
@@ -556,13 +544,12 @@ impl Ctx<'_> {
 fn read_replay(dir: &Path, header: &str) -> Result<HashMap<String, Vec<String>>, StudyError> {
     let mut out = HashMap::new();
     for path in [SUMMARY, PARTIAL].iter().map(|n| dir.join(n)).filter(|p| p.exists()) {
-        let text = fs::read(&path)?;
-        let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-        if keep == 0 {
+        let text = sink::complete_lines(&path, false)?;
+        if text.is_empty() {
             continue;
         }
         let bad = |e: String| StudyError::Io(std::io::Error::other(format!("{}: {e}", path.display())));
-        let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(&text[..keep]);
+        let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(&text[..]);
         let names: Vec<String> = rdr
             .headers()
             .map_err(|e| bad(e.to_string()))?
@@ -584,10 +571,6 @@ fn read_replay(dir: &Path, header: &str) -> Result<HashMap<String, Vec<String>>,
         }
     }
     Ok(out)
-}
-
-fn num(v: f64) -> String {
-    format!("{v:?}")
 }
 
 /// Runs the boundary search `spec` over `study`'s other axes into `study.exec.out_dir`
@@ -620,12 +603,7 @@ pub fn run(
     let partial = dir.join(PARTIAL);
     if partial.exists() {
         // a torn last line of a killed invocation is dropped
-        let text = fs::read(&partial)?;
-        let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-        fs::OpenOptions::new()
-            .write(true)
-            .open(&partial)?
-            .set_len(keep as u64)?;
+        sink::complete_lines(&partial, true)?;
     }
     let mut jf = BufWriter::new(fs::OpenOptions::new().create(true).append(true).open(&partial)?);
     if fs::metadata(&partial)?.len() == 0 {
@@ -843,30 +821,35 @@ fn plan(
     Ok((p0, searched, cells, pred))
 }
 
-/// The columns of the other axes: fault kind and wheels (and torque, unless searched), then
-/// each swept group axis but the searched one.
-fn key_columns(study: &Study, p0: &Plan, searched: &Searched) -> Vec<(String, Option<usize>)> {
-    let mut cols: Vec<(String, Option<usize>)> = vec![("fault".into(), None), ("wheels".into(), None)];
-    if !matches!(searched, Searched::Torque) {
-        cols.push(("torque_nm".into(), None));
-    }
-    if p0
-        .groups
+/// A key column of `boundary.csv`: a fault-level axis, or the group axis of this index.
+#[derive(Clone, Copy, Debug)]
+enum Key {
+    Fault(AxisKind),
+    Group(usize),
+}
+
+/// The columns of the other axes: fault kind and wheels (and torque, unless searched; the
+/// mitigation axes in a mitigated plan, latency unless searched), then each swept group axis
+/// but the searched one.
+fn key_columns(study: &Study, p0: &Plan, searched: &Searched) -> Vec<(String, Key)> {
+    let mut cols: Vec<(String, Key)> = AXES
         .iter()
-        .any(|g| g.faults.iter().any(|f| f.mitigation.is_some()))
-    {
-        cols.push(("mitigation".into(), None));
-        if !matches!(searched, Searched::DetectS) {
-            cols.push(("detect_s".into(), None));
-        }
-    }
+        .filter(|d| match d.kind {
+            AxisKind::FaultKinds | AxisKind::Wheels => true,
+            AxisKind::Torque => !matches!(searched, Searched::Torque),
+            AxisKind::Strategy => p0.mitigated,
+            AxisKind::DetectS => p0.mitigated && !matches!(searched, Searched::DetectS),
+            AxisKind::Group(_) => false,
+        })
+        .map(|d| (d.column.to_string(), Key::Fault(d.kind)))
+        .collect();
     for (k, a) in p0.group_axes.iter().enumerate() {
         let swept = match a {
             GroupAxisRef::Builtin(i) => study.axes.axes.contains_key(AXES[*i].name),
             GroupAxisRef::Param(p) => study.axes.vary.contains_key(p),
         };
         if swept && !matches!(searched, Searched::Group(s) if *s == k) {
-            cols.push((a.column().to_string(), Some(k)));
+            cols.push((a.column().to_string(), Key::Group(k)));
         }
     }
     cols
@@ -886,19 +869,10 @@ fn boundary_rows(
         for (combo, s) in cell.combos.iter().zip(&out.searches) {
             let keys = cols
                 .iter()
-                .map(|(name, k)| {
-                    let v = match (name.as_str(), k) {
-                        (_, Some(k)) => cell.values[*k].map_or(String::new(), num),
-                        ("fault", None) => combo.map_or("none".into(), |f| f.kind.as_str().to_string()),
-                        ("wheels", None) => combo.map_or(String::new(), |f| f.wheels.to_string()),
-                        ("mitigation", None) => combo
-                            .and_then(|f| f.mitigation)
-                            .map_or(String::new(), |m| m.strategy.as_str().to_string()),
-                        ("detect_s", None) => combo
-                            .and_then(|f| f.mitigation)
-                            .and_then(|m| m.detect_s)
-                            .map_or(String::new(), num),
-                        _ => combo.and_then(|f| f.torque_nm).map_or(String::new(), num),
+                .map(|(name, key)| {
+                    let v = match *key {
+                        Key::Group(k) => cell.values[k].map_or(String::new(), summary::num),
+                        Key::Fault(kind) => summary::fault_cell(kind, combo.as_ref()).unwrap_or_default(),
                     };
                     (name.clone(), v)
                 })
@@ -939,7 +913,7 @@ fn write_boundary(path: &Path, spec: &FindSpec, rows: &[BoundaryRow]) -> std::io
         "status",
     ]);
     writeln!(f.writer(), "{}", head.join(","))?;
-    let opt = |v: Option<f64>| v.map_or(String::new(), num);
+    let opt = |v: Option<f64>| v.map_or(String::new(), summary::num);
     for r in rows {
         let mut cells: Vec<String> = r.keys.iter().map(|k| k.1.clone()).collect();
         cells.extend([

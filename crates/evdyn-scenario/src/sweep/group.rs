@@ -173,13 +173,8 @@ pub fn fault_row(
         let _ = cell.get_or_init(|| Some(m.lat_dev_max_m));
         return Ok(m);
     }
-    let unmitigated_dev = *cell.get_or_init(|| {
-        let mut u = spec.clone();
-        u.mitigation = None;
-        run::run_against(&u, &ready.x0, ready.init.clone(), Some(&ready.track), None)
-            .ok()
-            .map(|o| o.metrics.lat_dev_max_m)
-    });
+    let unmitigated_dev =
+        *cell.get_or_init(|| run::unmitigated_lat_dev_max_m(&spec, &ready.x0, ready.init.clone(), Some(&ready.track)));
     m.mitigation = unmitigated_dev.map(|u| MitigationMetrics::new(m.lat_dev_max_m, u));
     Ok(m)
 }

@@ -21,9 +21,11 @@ use std::path::Path;
 use rand::{Rng, SeedableRng};
 
 use super::axes::{self, AxisError};
+use super::axis::AxisKind;
 use super::plan::{FaultPoint, Group, Plan};
 use super::row::{Row, Status};
 use super::sink::Sink;
+use super::summary;
 use crate::stats::{self, ControlClass};
 
 /// A driver parameter's distribution: log-normal with median `median_s` and log-standard
@@ -275,12 +277,7 @@ pub fn case_columns(plan: &Plan) -> Vec<String> {
             .map(|a| a.column().to_string()),
     );
     // a mitigated plan's faulty runs differ by strategy and latency too (fault-level axes)
-    if plan
-        .groups
-        .iter()
-        .flat_map(|g| g.faults.iter())
-        .any(|f| f.mitigation.is_some())
-    {
+    if plan.mitigated {
         out.extend(["mitigation".to_string(), "detect_s".to_string()]);
     }
     out
@@ -289,19 +286,20 @@ pub fn case_columns(plan: &Plan) -> Vec<String> {
 fn key_of(plan: &Plan, index: usize) -> Option<Vec<String>> {
     let task = plan.task(index);
     let f = task.fault?;
+    let cell = |kind| summary::fault_cell(kind, Some(f)).unwrap_or_default();
     let mut key = vec![
-        f.kind.as_str().to_string(),
-        f.wheels.to_string(),
-        f.torque_nm.map_or(String::new(), |t| format!("{t:?}")),
+        cell(AxisKind::FaultKinds),
+        cell(AxisKind::Wheels),
+        cell(AxisKind::Torque),
     ];
     for (k, a) in plan.group_axes.iter().enumerate() {
         if !TWIN_PATHS.contains(&a.column()) {
-            key.push(format!("{:?}", plan.value(&task, k)));
+            key.push(summary::num(plan.value(&task, k)));
         }
     }
-    if let Some(m) = f.mitigation {
-        key.push(m.strategy.as_str().to_string());
-        key.push(m.detect_s.map_or(String::new(), |d| format!("{d:?}")));
+    if plan.mitigated {
+        key.push(cell(AxisKind::Strategy));
+        key.push(cell(AxisKind::DetectS));
     }
     Some(key)
 }

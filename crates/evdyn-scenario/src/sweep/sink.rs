@@ -52,6 +52,21 @@ pub struct CsvJournal {
     out: Option<BufWriter<File>>,
 }
 
+/// The complete lines of `path` (up to its last newline): what survives a write torn by a
+/// kill. With `truncate`, a torn last line is also cut from the file.
+///
+/// # Errors
+/// I/O.
+pub fn complete_lines(path: &Path, truncate: bool) -> io::Result<Vec<u8>> {
+    let mut text = fs::read(path)?;
+    let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    if truncate && keep < text.len() {
+        OpenOptions::new().write(true).open(path)?.set_len(keep as u64)?;
+    }
+    text.truncate(keep);
+    Ok(text)
+}
+
 impl CsvJournal {
     /// The journal of `dir`.
     pub fn new(dir: &Path) -> CsvJournal {
@@ -71,12 +86,8 @@ impl CsvJournal {
         if !path.exists() {
             return Ok(0);
         }
-        let text = fs::read(&path)?;
-        let keep = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-        if keep < text.len() {
-            OpenOptions::new().write(true).open(&path)?.set_len(keep as u64)?;
-        }
-        let mut lines = BufReader::new(&text[..keep]).lines();
+        let text = complete_lines(&path, true)?;
+        let mut lines = BufReader::new(&text[..]).lines();
         match lines.next().transpose()? {
             Some(h) if h == summary::header(plan) => {}
             Some(_) => return Err(io::Error::other(format!("{} has another header", path.display()))),

@@ -4,7 +4,7 @@
 //! dotted path), then the metrics.
 
 use super::axis::{AxisKind, AXES};
-use super::plan::{Plan, Task};
+use super::plan::{FaultPoint, Plan, Task};
 use super::row::Row;
 use crate::driver_metrics::DRIVER_METRIC_COLUMNS;
 use crate::maneuver_metrics::{self, ManeuverColumn};
@@ -111,6 +111,48 @@ fn is_maneuver_column(name: &str) -> bool {
         .any(|c| c.name == name)
 }
 
+/// The type of a metric column by its name (docs/model.md §10.3, §14.4, §15.6), `None` for
+/// a column that is not a metric (lead, axis, parameter and population columns). The one
+/// place that tells a summary's metrics from its parameters, for readers of a summary
+/// (report, compare, typed readers).
+pub fn metric_type(name: &str) -> Option<ColumnType> {
+    let driver = DRIVER_METRIC_COLUMNS.iter().find(|c| c.name == name);
+    if MITIGATION_METRIC_COLUMNS.contains(&name) {
+        Some(ColumnType::OptNumber)
+    } else if is_maneuver_column(name) {
+        Some(maneuver_column_type(name))
+    } else if name == "unstable" || driver.is_some_and(|c| c.is_flag()) {
+        Some(ColumnType::OptBool)
+    } else if Metrics::NAMES.contains(&name) || driver.is_some() {
+        Some(ColumnType::OptNumber)
+    } else {
+        None
+    }
+}
+
+/// True for a metric column (see [`metric_type`]).
+pub fn is_metric(name: &str) -> bool {
+    metric_type(name).is_some()
+}
+
+/// Every metric name a summary can have, in column order: §10.3, the driver metrics, the
+/// maneuver metrics, the mitigation comparison.
+pub fn metric_names() -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Metrics::NAMES.to_vec();
+    out.extend(DRIVER_METRIC_COLUMNS.iter().map(|c| c.name));
+    for c in maneuver_metrics::SIS_COLUMNS
+        .iter()
+        .chain(&maneuver_metrics::SWD_COLUMNS)
+        .chain(&maneuver_metrics::STEP_COLUMNS)
+    {
+        if !out.contains(&c.name) {
+            out.push(c.name);
+        }
+    }
+    out.extend(MITIGATION_METRIC_COLUMNS);
+    out
+}
+
 /// Whether `plan`'s runs have a driver: then the summary also has the driver metrics of
 /// docs/model.md §15.6, after those of §10.3.
 pub fn driven(plan: &Plan) -> bool {
@@ -129,16 +171,8 @@ pub fn columns_of_header(header: &str) -> Vec<(String, ColumnType)> {
                 ColumnType::OptNumber
             } else if let Some(d) = AXES.iter().find(|d| d.column == n) {
                 axis_type(d.kind)
-            } else if MITIGATION_METRIC_COLUMNS.contains(&n) {
-                ColumnType::OptNumber
-            } else if is_maneuver_column(n) {
-                maneuver_column_type(n)
-            } else if n == "unstable" || DRIVER_METRIC_COLUMNS.iter().any(|c| c.name == n && c.is_flag()) {
-                ColumnType::OptBool
-            } else if Metrics::NAMES.contains(&n) || DRIVER_METRIC_COLUMNS.iter().any(|c| c.name == n) {
-                ColumnType::OptNumber
             } else {
-                ColumnType::Number
+                metric_type(n).unwrap_or(ColumnType::Number)
             };
             (n.to_string(), t)
         })
@@ -150,7 +184,7 @@ pub fn header(plan: &Plan) -> String {
     columns(plan).into_iter().map(|c| c.0).collect::<Vec<_>>().join(",")
 }
 
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     format!("{v:?}")
 }
 
@@ -164,22 +198,31 @@ pub fn quote(s: &str) -> String {
     }
 }
 
+/// The cell of a fault-level axis of kind `kind` for the faulty run `fault` (`None`: the
+/// twin), as the summary writes it; `None` for a group axis.
+pub fn fault_cell(kind: AxisKind, fault: Option<&FaultPoint>) -> Option<String> {
+    let mitigation = fault.and_then(|f| f.mitigation);
+    Some(match kind {
+        AxisKind::Strategy => mitigation.map_or(String::new(), |m| m.strategy.as_str().to_string()),
+        AxisKind::DetectS => mitigation.and_then(|m| m.detect_s).map_or(String::new(), num),
+        AxisKind::FaultKinds => fault.map_or("none".into(), |f| f.kind.as_str().to_string()),
+        AxisKind::Wheels => fault.map_or(String::new(), |f| f.wheels.to_string()),
+        AxisKind::Torque => fault.and_then(|f| f.torque_nm).map_or(String::new(), num),
+        AxisKind::Group(_) => return None,
+    })
+}
+
 /// The parameter cells of a row, in column order after the lead columns, as text.
 pub fn param_cells(plan: &Plan, task: &Task<'_>) -> Vec<String> {
     let mut cells = Vec::with_capacity(AXES.len() + 2);
     let mut k = 0;
-    let mitigation = task.fault.and_then(|f| f.mitigation);
     for d in AXES {
         if d.kind.mitigation_only() && !plan.mitigated {
             continue;
         }
-        cells.push(match d.kind {
-            AxisKind::Strategy => mitigation.map_or(String::new(), |m| m.strategy.as_str().to_string()),
-            AxisKind::DetectS => mitigation.and_then(|m| m.detect_s).map_or(String::new(), num),
-            AxisKind::FaultKinds => task.fault.map_or("none".into(), |f| f.kind.as_str().to_string()),
-            AxisKind::Wheels => task.fault.map_or(String::new(), |f| f.wheels.to_string()),
-            AxisKind::Torque => task.fault.and_then(|f| f.torque_nm).map_or(String::new(), num),
-            AxisKind::Group(_) => {
+        cells.push(match fault_cell(d.kind, task.fault) {
+            Some(c) => c,
+            None => {
                 let v = plan.value(task, k);
                 k += 1;
                 num(v)
@@ -234,9 +277,24 @@ pub fn cells(plan: &Plan, row: &Row) -> Vec<String> {
 
 /// One summary line (no newline).
 pub fn line(plan: &Plan, row: &Row) -> String {
-    let mut c = cells(plan, row);
-    c[2] = quote(&c[2]);
-    c.join(",")
+    render(&cells(plan, row))
+}
+
+/// A summary line (no newline) of a row's unquoted [`cells`]: the error cell quoted, the
+/// others hold no comma.
+pub fn render(cells: &[String]) -> String {
+    let mut line = String::with_capacity(cells.iter().map(|c| c.len() + 1).sum());
+    for (k, c) in cells.iter().enumerate() {
+        if k > 0 {
+            line.push(',');
+        }
+        if k == 2 {
+            line.push_str(&quote(c));
+        } else {
+            line.push_str(c);
+        }
+    }
+    line
 }
 
 #[cfg(test)]
