@@ -9,7 +9,7 @@ maneuver:
   open_loop_torque_nm: 0.0
   brake: {torque_nm: [520.0, 520.0, 350.0, 350.0], start_s: 0.0, ramp_s: 0.2}
   stop_below_speed_m_s: 5.0
-road: {mu: 1.0, mu_per_wheel: [1.0, 0.5, 1.0, 0.5]}
+road: {mu_per_wheel: [1.0, 0.5, 1.0, 0.5]}
 time: {start_s: -1.0, end_s: 10.0}
 integrator: {method: rk4, dt: 0.0002}
 initial: {method: trim}

@@ -159,7 +159,7 @@ pub struct SweepArgs {
     pub seed: Option<u64>,
     /// Driver population: run every fault case with N drivers drawn from the documented
     /// t_r, T_p, T_n distributions (docs/populations.md); writes population.csv.
-    #[arg(long, value_name = "N", conflicts_with = "samples")]
+    #[arg(long, value_name = "N", conflicts_with = "samples", allow_negative_numbers = true)]
     pub population: Option<usize>,
     /// Integrator overrides.
     #[command(flatten)]
@@ -215,7 +215,12 @@ pub struct SweepArgs {
     #[arg(long, value_name = "PREDICATE", help_heading = "Boundary search")]
     pub until: Option<String>,
     /// Tolerance of --find in the axis unit (default: (HI-LO)/1000).
-    #[arg(long = "find-tol", value_name = "TOL", help_heading = "Boundary search")]
+    #[arg(
+        long = "find-tol",
+        value_name = "TOL",
+        help_heading = "Boundary search",
+        allow_negative_numbers = true
+    )]
     pub find_tol: Option<f64>,
     /// Also run HI of a found boundary, flagging a predicate that crosses back (not_monotone).
     #[arg(long = "find-check", help_heading = "Boundary search")]
@@ -301,7 +306,11 @@ impl clap::Args for AxisArgs {
                 clap::Arg::new(p.name)
                     .long(p.name)
                     .value_name("VALUES")
-                    .help(format!("{} [{}] (= --vary {}=VALUES)", p.help, p.unit, p.path))
+                    .help(if p.unit.is_empty() {
+                        format!("{} (= --vary {}=VALUES)", p.help, p.path)
+                    } else {
+                        format!("{} [{}] (= --vary {}=VALUES)", p.help, p.unit, p.path)
+                    })
                     .allow_hyphen_values(true)
                     .help_heading("Axes"),
             );

@@ -73,50 +73,47 @@ pub fn bytes(n: f64) -> String {
     format!("{} {}", sig(v, 3), UNITS[u])
 }
 
-/// Distinct values per axis of a plan, in table order (for `--dry-run`).
+/// Distinct values per axis of a plan, in table order (for `--dry-run`). Counted on the
+/// values themselves (no strings per row: a plan of 1e6 faulty rows counts in milliseconds).
 pub fn axis_counts(plan: &Plan) -> Vec<(String, usize)> {
+    use std::collections::HashSet;
     let mut out = Vec::new();
-    let distinct = |vals: &mut Vec<String>| {
-        vals.sort();
-        vals.dedup();
-        vals.len()
-    };
-    // group values are counted as numbers (a 1e6-point axis: no strings), `None` as one value
+    // group values are counted as numbers, `None` as one value
     let group_count = |k: usize| {
         let vals = plan.groups.iter().filter_map(|g| g.values[k]);
         let none = plan.groups.iter().any(|g| g.values[k].is_none());
         evdyn_scenario::sweep::axes::distinct(vals).len() + usize::from(none)
     };
-    let faults: Vec<_> = plan.groups.iter().flat_map(|g| g.faults.iter().copied()).collect();
+    let faults = || plan.groups.iter().flat_map(|g| g.faults.iter());
+    // numbers by their bits (0.0 and -0.0 as one)
+    let bits = |v: f64| if v == 0.0 { 0 } else { v.to_bits() };
     let mut g_k = 0;
     for d in AXES {
-        let mut vals: Vec<String> = match d.kind {
-            AxisKind::FaultKinds => faults.iter().map(|f| f.kind.as_str().to_string()).collect(),
-            AxisKind::Wheels => faults.iter().map(|f| f.wheels.to_string()).collect(),
-            AxisKind::Torque => faults
-                .iter()
+        let n = match d.kind {
+            AxisKind::FaultKinds => faults().map(|f| f.kind.as_str()).collect::<HashSet<_>>().len(),
+            AxisKind::Wheels => faults().map(|f| f.wheels).collect::<HashSet<_>>().len(),
+            AxisKind::Torque => faults()
                 .filter_map(|f| f.torque_nm)
-                .map(|t| format!("{t:?}"))
-                .collect(),
+                .map(bits)
+                .collect::<HashSet<_>>()
+                .len(),
             AxisKind::Strategy | AxisKind::DetectS if !plan.mitigated => continue,
-            AxisKind::Strategy => faults
-                .iter()
+            AxisKind::Strategy => faults()
                 .filter_map(|f| f.mitigation)
-                .map(|m| m.strategy.as_str().to_string())
-                .collect(),
-            AxisKind::DetectS => faults
-                .iter()
+                .map(|m| m.strategy.as_str())
+                .collect::<HashSet<_>>()
+                .len(),
+            AxisKind::DetectS => faults()
                 .filter_map(|f| f.mitigation.and_then(|m| m.detect_s))
-                .map(|t| format!("{t:?}"))
-                .collect(),
+                .map(bits)
+                .collect::<HashSet<_>>()
+                .len(),
             AxisKind::Group(_) => {
                 g_k += 1;
-                out.push((format!("--{}", d.name), group_count(g_k - 1)));
-                continue;
+                group_count(g_k - 1)
             }
         };
-        let flag = format!("--{}", d.name);
-        out.push((flag, distinct(&mut vals)));
+        out.push((format!("--{}", d.name), n));
     }
     for (k, p) in plan.param_axes() {
         out.push((format!("--vary {p}"), group_count(k)));
@@ -207,7 +204,13 @@ impl Sink for TableSink {
             cells.push(m.and_then(|m| m.detect_s).map_or(String::new(), sig4));
         }
         for &k in &self.shown_axes {
-            cells.push(sig4(plan.value(&task, k)));
+            let v = plan.value(&task, k);
+            cells.push(match &plan.group_axes[k] {
+                GroupAxisRef::Param(p) if evdyn_scenario::sweep::param::choices(p).is_some() => {
+                    evdyn_scenario::sweep::param::cell(p, v)
+                }
+                _ => sig4(v),
+            });
         }
         match &row.outcome {
             Ok(m) => {

@@ -90,3 +90,90 @@ fn rk4_steps_coarser_than_the_metric_grid_are_refused() {
         .assert()
         .success();
 }
+
+/// `--path` (a choice parameter over `driver.path`, docs/sweeps.md): one group per path, the
+/// path's name in the summary, each row equal to `evdyn run` of the base with that path.
+#[test]
+fn a_path_sweep_runs_each_path_and_names_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p");
+    evdyn()
+        .args(["sweep", "driver/straight_100", "--fault", "brake", "--wheels", "RL"])
+        .args(["--path", "straight,iso3888_2", "--record", "summary", "--out"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicates::str::contains("iso3888_2"));
+    let rows = common::rows(&out.join("summary.csv"));
+    assert_eq!(rows.len(), 4, "two twins, two faulty rows");
+    let paths: Vec<&str> = rows.iter().map(|r| r["driver.path"].as_str()).collect();
+    assert_eq!(paths, ["straight", "straight", "iso3888_2", "iso3888_2"]);
+    // the iso3888_2 row is the run of the base with that path (same metrics to the bit)
+    let yaml = std::fs::read_to_string(format!("{}/scenarios/driver/straight_100.yaml", common::ROOT)).unwrap();
+    let yaml = yaml.replace("path: straight", "path: iso3888_2");
+    assert!(yaml.contains("path: iso3888_2"), "the bundled file names its path");
+    let file = dir.path().join("iso.yaml");
+    std::fs::write(&file, yaml).unwrap();
+    let run = evdyn().arg("run").arg(&file).arg("--json").assert().success();
+    let json: serde_json::Value = serde_json::from_slice(&run.get_output().stdout).unwrap();
+    let want = json["metrics"]["lat_dev_max_m"].as_f64().unwrap();
+    let row = rows
+        .iter()
+        .find(|r| r["fault"] == "brake" && r["driver.path"] == "iso3888_2")
+        .unwrap();
+    assert_eq!(row["lat_dev_max_m"].parse::<f64>().unwrap(), want);
+    let straight = rows
+        .iter()
+        .find(|r| r["fault"] == "brake" && r["driver.path"] == "straight")
+        .unwrap();
+    assert!((straight["lat_dev_max_m"].parse::<f64>().unwrap() - 0.679859).abs() < 1e-6);
+    // bad names and scenarios without a driver are refused before any run
+    let err = evdyn()
+        .args([
+            "sweep",
+            "driver/straight_100",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--path",
+            "straight,oval",
+        ])
+        .arg("--out")
+        .arg(dir.path().join("bad"))
+        .assert()
+        .code(2);
+    let text = String::from_utf8(err.get_output().stderr.clone()).unwrap();
+    assert!(
+        text.contains("\"oval\" is not one of straight, circle, iso3888_2, iso3888_1, polyline"),
+        "{text}"
+    );
+    assert!(!dir.path().join("bad").exists(), "nothing written");
+    let err = evdyn()
+        .args(["sweep", "paper/brake_rl", "--path", "iso3888_2", "--out"])
+        .arg(dir.path().join("bad2"))
+        .assert()
+        .code(2);
+    let text = String::from_utf8(err.get_output().stderr.clone()).unwrap();
+    assert!(text.contains("driver"), "{text}");
+    // circle on a straight run is a configuration error before any run, named by its flag
+    let err = evdyn()
+        .args([
+            "sweep",
+            "driver/straight_100",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--path",
+            "circle",
+        ])
+        .arg("--out")
+        .arg(dir.path().join("bad3"))
+        .assert()
+        .code(2);
+    let text = String::from_utf8(err.get_output().stderr.clone()).unwrap();
+    assert!(text.starts_with("evdyn: --path \"circle\""), "{text}");
+    assert!(text.contains("maneuver.steer.angle_deg is 0"), "{text}");
+    assert!(!dir.path().join("bad3").exists());
+}

@@ -206,6 +206,53 @@ fn bad_predicates_are_refused_before_any_run() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // tolerances no finer than the search can hold, and below the range; the flag that is in
+    // the way is the one named
+    for (args, want) in [
+        (
+            &["--find-tol", "5"][..],
+            "--find-tol \"5\": must be below the searched range HI - LO = 0.8",
+        ),
+        (&["--find-tol", "-0.01"][..], "--find-tol \"-0.01\": must be > 0"),
+        (&["--find-tol", "1e-9"][..], "at most 10000000 steps"),
+    ] {
+        let dir = tmp.path().join("tol");
+        let out = evdyn()
+            .args([
+                "sweep",
+                "paper/brake_rl",
+                "--find",
+                "mu=0.2..1.0",
+                "--until",
+                "not unstable",
+            ])
+            .args(args)
+            .arg("--out")
+            .arg(&dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!dir.exists());
+    }
+    let out = evdyn()
+        .args([
+            "sweep",
+            "driver/straight_100",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--population",
+            "10",
+        ])
+        .args(["--find", "mu=0.3..1.0", "--until", "controllable", "--out"])
+        .arg(tmp.path().join("pop"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("(drop --population)"));
 }
 
 /// --jobs 1 and --jobs 2 write the same bytes; --resume of a complete search runs nothing and

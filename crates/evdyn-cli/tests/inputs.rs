@@ -319,6 +319,26 @@ fn i12_ignored_inputs_warn_and_empty_files_are_refused() {
         .code(0)
         .stderr(predicate::str::contains("warning: --dt is ignored"));
     let dir = tempfile::tempdir().unwrap();
+    // road.mu beside road.mu_per_wheel has no effect (the bundled split-mu file gives only
+    // the per-wheel values, and warns about nothing)
+    let split = std::fs::read_to_string(format!("{ROOT}/scenarios/braking_split_mu.yaml")).unwrap();
+    let both = scenario_file(
+        dir.path(),
+        "both.yaml",
+        &split.replace("road: {mu_per_wheel:", "road: {mu: 0.7, mu_per_wheel:"),
+    );
+    evdyn()
+        .args(["run", &both])
+        .assert()
+        .code(0)
+        .stderr(predicate::str::contains(
+            "warning: road.mu is ignored: road.mu_per_wheel gives",
+        ));
+    evdyn()
+        .args(["run", "braking_split_mu"])
+        .assert()
+        .code(0)
+        .stderr(predicate::str::contains("warning").not());
     let f = scenario_file(dir.path(), "empty.yaml", "# nothing yet\n\n");
     evdyn()
         .args(["run", &f])

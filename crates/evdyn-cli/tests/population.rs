@@ -229,3 +229,40 @@ fn population_refuses_what_it_samples() {
         .code(2)
         .stderr(predicate::str::contains("needs a scenario with a driver"));
 }
+
+/// `evdyn merge` of a population's shards: the merged population.csv equals the unsharded
+/// sweep's byte for byte (a fault case split across shards has its counts added).
+#[test]
+fn merged_shards_give_the_unsharded_population() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    evdyn().args(POP).arg("--out").arg(&whole).assert().success();
+    let mut parts = Vec::new();
+    for i in 0..3 {
+        let p = dir.path().join(format!("part{i}"));
+        evdyn()
+            .args(POP)
+            .args(["--shard", &format!("{i}/3"), "--out"])
+            .arg(&p)
+            .assert()
+            .success();
+        parts.push(p);
+    }
+    // three shards of 2 cases: at least one case is split
+    let (_, first) = read_csv(&parts[0].join("population.csv"));
+    let (_, second) = read_csv(&parts[1].join("population.csv"));
+    assert!(
+        first.iter().any(|r| second.iter().any(|s| s[..3] == r[..3])),
+        "a case spans shards"
+    );
+    let merged = dir.path().join("merged");
+    evdyn()
+        .arg("merge")
+        .args(&parts)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+    let want = std::fs::read(whole.join("population.csv")).unwrap();
+    assert_eq!(std::fs::read(merged.join("population.csv")).unwrap(), want);
+}

@@ -493,6 +493,16 @@ fn column_types(names: Vec<String>) -> Vec<&'static str> {
         .collect()
 }
 
+/// Joins population.csv files of a population sweep's shards (in shard order) into `out`,
+/// as `evdyn merge` does (docs/populations.md); returns the number of fault cases.
+#[pyfunction]
+fn merge_population(py: Python<'_>, paths: Vec<String>, out: &str) -> PyResult<usize> {
+    let paths: Vec<std::path::PathBuf> = paths.into_iter().map(Into::into).collect();
+    let refs: Vec<&std::path::Path> = paths.iter().map(|p| p.as_path()).collect();
+    py.detach(|| evdyn_scenario::sweep::population::merge_csv_files(&refs, std::path::Path::new(out)))
+        .map_err(EvdynError::new_err)
+}
+
 /// The metric names of docs/model.md §10.3, in contract order.
 #[pyfunction]
 fn metric_names() -> Vec<&'static str> {
@@ -510,6 +520,7 @@ fn _evdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(metric_names, m)?)?;
     m.add_function(wrap_pyfunction!(column_types, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_population, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(find_boundary, m)?)?;
     m.add_function(wrap_pyfunction!(axes, m)?)?;

@@ -94,3 +94,18 @@ def test_mitigation_axes_equal_the_cli(tmp_path):
     expect = 100 * (1 - acting["lat_dev_max_m"].abs() / abs(none["lat_dev_max_m"]))
     np.testing.assert_allclose(acting["lat_dev_reduction_pct"], expect, rtol=1e-12)
     assert (acting["lat_dev_reduction_pct"] > 40).all()
+
+
+def test_path_axis_equals_the_cli(tmp_path):
+    """The driver's path as an axis (``--path``, a choice parameter over ``driver.path``): the
+    names in a text column, rows equal to the CLI's."""
+    axes = {"fault": "brake", "wheels": "RL", "path": ["straight", "iso3888_2"]}
+    py = evdyn.sweep("driver/straight_100", axes)
+    cli(tmp_path / "p", "driver/straight_100", "--fault", "brake", "--wheels", "RL", "--path",
+        "straight,iso3888_2", "--record", "summary")
+    pd.testing.assert_frame_equal(py, evdyn.read_sweep(tmp_path / "p"), check_exact=True)
+    assert list(py["driver.path"]) == ["straight", "straight", "iso3888_2", "iso3888_2"]
+    assert py["driver.path"].dtype == object
+    assert set(py["controllable"]) <= {True, False, None}
+    with pytest.raises(evdyn.ScenarioError, match="not one of straight, circle"):
+        evdyn.sweep("driver/straight_100", {"fault": "brake", "wheels": "RL", "path": "oval"})

@@ -110,3 +110,20 @@ def test_dask_sweep_on_a_local_cluster_equals_the_local_sweep():
     workers = df.attrs.pop("workers")
     pd.testing.assert_frame_equal(df, local, check_exact=True)
     assert len(set(workers.values())) == 2, f"both workers ran shards: {workers}"
+
+
+def test_dask_population_equals_the_local_population():
+    """A driver population on a cluster: the fault cases' counts are added over the shards."""
+    distributed = pytest.importorskip("distributed")
+    import evdyn.dask
+
+    axes = {"fault": "brake", "wheels": ["RL", "RR"]}
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            df = evdyn.dask.sweep(client, "driver/straight_100", axes, shards=3, population=12, seed=3)
+    local = evdyn.sweep("driver/straight_100", axes, population=12, seed=3)
+    pd.testing.assert_frame_equal(df.attrs["population"], local.attrs["population"], check_exact=True)
+    assert (df.attrs["population"]["drivers"] == 12).all()
+    df.attrs = {}
+    local.attrs = {}
+    pd.testing.assert_frame_equal(df, local, check_exact=True)

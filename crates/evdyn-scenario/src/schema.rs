@@ -94,8 +94,17 @@ impl PathName {
         PathName::Polyline,
     ];
 
+    /// The file and CLI names, in the order of [`PathName::ALL`].
+    pub const NAMES: [&'static str; 5] = [
+        PathName::Straight.as_str(),
+        PathName::Circle.as_str(),
+        PathName::Iso3888_2.as_str(),
+        PathName::Iso3888_1.as_str(),
+        PathName::Polyline.as_str(),
+    ];
+
     /// The file and CLI name.
-    pub fn as_str(self) -> &'static str {
+    pub const fn as_str(self) -> &'static str {
         match self {
             PathName::Straight => "straight",
             PathName::Circle => "circle",
@@ -286,14 +295,61 @@ impl Default for Scenario {
 }
 
 /// Road friction: one value for all wheels, or one per wheel (FL, FR, RL, RR).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+///
+/// In a file, `mu` beside `mu_per_wheel` has no effect (the per-wheel values win): the
+/// scenario remembers that it was written ([`Road::mu_ignored`]) so that a warning can say so,
+/// and its serialised form leaves `mu` out when `mu_per_wheel` is set.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(from = "RoadFile", into = "RoadFile")]
 pub struct Road {
     /// mu_road of all four wheels [-] (default 1.0, dry asphalt). Must be in (0, 1.5].
     pub mu: f64,
     /// Per-wheel override [FL, FR, RL, RR] (e.g. split-mu `[1.0, 0.5, 1.0, 0.5]`).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub mu_per_wheel: Option<[f64; 4]>,
+    /// The file gave `mu` beside `mu_per_wheel` (not part of the road's value).
+    mu_given_with_per_wheel: bool,
+}
+
+impl Road {
+    /// True when the file gave `mu` beside `mu_per_wheel`, where it has no effect.
+    pub fn mu_ignored(&self) -> bool {
+        self.mu_given_with_per_wheel && self.mu_per_wheel.is_some()
+    }
+}
+
+impl PartialEq for Road {
+    fn eq(&self, o: &Road) -> bool {
+        self.mu == o.mu && self.mu_per_wheel == o.mu_per_wheel
+    }
+}
+
+/// [`Road`] as written in a file.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct RoadFile {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mu: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mu_per_wheel: Option<[f64; 4]>,
+}
+
+impl From<RoadFile> for Road {
+    fn from(f: RoadFile) -> Road {
+        Road {
+            mu: f.mu.unwrap_or(Maneuver::DRY_ROAD_FRICTION),
+            mu_per_wheel: f.mu_per_wheel,
+            mu_given_with_per_wheel: f.mu.is_some() && f.mu_per_wheel.is_some(),
+        }
+    }
+}
+
+impl From<Road> for RoadFile {
+    fn from(r: Road) -> RoadFile {
+        RoadFile {
+            mu: r.mu_per_wheel.is_none().then_some(r.mu),
+            mu_per_wheel: r.mu_per_wheel,
+        }
+    }
 }
 
 impl Default for Road {
@@ -301,6 +357,7 @@ impl Default for Road {
         Road {
             mu: Maneuver::DRY_ROAD_FRICTION,
             mu_per_wheel: None,
+            mu_given_with_per_wheel: false,
         }
     }
 }
@@ -1089,6 +1146,12 @@ impl Scenario {
                         "a driver starts from a constant steering-wheel angle: maneuver.steer must be a constant angle_deg",
                     ));
                 }
+                if d.path == PathName::Circle && maneuver.steering == (Steering::Constant { angle_rad: 0.0 }) {
+                    return Err(ScenarioError::new(
+                        "driver.path",
+                        "circle follows the circle of the initial steady state, but maneuver.steer.angle_deg is 0 (a straight run: use path straight)",
+                    ));
+                }
                 (Some(drv), pts)
             }
             None => (None, Vec::new()),
@@ -1198,6 +1261,16 @@ impl Scenario {
                 }),
         };
         if let Some(field) = field {
+            // the core states an angle in rad (rate in rad/s): the file gives degrees
+            if s.field.ends_with("_rad") || s.field.ends_with("_rad_s") {
+                if let Some((v, rest)) = s
+                    .reason
+                    .split_once(' ')
+                    .and_then(|(n, r)| Some((n.parse::<f64>().ok()?, r)))
+                {
+                    s.reason = format!("{} {rest}", math::rad_to_deg(v));
+                }
+            }
             s.field = field;
         }
         s

@@ -35,9 +35,17 @@ pub struct Given {
     pub encoding: bool,
 }
 
-/// Integrator options that the scenario's integrator does not use.
+/// Integrator options that the scenario's integrator does not use, and scenario fields that
+/// another field overrides (`road.mu` beside `road.mu_per_wheel`).
 pub fn integrator(sc: &Scenario, given: Given) -> Vec<Warning> {
     let mut out = Vec::new();
+    if sc.road.mu_ignored() {
+        out.push(Warning {
+            field: "road.mu".into(),
+            message: "road.mu_per_wheel gives every wheel's friction (drop road.mu, or mu_per_wheel for one value)"
+                .into(),
+        });
+    }
     match sc.integrator.method {
         MethodName::Rk45 if given.dt => out.push(Warning {
             field: "--dt".into(),

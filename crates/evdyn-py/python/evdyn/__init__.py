@@ -494,9 +494,20 @@ def read_population(path: Union[str, os.PathLike]):
     path = os.fspath(path)
     if os.path.isdir(path):
         path = os.path.join(path, "population.csv")
-    df = pd.read_csv(path, dtype={"fault": str, "wheels": str, "class": str}, keep_default_na=False, na_values={
-        c: [""] for c in ("torque_nm", "share", "ci95_lower", "ci95_upper")})
-    for c in ("drivers", "controllable", "failed", "infeasible"):
+    counts = ("drivers", "controllable", "failed", "infeasible")
+    shares = ("share", "ci95_lower", "ci95_upper")
+    with open(path, encoding="utf-8") as f:
+        names = f.readline().rstrip("\r\n").split(",")
+    keys = [n for n in names if n not in counts + shares + ("class",)]
+    # the fault-case key columns typed as the summary types them (text: fault, wheels,
+    # mitigation, driver.path; numbers with empty cells as NaN: torque_nm, detect_s, ...)
+    types = dict(zip(keys, _evdyn.column_types(keys)))
+    text = {n: str for n, t in types.items() if t == "text"}
+    text["class"] = str
+    empty = {n: [""] for n, t in types.items() if t != "text"}
+    empty.update({c: [""] for c in shares})
+    df = pd.read_csv(path, dtype=text, keep_default_na=False, na_values=empty, **_exact_floats())
+    for c in counts:
         df[c] = df[c].astype("int64")
     df.attrs["population_file"] = path
     return df

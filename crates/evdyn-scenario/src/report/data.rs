@@ -175,12 +175,16 @@ impl Sweep {
     /// Each faulty row's twin row (same group values, `fault = none`), by row index.
     pub fn twins(&self) -> Vec<Option<usize>> {
         let cols = self.group_columns();
-        let key = |r: usize| -> Vec<u64> {
+        // numbers by their bits, text (a choice parameter such as driver.path) as text
+        let key = |r: usize| -> Vec<(u64, &str)> {
             cols.iter()
-                .map(|&c| self.number(c, r).map_or(u64::MAX, f64::to_bits))
+                .map(|&c| match &self.table.columns[c] {
+                    Column::Text(v) => (0, v[r].as_str()),
+                    _ => (self.number(c, r).map_or(u64::MAX, f64::to_bits), ""),
+                })
                 .collect()
         };
-        let mut twin_of_key: BTreeMap<Vec<u64>, usize> = BTreeMap::new();
+        let mut twin_of_key: BTreeMap<Vec<(u64, &str)>, usize> = BTreeMap::new();
         for r in 0..self.len() {
             if !self.is_faulty(r) {
                 twin_of_key.entry(key(r)).or_insert(r);

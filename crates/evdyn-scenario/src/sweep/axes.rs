@@ -17,7 +17,7 @@ use crate::schema::{FaultKindName, WheelList};
 
 /// A malformed axis: which flag, what text, why.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("--{axis} {text:?}: {reason}")]
+#[error("--{axis}{}: {reason}", if text.is_empty() { String::new() } else { format!(" {text:?}") })]
 pub struct AxisError {
     /// The axis (flag name without dashes).
     pub axis: String,

@@ -317,12 +317,27 @@ pub const PARAM_SHORTCUTS: &[ParamShortcut] = &[
         help: "Driver reaction time t_r after the fault (scenarios with a driver)",
     },
     ParamShortcut {
+        name: "path",
+        path: "driver.path",
+        unit: "",
+        help: "Driver path: straight, circle, iso3888_2, iso3888_1, polyline (scenarios with a driver)",
+    },
+    ParamShortcut {
         name: "driver-preview-s",
         path: "driver.preview_s",
         unit: "s",
         help: "Driver preview time T_p of the look-ahead (scenarios with a driver)",
     },
 ];
+
+/// How messages name the flag of a parameter axis: its shortcut (`reaction-s`, `path`) when
+/// it has one, else `vary PATH`.
+pub fn param_flag(path: &str) -> String {
+    PARAM_SHORTCUTS
+        .iter()
+        .find(|p| p.path == path)
+        .map_or_else(|| format!("vary {path}"), |p| p.name.to_string())
+}
 
 /// The parameter shortcut with this flag name (`-` and `_` are interchangeable).
 pub fn shortcut(key: &str) -> Option<&'static ParamShortcut> {

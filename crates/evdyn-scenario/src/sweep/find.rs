@@ -130,7 +130,14 @@ impl FindSpec {
         }
         let tol = match tol {
             None => (hi - lo) / 1000.0,
-            Some(t) if t.is_finite() && t > 0.0 => t,
+            Some(t) if t.is_finite() && t > 0.0 && t < hi - lo => t,
+            Some(t) if t.is_finite() && t > 0.0 => {
+                return Err(AxisError {
+                    axis: "find-tol".into(),
+                    text: t.to_string(),
+                    reason: format!("must be below the searched range HI - LO = {}", hi - lo),
+                })
+            }
             Some(t) => {
                 return Err(AxisError {
                     axis: "find-tol".into(),
@@ -155,7 +162,15 @@ impl FindSpec {
             });
         }
         if spec.cells() > axes::MAX_AXIS_POINTS {
-            return Err(find_err(find, "the tolerance is too fine for this range"));
+            return Err(AxisError {
+                axis: "find-tol".into(),
+                text: spec.tol.to_string(),
+                reason: format!(
+                    "too fine for the range {lo}..{hi}: at most {} steps (a tolerance of at least {:e})",
+                    axes::MAX_AXIS_POINTS,
+                    (hi - lo) / axes::MAX_AXIS_POINTS as f64
+                ),
+            });
         }
         Ok(spec)
     }
@@ -689,9 +704,13 @@ fn plan(
     cancel: &AtomicBool,
 ) -> Result<(Plan, Searched, Vec<Cell>, Predicate), StudyError> {
     if study.sampling != Sampling::Grid {
+        let drop = match study.sampling {
+            Sampling::Population { .. } => "--population",
+            _ => "--samples",
+        };
         return Err(find_err(
             &spec.axis,
-            "a boundary search runs over a grid of the other axes (drop --samples)",
+            format!("a boundary search runs over a grid of the other axes (drop {drop})"),
         )
         .into());
     }
@@ -871,7 +890,7 @@ fn boundary_rows(
                 .iter()
                 .map(|(name, key)| {
                     let v = match *key {
-                        Key::Group(k) => cell.values[k].map_or(String::new(), summary::num),
+                        Key::Group(k) => cell.values[k].map_or(String::new(), |v| p0.group_cell(k, v)),
                         Key::Fault(kind) => summary::fault_cell(kind, combo.as_ref()).unwrap_or_default(),
                     };
                     (name.clone(), v)

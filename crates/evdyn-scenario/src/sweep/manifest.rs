@@ -308,7 +308,8 @@ pub fn write(dir: &Path, def: &SweepDef, rows: usize, complete: bool, command_li
 }
 
 /// Joins complete shard outputs into `out`: one summary in shard order (which is plan
-/// order), the run files copied, and a manifest with the unsharded definition.
+/// order), the run files copied, a population sweep's `population.csv` with each fault
+/// case's counts added over the shards, and a manifest with the unsharded definition.
 ///
 /// # Errors
 /// Missing, incomplete, foreign or overlapping shards; I/O.
@@ -392,6 +393,10 @@ pub fn merge(dirs: &[&Path], out: &Path, command_line: &[String]) -> Result<usiz
         if unsharded.summary == "parquet" {
             fs::remove_file(out.join(SUMMARY)).map_err(|e| e.to_string())?;
         }
+    }
+    if matches!(unsharded.sampling, Sampling::Population { .. }) {
+        let dirs: Vec<&Path> = shards.iter().map(|s| s.3).collect();
+        super::population::merge_csv(&dirs, &out.join(super::population::POPULATION_CSV))?;
     }
     write(out, &unsharded, rows, true, command_line).map_err(|e| e.to_string())?;
     Ok(rows)

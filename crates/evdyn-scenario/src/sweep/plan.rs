@@ -349,13 +349,17 @@ impl Plan {
         for (path, text) in &texts.vary {
             if let Some(d) = owned(path) {
                 return Err(axis_err(
-                    &format!("vary {path}"),
+                    &axis::param_flag(path),
                     text,
                     format!("{path} is the built-in axis --{} (use that)", d.name),
                 ));
             }
             group_axes.push(GroupAxisRef::Param(path.clone()));
-            items.push(Some(axes::parse_items(&format!("vary {path}"), text)?));
+            let flag = axis::param_flag(path);
+            items.push(Some(match param::parse_choices(&flag, path, text) {
+                Some(names) => names?.into_iter().map(Item::Point).collect(),
+                None => axes::parse_items(&flag, text)?,
+            }));
             defaults.push(None);
         }
         // every distinct value of every group axis resolves on the base (with a fault of the
@@ -429,9 +433,13 @@ impl Plan {
                     };
                     let flag = match ax {
                         GroupAxisRef::Builtin(_) => ax.name().to_string(),
-                        GroupAxisRef::Param(p) => format!("vary {p}"),
+                        GroupAxisRef::Param(p) => axis::param_flag(p),
                     };
-                    axis_err(&flag, text, format!("{v}: {field}: {}", e.reason))
+                    let value = match ax {
+                        GroupAxisRef::Param(p) => param::cell(p, v),
+                        GroupAxisRef::Builtin(_) => v.to_string(),
+                    };
+                    axis_err(&flag, text, format!("{value}: {field}: {}", e.reason))
                 })?;
             }
         }
@@ -839,7 +847,7 @@ impl Plan {
             });
         }
         for (k, p) in self.param_axes() {
-            parts.push(format!("{p}={:?}", self.value(task, k)));
+            parts.push(format!("{p}={}", param::cell(p, self.value(task, k))));
         }
         // the mitigation axes only in a mitigated plan's faulty rows (ids of other plans and
         // of twins are as before)
@@ -857,6 +865,15 @@ impl Plan {
         match task.fault {
             None => format!("none-{h:016x}"),
             Some(f) => format!("{}-{}-{h:016x}", f.kind.as_str(), f.wheels),
+        }
+    }
+
+    /// The cell of group axis `k` at value `v`, as the summary writes it (a choice
+    /// parameter's name, else the number).
+    pub fn group_cell(&self, k: usize, v: f64) -> String {
+        match &self.group_axes[k] {
+            GroupAxisRef::Builtin(_) => format!("{v:?}"),
+            GroupAxisRef::Param(p) => param::cell(p, v),
         }
     }
 
@@ -1013,7 +1030,12 @@ impl Plan {
             .group_axes
             .iter()
             .zip(task.values.iter())
-            .filter_map(|(a, v)| v.map(|v| format!("{} {v}", a.name())))
+            .filter_map(|(a, v)| {
+                v.map(|v| match a {
+                    GroupAxisRef::Param(p) if param::choices(p).is_some() => format!("{p} {}", param::cell(p, v)),
+                    _ => format!("{} {v}", a.name()),
+                })
+            })
             .collect();
         if !values.is_empty() {
             text.push_str("; ");

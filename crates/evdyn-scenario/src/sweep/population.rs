@@ -294,7 +294,7 @@ fn key_of(plan: &Plan, index: usize) -> Option<Vec<String>> {
     ];
     for (k, a) in plan.group_axes.iter().enumerate() {
         if !TWIN_PATHS.contains(&a.column()) {
-            key.push(summary::num(plan.value(&task, k)));
+            key.push(plan.group_cell(k, plan.value(&task, k)));
         }
     }
     if plan.mitigated {
@@ -466,6 +466,58 @@ pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<CaseRow>), String> {
         });
     }
     Ok((header[..nk].to_vec(), cases))
+}
+
+/// Joins the `population.csv` files of a population sweep's shards (in shard order) into
+/// one at `out`: a fault case whose rows fall into several shards has its counts added,
+/// and its interval and class are those of the sums. Cases keep the order of their first row.
+///
+/// # Errors
+/// A shard without its file (an incomplete shard), files of other key columns, I/O.
+pub fn merge_csv(shards: &[&Path], out: &Path) -> Result<usize, String> {
+    let files: Vec<std::path::PathBuf> = shards.iter().map(|d| d.join(POPULATION_CSV)).collect();
+    let refs: Vec<&Path> = files.iter().map(std::path::PathBuf::as_path).collect();
+    merge_csv_files(&refs, out)
+}
+
+/// [`merge_csv`] of the files themselves (Python's `evdyn.dask.sweep` gathers them).
+///
+/// # Errors
+/// As [`merge_csv`].
+pub fn merge_csv_files(files: &[&Path], out: &Path) -> Result<usize, String> {
+    let mut head: Option<Vec<String>> = None;
+    let mut cases: Vec<CaseRow> = Vec::new();
+    let mut index: BTreeMap<Vec<String>, usize> = BTreeMap::new();
+    for path in files {
+        let (h, rows) = read_csv(path)?;
+        match &head {
+            Some(first) if *first != h => {
+                return Err(format!(
+                    "{}: other fault-case columns than the first shard's",
+                    path.display()
+                ))
+            }
+            Some(_) => {}
+            None => head = Some(h),
+        }
+        for r in rows {
+            match index.get(&r.key) {
+                Some(&i) => {
+                    let c = &mut cases[i];
+                    c.n += r.n;
+                    c.k += r.k;
+                    c.failed += r.failed;
+                    c.infeasible += r.infeasible;
+                }
+                None => {
+                    index.insert(r.key.clone(), cases.len());
+                    cases.push(r);
+                }
+            }
+        }
+    }
+    write_csv(out, &head.unwrap_or_default(), &cases).map_err(|e| format!("{}: {e}", out.display()))?;
+    Ok(cases.len())
 }
 
 /// One line per fault case for the terminal: `brake RL 255 N m: 9731/10000 controllable =

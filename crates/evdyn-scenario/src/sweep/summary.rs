@@ -43,7 +43,7 @@ pub fn columns(plan: &Plan) -> Vec<(String, ColumnType)> {
         out.push((d.column.to_string(), axis_type(d.kind)));
     }
     for (_, p) in plan.param_axes() {
-        out.push((p.to_string(), ColumnType::Number));
+        out.push((p.to_string(), param_type(p)));
     }
     if plan.is_population() {
         for c in POPULATION_COLUMNS {
@@ -77,6 +77,15 @@ pub fn columns(plan: &Plan) -> Vec<(String, ColumnType)> {
         }
     }
     out
+}
+
+/// The column type of a parameter axis: text for a choice field (`driver.path`).
+fn param_type(path: &str) -> ColumnType {
+    if super::param::choices(path).is_some() {
+        ColumnType::Text
+    } else {
+        ColumnType::Number
+    }
 }
 
 /// The column type of a built-in axis.
@@ -172,7 +181,7 @@ pub fn columns_of_header(header: &str) -> Vec<(String, ColumnType)> {
             } else if let Some(d) = AXES.iter().find(|d| d.column == n) {
                 axis_type(d.kind)
             } else {
-                metric_type(n).unwrap_or(ColumnType::Number)
+                metric_type(n).unwrap_or_else(|| param_type(n))
             };
             (n.to_string(), t)
         })
@@ -229,8 +238,8 @@ pub fn param_cells(plan: &Plan, task: &Task<'_>) -> Vec<String> {
             }
         });
     }
-    for (k, _) in plan.param_axes() {
-        cells.push(num(plan.value(task, k)));
+    for (k, p) in plan.param_axes() {
+        cells.push(super::param::cell(p, plan.value(task, k)));
     }
     if plan.is_population() {
         let d = task.fault.and_then(|f| f.driver);
