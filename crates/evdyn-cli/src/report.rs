@@ -107,7 +107,10 @@ impl<W: Write> Lines<'_, W> {
 /// I/O.
 pub fn print(w: &mut impl Write, sc: &Scenario, m: &Metrics, x: &Extras) -> io::Result<()> {
     let kind = Kind::of(sc);
-    write!(w, "{} ({})", sc.name, kind.as_str())?;
+    // a constant steer of 0 (a driver on a straight road) is not cornering
+    let straight = kind == Kind::Cornering && sc.maneuver.steer == (SteerSpec::Constant { angle_deg: 0.0 });
+    let label = if straight { "straight run" } else { kind.as_str() };
+    write!(w, "{} ({label})", sc.name)?;
     if !sc.description.is_empty() {
         write!(w, ": {}", sc.description)?;
     }
