@@ -601,3 +601,64 @@ fn mirrored_maneuvers_mirror_the_response() {
     assert!((l.swd_lat_disp_m.unwrap() + r.swd_lat_disp_m.unwrap()).abs() < 1e-9);
     assert_eq!(l.swd_pass, r.swd_pass);
 }
+
+/// `evdyn run --out` (docs/model.md §15): recording a procedure's runs leaves its result
+/// unchanged bit for bit, and the recorded runs are the procedure's own (their names, their
+/// metrics equal to the result's, records at the scenario's record rate).
+#[test]
+fn recording_a_procedure_changes_nothing() {
+    use evdyn_scenario::maneuver_metrics::Cell;
+    use evdyn_scenario::maneuvers::{run_procedure_rec, Recording};
+    for (name, kind) in [
+        ("maneuvers/fmvss126", ProcedureKind::Fmvss126),
+        ("maneuvers/step_steer", ProcedureKind::StepSteer),
+        ("maneuvers/iso4138", ProcedureKind::Iso4138),
+    ] {
+        let s = spec(name);
+        let plain = run_procedure(kind, &s).unwrap();
+        let mut rec = Recording::new(s.record_every);
+        let recorded = run_procedure_rec(kind, &s, Some(&mut rec)).unwrap();
+        assert_eq!(recorded, plain, "{name}");
+        let names: Vec<&str> = rec.runs.iter().map(|r| r.name.as_str()).collect();
+        let metric = |i: usize, n: &str| match rec.runs[i].metrics.iter().find(|(m, _)| *m == n).unwrap().1 {
+            Cell::Number(v) => v,
+            Cell::Flag(b) => b.map(|b| f64::from(u8::from(b))),
+        };
+        match &plain {
+            ProcedureOutput::Fmvss126(o) => {
+                let mut want = vec!["sis".to_string()];
+                want.extend(o.runs.iter().map(|r| format!("swd_K{:?}", r.k)));
+                assert_eq!(names, want);
+                assert_eq!(metric(0, "fmvss126_A_deg"), Some(o.fmvss126_A_deg));
+                for (i, r) in o.runs.iter().enumerate() {
+                    assert_eq!(metric(i + 1, "A_K_deg"), Some(r.amplitude_deg));
+                    assert_eq!(metric(i + 1, "swd_yrr_1s_pct"), r.metrics.swd_yrr_1s_pct);
+                    assert_eq!(metric(i + 1, "swd_lat_disp_m"), r.metrics.swd_lat_disp_m);
+                    // t0 = -1 s to t_s + 4 s every 10 ms, both ends included
+                    let recs = &rec.runs[i + 1].records;
+                    assert_eq!(recs.len(), 501, "K {}", r.k);
+                    assert!((recs[1].t_s - recs[0].t_s - 0.01).abs() < 1e-12);
+                }
+            }
+            ProcedureOutput::StepSteer(o) => {
+                assert_eq!(names, ["sis", "step"]);
+                assert_eq!(metric(1, "step_delta_s_deg"), Some(o.step_delta_s_deg));
+                assert_eq!(metric(1, "step_response_time_s"), o.metrics.step_response_time_s);
+                assert_eq!(metric(1, "step_overshoot_pct"), Some(o.metrics.step_overshoot_pct));
+                assert_eq!(rec.runs[1].records.len(), 601);
+            }
+            ProcedureOutput::Iso4138(o) => {
+                assert_eq!(names, ["iso4138"]);
+                assert_eq!(rec.runs[0].records.len(), o.points.len());
+                for (r, p) in rec.runs[0].records.iter().zip(&o.points) {
+                    assert_eq!(r.ay_m_s2, p.ay_m_s2);
+                    assert_eq!(r.v_m_s, p.v_m_s);
+                }
+                assert_eq!(
+                    metric(0, "iso4138_understeer_gradient_s2_m"),
+                    Some(o.iso4138_understeer_gradient_s2_m)
+                );
+            }
+        }
+    }
+}

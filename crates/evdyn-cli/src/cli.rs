@@ -425,7 +425,8 @@ pub struct RunArgs {
     /// Time-series rate in Hz (must divide 1000).
     #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
-    /// Write the time series (CSV, faulty run and twin) and metrics.json here.
+    /// Write the time series (CSV, faulty run and twin) and metrics.json here; for a
+    /// procedure (`maneuver.kind`) one MCAP file per run and procedure.json.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print the metrics as one JSON object instead of a table.
@@ -493,7 +494,7 @@ fn run_one(args: RunArgs) -> Result<u8> {
     print_warnings(&warning::integrator(&sc, args.integrator.given()));
     if let Some(kind) = sc.maneuver.kind {
         // a standard procedure of several runs (docs/model.md §15.4, 15.5, ISO 4138)
-        return crate::maneuvers::run(&sc, &spec, kind, args.json);
+        return crate::maneuvers::run(&sc, &spec, kind, args.json, args.out.as_deref());
     }
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;

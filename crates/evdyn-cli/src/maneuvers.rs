@@ -1,11 +1,15 @@
 //! What `evdyn run` prints for a standard procedure (`maneuver.kind`, docs/model.md §15.4,
 //! 15.5, ISO 4138): the procedure's metrics under their §15.6 names, FMVSS 126's per-K
-//! table and verdict; `--json` prints the whole result as one object.
+//! table and verdict; `--json` prints the whole result as one object. `--out DIR` also
+//! writes each run as an MCAP file and the result as `procedure.json` into DIR
+//! ([`evdyn_scenario::maneuvers::run_procedure_to`]).
 
 use std::io::Write;
+use std::path::Path;
 
 use anyhow::Result;
-use evdyn_scenario::maneuvers::{run_procedure, ProcedureKind, ProcedureOutput};
+use evdyn_scenario::maneuvers::{run_procedure_to, ProcedureError, ProcedureKind, ProcedureOutput};
+use evdyn_scenario::mcap_out::Encoding;
 use evdyn_scenario::{RunSpec, Scenario};
 
 use crate::table::sig;
@@ -14,19 +18,21 @@ fn opt(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| sig(v, 6))
 }
 
-/// Runs the procedure `kind` of `sc` and prints its result; returns the exit code (1 when a
-/// run failed).
+/// Runs the procedure `kind` of `sc` and prints its result, writing its runs into `out`
+/// when given; returns the exit code (1 when a run failed).
 ///
 /// # Errors
-/// I/O.
-pub fn run(sc: &Scenario, spec: &RunSpec, kind: ProcedureKind, json: bool) -> Result<u8> {
+/// I/O, or a bad `out` (before any run).
+pub fn run(sc: &Scenario, spec: &RunSpec, kind: ProcedureKind, json: bool, out: Option<&Path>) -> Result<u8> {
     let start = std::time::Instant::now();
-    let out = match run_procedure(kind, spec) {
+    let yaml = if out.is_some() { sc.to_yaml() } else { String::new() };
+    let out = match run_procedure_to(kind, spec, out, &yaml, Encoding::Cdr) {
         Ok(o) => o,
-        Err(e) => {
+        Err(ProcedureError::Run(e)) => {
             eprintln!("evdyn: {} ({}) failed: {e}", sc.name, kind.as_str());
             return Ok(1);
         }
+        Err(ProcedureError::Io(e)) => anyhow::bail!(e),
     };
     let mut w = std::io::stdout().lock();
     if json {

@@ -160,6 +160,12 @@ impl IsoCourse {
         }
     }
 
+    /// X_A0 = v_ref (t_lc - t0) - L_A \[m\]: the run-frame X of the course's x = 0, so that
+    /// at `speed_ref_m_s` the CG leaves gate A at `lane_change_s` (docs/model.md §13.2).
+    pub fn entry_x_m(&self, speed_ref_m_s: f64, lane_change_s: f64, t0_s: f64) -> f64 {
+        speed_ref_m_s * (lane_change_s - t0_s) - self.l_a
+    }
+
     /// Gates A, B, C.
     pub fn gates(&self) -> [Gate; 3] {
         let [x1, x2, x3, x4, x5] = self.stations();
@@ -253,7 +259,7 @@ impl PathGeom {
                 let course = kind.iso_course(body_width_m).expect("an ISO kind");
                 PathGeom::Iso {
                     course,
-                    x_a0: speed_ref_m_s * (lane_change_s - t0_s) - course.l_a,
+                    x_a0: course.entry_x_m(speed_ref_m_s, lane_change_s, t0_s),
                 }
             }
             PathKind::Polyline => PathGeom::Polyline,

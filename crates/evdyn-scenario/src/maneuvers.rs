@@ -16,16 +16,29 @@
 //! speed control and t1 of each run (`maneuver.steer` and `time.end_s` of the file are not
 //! used). The runs here read only r, a_y and Y ([`ManeuverAcc`]); each starts from its own
 //! initial state (all equal: straight running at the speed command).
+//!
+//! Asked for a [`Recording`] ([`run_procedure_rec`]; [`run_procedure_to`] for
+//! `evdyn run --out DIR`, docs/model.md §15 "Output files"), the same runs also hand their
+//! records at the scenario's record rate to it, with each run's §15.6 metrics; otherwise no
+//! record is kept.
 
 // the vehicle builders return the core's `SimError` as `Vehicle::new` does (no alloc there)
 #![allow(clippy::result_large_err)]
 
+use core::ops::ControlFlow;
 use evdyn_core::steady::{self, Initial};
-use evdyn_core::{math, simulate, Maneuver, Method, Phase, RunConfig, SimError, State, Steering, TireModel, Vehicle};
+
+use evdyn_core::{
+    math, simulate, Maneuver, Method, Observer, Phase, Record, RecordDetail, RunConfig, SimError, State, Steering,
+    TireModel, Vehicle,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::error::RunError;
-use crate::maneuver_metrics::{ManeuverAcc, ManeuverMetrics, StepMetrics, SwdMetrics, FMVSS126_AY_M_S2, STEP_AY_M_S2};
+use crate::maneuver_metrics::{
+    Cell, ManeuverAcc, ManeuverMetrics, StepMetrics, SwdMetrics, FMVSS126_AY_M_S2, SIS_COLUMNS, STEP_AY_M_S2,
+    STEP_COLUMNS, SWD_COLUMNS,
+};
 use crate::schema::{RunSpec, METRIC_DT_S};
 
 /// FMVSS 126 slowly increasing steer rate \[deg/s\].
@@ -165,6 +178,19 @@ pub fn run_metrics<T: TireModel>(
     t1_s: f64,
     acc: ManeuverAcc,
 ) -> Result<ManeuverMetrics, RunError> {
+    Ok(run_recorded(veh, cfg, x0, t1_s, acc, None)?.0)
+}
+
+/// [`run_metrics`], also returning the run's full records every `every`-th metric grid
+/// point when `every` is given (none collected otherwise).
+fn run_recorded<T: TireModel>(
+    veh: &Vehicle<T>,
+    cfg: &ProcedureConfig,
+    x0: &State,
+    t1_s: f64,
+    acc: ManeuverAcc,
+    every: Option<u64>,
+) -> Result<(ManeuverMetrics, Vec<Record>), RunError> {
     let rc = RunConfig {
         t0_s: cfg.t0_s,
         t1_s,
@@ -172,9 +198,103 @@ pub fn run_metrics<T: TireModel>(
         output_dt_s: METRIC_DT_S,
         stop_below_speed_m_s: None,
     };
-    let mut acc = acc;
-    simulate(veh, x0, &rc, &mut acc)?;
-    Ok(acc.finish())
+    match every {
+        None => {
+            let mut acc = acc;
+            simulate(veh, x0, &rc, &mut acc)?;
+            Ok((acc.finish(), Vec::new()))
+        }
+        Some(every) => {
+            let mut obs = Recorder {
+                acc,
+                k: 0,
+                every: every.max(1),
+                records: Vec::new(),
+            };
+            simulate(veh, x0, &rc, &mut obs)?;
+            Ok((obs.acc.finish(), obs.records))
+        }
+    }
+}
+
+/// The maneuver accumulator plus a copy of every `every`-th record (full records there,
+/// body records between them).
+struct Recorder {
+    acc: ManeuverAcc,
+    k: u64,
+    every: u64,
+    records: Vec<Record>,
+}
+
+impl Observer for Recorder {
+    fn next_record(&self) -> RecordDetail {
+        if self.k % self.every == 0 {
+            RecordDetail::Full
+        } else {
+            self.acc.next_record()
+        }
+    }
+    fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
+        if self.k % self.every == 0 {
+            self.records.push(*rec);
+        }
+        self.k += 1;
+        let flow = self.acc.on_record(rec);
+        // the last record of a run that stops early (the slowly increasing steer) is kept
+        if flow.is_break() && (self.k - 1) % self.every != 0 {
+            self.records.push(*rec);
+        }
+        flow
+    }
+}
+
+/// One run of a procedure as recorded for `evdyn run --out` (docs/model.md §15): its name
+/// (the file stem), its records and its §15.6 metrics under their normative names.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordedRun {
+    /// `sis`, `swd_K1.5` .. `swd_K6.5`, `step` or `iso4138`.
+    pub name: String,
+    /// Log-time origin t0 \[s\].
+    pub t0_s: f64,
+    /// The records, time ascending (for `iso4138` one steady state per point, `t_s` the
+    /// point's index).
+    pub records: Vec<Record>,
+    /// The run's metrics: (normative name, value).
+    pub metrics: Vec<(&'static str, Cell)>,
+}
+
+/// Where a procedure puts its runs' records when asked (`Some`): every `every`-th metric
+/// grid point (the scenario's `record.rate_hz`).
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// Record stride on the metric grid (>= 1).
+    pub every: u64,
+    /// The runs, in the order the procedure made them.
+    pub runs: Vec<RecordedRun>,
+}
+
+impl Recording {
+    /// A recording at stride `every` (metric grid points per record).
+    pub fn new(every: u64) -> Recording {
+        Recording {
+            every: every.max(1),
+            runs: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, name: String, t0_s: f64, records: Vec<Record>, metrics: Vec<(&'static str, Cell)>) {
+        self.runs.push(RecordedRun {
+            name,
+            t0_s,
+            records,
+            metrics,
+        });
+    }
+}
+
+/// (name, value) of `cols` for `m`.
+fn named(cols: &[crate::maneuver_metrics::ManeuverColumn], m: &ManeuverMetrics) -> Vec<(&'static str, Cell)> {
+    cols.iter().map(|c| (c.name, (c.get)(m))).collect()
 }
 
 fn not_reached(what: &str) -> RunError {
@@ -196,12 +316,27 @@ pub fn sis<T: TireModel>(
     x0: &State,
     stop_ay: f64,
 ) -> Result<crate::maneuver_metrics::SisMetrics, RunError> {
+    sis_rec(make, base, cfg, x0, stop_ay, None)
+}
+
+fn sis_rec<T: TireModel>(
+    make: &dyn Fn(Maneuver) -> Result<Vehicle<T>, SimError>,
+    base: &Maneuver,
+    cfg: &ProcedureConfig,
+    x0: &State,
+    stop_ay: f64,
+    rec: Option<&mut Recording>,
+) -> Result<crate::maneuver_metrics::SisMetrics, RunError> {
     let m = sis_maneuver(base);
     let t1 = START_S + SIS_MAX_DEG / SIS_RATE_DEG_S;
     let acc = ManeuverAcc::new(m.steering, cfg.t0_s, t1, METRIC_DT_S)
         .expect("a ramp has metrics")
         .stop_after_crossing(stop_ay);
-    match run_metrics(&make(m)?, cfg, x0, t1, acc)? {
+    let (mm, records) = run_recorded(&make(m)?, cfg, x0, t1, acc, rec.as_ref().map(|r| r.every))?;
+    if let Some(rec) = rec {
+        rec.push("sis".into(), cfg.t0_s, records, named(&SIS_COLUMNS, &mm));
+    }
+    match mm {
         ManeuverMetrics::SlowlyIncreasing(s) => Ok(s),
         _ => unreachable!("a ramp gives SIS metrics"),
     }
@@ -245,14 +380,28 @@ pub fn swd_run<T: TireModel>(
     amplitude_deg: f64,
     a_deg: Option<f64>,
 ) -> Result<SwdMetrics, RunError> {
+    Ok(swd_run_rec(make, base, cfg, x0, amplitude_deg, a_deg, None)?.0)
+}
+
+/// [`swd_run`] with its records when `every` is given.
+#[allow(clippy::too_many_arguments)]
+fn swd_run_rec<T: TireModel>(
+    make: &dyn Fn(Maneuver) -> Result<Vehicle<T>, SimError>,
+    base: &Maneuver,
+    cfg: &ProcedureConfig,
+    x0: &State,
+    amplitude_deg: f64,
+    a_deg: Option<f64>,
+    every: Option<u64>,
+) -> Result<(SwdMetrics, Vec<Record>), RunError> {
     let m = swd_maneuver(base, amplitude_deg);
     let t1 = START_S + SWD_DURATION_S;
     let mut acc = ManeuverAcc::new(m.steering, cfg.t0_s, t1, METRIC_DT_S).expect("a sine with dwell has metrics");
     if let Some(a) = a_deg {
         acc = acc.with_reference_a_deg(a);
     }
-    match run_metrics(&make(m)?, cfg, x0, t1, acc)? {
-        ManeuverMetrics::SineWithDwell(s) => Ok(s),
+    match run_recorded(&make(m)?, cfg, x0, t1, acc, every)? {
+        (ManeuverMetrics::SineWithDwell(s), records) => Ok((s, records)),
         _ => unreachable!("a sine with dwell gives SWD metrics"),
     }
 }
@@ -266,14 +415,37 @@ pub fn fmvss126<T: TireModel>(
     base: &Maneuver,
     cfg: &ProcedureConfig,
 ) -> Result<Fmvss126Output, RunError> {
+    fmvss126_rec(make, base, cfg, None)
+}
+
+/// [`fmvss126`], recording its runs into `rec` when given.
+///
+/// # Errors
+/// A never reached, or a failed run.
+pub fn fmvss126_rec<T: TireModel>(
+    make: &dyn Fn(Maneuver) -> Result<Vehicle<T>, SimError>,
+    base: &Maneuver,
+    cfg: &ProcedureConfig,
+    mut rec: Option<&mut Recording>,
+) -> Result<Fmvss126Output, RunError> {
     let x0 = straight_state(make, base, cfg)?;
-    let a = sis(make, base, cfg, &x0, FMVSS126_AY_M_S2)?
+    let a = sis_rec(make, base, cfg, &x0, FMVSS126_AY_M_S2, rec.as_deref_mut())?
         .fmvss126_A_deg
         .ok_or_else(|| not_reached("a_y = 0.3 g"))?;
     let mut runs = Vec::with_capacity(SWD_K.len());
     for k in SWD_K {
         let amplitude_deg = math::fmin(k * a, SIS_MAX_DEG);
-        let metrics = swd_run(make, base, cfg, &x0, amplitude_deg, Some(a))?;
+        let every = rec.as_ref().map(|r| r.every);
+        let (metrics, records) = swd_run_rec(make, base, cfg, &x0, amplitude_deg, Some(a), every)?;
+        if let Some(rec) = rec.as_deref_mut() {
+            let mut m = vec![
+                ("K", Cell::Number(Some(k))),
+                ("A_K_deg", Cell::Number(Some(amplitude_deg))),
+                ("fmvss126_A_deg", Cell::Number(Some(a))),
+            ];
+            m.extend(named(&SWD_COLUMNS, &ManeuverMetrics::SineWithDwell(metrics.clone())));
+            rec.push(format!("swd_K{k:?}"), cfg.t0_s, records, m);
+        }
         runs.push(SwdRun {
             k,
             amplitude_deg,
@@ -308,13 +480,39 @@ pub fn step_steer<T: TireModel>(
     base: &Maneuver,
     cfg: &ProcedureConfig,
 ) -> Result<StepSteerOutput, RunError> {
+    step_steer_rec(make, base, cfg, None)
+}
+
+/// [`step_steer`], recording its runs (the slowly increasing steer and the step) into `rec`
+/// when given.
+///
+/// # Errors
+/// a_y = 4 m/s^2 never reached, or a failed run.
+pub fn step_steer_rec<T: TireModel>(
+    make: &dyn Fn(Maneuver) -> Result<Vehicle<T>, SimError>,
+    base: &Maneuver,
+    cfg: &ProcedureConfig,
+    mut rec: Option<&mut Recording>,
+) -> Result<StepSteerOutput, RunError> {
     let x0 = straight_state(make, base, cfg)?;
-    let delta_s = sis(make, base, cfg, &x0, STEP_AY_M_S2)?
+    let delta_s = sis_rec(make, base, cfg, &x0, STEP_AY_M_S2, rec.as_deref_mut())?
         .step_delta_s_deg
         .ok_or_else(|| not_reached("a_y = 4 m/s^2"))?;
+    let m = step_maneuver(base, delta_s);
+    let acc = ManeuverAcc::new(m.steering, cfg.t0_s, STEP_END_S, METRIC_DT_S).expect("a step has metrics");
+    let every = rec.as_ref().map(|r| r.every);
+    let (mm, records) = run_recorded(&make(m)?, cfg, &x0, STEP_END_S, acc, every)?;
+    if let Some(rec) = rec {
+        let mut named_m = vec![("step_delta_s_deg", Cell::Number(Some(delta_s)))];
+        named_m.extend(named(&STEP_COLUMNS, &mm));
+        rec.push("step".into(), cfg.t0_s, records, named_m);
+    }
+    let ManeuverMetrics::Step(metrics) = mm else {
+        unreachable!("a step gives step metrics")
+    };
     Ok(StepSteerOutput {
         step_delta_s_deg: delta_s,
-        metrics: step_run(make, base, cfg, &x0, delta_s)?,
+        metrics,
     })
 }
 
@@ -445,6 +643,22 @@ pub fn iso4138<T: TireModel>(
     radius_m: f64,
     k_lin: Option<f64>,
 ) -> Result<Iso4138Output, RunError> {
+    iso4138_rec(make, base, radius_m, k_lin, None)
+}
+
+/// [`iso4138`], recording its steady states as one run (`iso4138`, one record per point,
+/// `t_s` the point's index) into `rec` when given.
+///
+/// # Errors
+/// A failed trim.
+pub fn iso4138_rec<T: TireModel>(
+    make: &dyn Fn(Maneuver) -> Result<Vehicle<T>, SimError>,
+    base: &Maneuver,
+    radius_m: f64,
+    k_lin: Option<f64>,
+    recording: Option<&mut Recording>,
+) -> Result<Iso4138Output, RunError> {
+    let mut records = Vec::new();
     let mut points = Vec::new();
     let mut guess = None;
     let mut l = f64::NAN;
@@ -466,6 +680,12 @@ pub fn iso4138<T: TireModel>(
         guess = Some(dh);
         let phase = Phase::starting_at(veh.maneuver(), None, 0.0);
         let (_, rec) = veh.derivatives_and_record(0.0, &x, &phase, None);
+        if recording.is_some() {
+            records.push(Record {
+                t_s: points.len() as f64,
+                ..rec
+            });
+        }
         let delta = dh / veh.params().steering_ratio;
         points.push(Iso4138Point {
             v_m_s: rec.v_m_s,
@@ -492,14 +712,34 @@ pub fn iso4138<T: TireModel>(
             .collect::<Vec<_>>(),
     );
     let steer_ratio = fit[0].steer_deg / fit[0].delta_deg;
-    Ok(Iso4138Output {
+    let out = Iso4138Output {
         radius_m,
         iso4138_understeer_gradient_s2_m: slope,
         iso4138_steer_gradient_deg_m_s2: math::rad_to_deg(slope) * steer_ratio,
         iso4138_k_us_trim_mean_s2_m: fit.iter().map(|p| p.k_us_trim_s2_m).sum::<f64>() / fit.len() as f64,
         iso4138_k_us_linear_s2_m: k_lin,
         points,
-    })
+    };
+    if let Some(r) = recording {
+        let metrics = vec![
+            ("radius_m", Cell::Number(Some(out.radius_m))),
+            (
+                "iso4138_understeer_gradient_s2_m",
+                Cell::Number(Some(out.iso4138_understeer_gradient_s2_m)),
+            ),
+            (
+                "iso4138_steer_gradient_deg_m_s2",
+                Cell::Number(Some(out.iso4138_steer_gradient_deg_m_s2)),
+            ),
+            (
+                "iso4138_k_us_trim_mean_s2_m",
+                Cell::Number(Some(out.iso4138_k_us_trim_mean_s2_m)),
+            ),
+            ("iso4138_k_us_linear_s2_m", Cell::Number(out.iso4138_k_us_linear_s2_m)),
+        ];
+        r.push("iso4138".into(), 0.0, records, metrics);
+    }
+    Ok(out)
 }
 
 /// Least-squares slope of y over x.
@@ -531,12 +771,25 @@ pub enum ProcedureOutput {
 /// # Errors
 /// A failed run or a crossing never reached.
 pub fn run_procedure(kind: ProcedureKind, spec: &RunSpec) -> Result<ProcedureOutput, RunError> {
+    run_procedure_rec(kind, spec, None)
+}
+
+/// [`run_procedure`], recording every run into `rec` when given (`evdyn run --out`); the
+/// result is the same (the records are copies of what the runs compute anyway).
+///
+/// # Errors
+/// A failed run or a crossing never reached.
+pub fn run_procedure_rec(
+    kind: ProcedureKind,
+    spec: &RunSpec,
+    rec: Option<&mut Recording>,
+) -> Result<ProcedureOutput, RunError> {
     let tire = evdyn_core::Hsri::new(spec.tire)?;
     let make = |m: Maneuver| Vehicle::new(spec.vehicle, spec.slip, tire, m, None);
     let cfg = ProcedureConfig::of(spec);
     Ok(match kind {
-        ProcedureKind::Fmvss126 => ProcedureOutput::Fmvss126(fmvss126(&make, &spec.maneuver, &cfg)?),
-        ProcedureKind::StepSteer => ProcedureOutput::StepSteer(step_steer(&make, &spec.maneuver, &cfg)?),
+        ProcedureKind::Fmvss126 => ProcedureOutput::Fmvss126(fmvss126_rec(&make, &spec.maneuver, &cfg, rec)?),
+        ProcedureKind::StepSteer => ProcedureOutput::StepSteer(step_steer_rec(&make, &spec.maneuver, &cfg, rec)?),
         ProcedureKind::Iso4138 => {
             let k = evdyn_core::mitigation::linear_understeer_s2_m(
                 &spec.vehicle,
@@ -545,7 +798,89 @@ pub fn run_procedure(kind: ProcedureKind, spec: &RunSpec) -> Result<ProcedureOut
                     spec.tire.cornering_stiffness_rear_n_rad,
                 ),
             );
-            ProcedureOutput::Iso4138(iso4138(&make, &spec.maneuver, ISO4138_RADIUS_M, Some(k))?)
+            ProcedureOutput::Iso4138(iso4138_rec(&make, &spec.maneuver, ISO4138_RADIUS_M, Some(k), rec)?)
         }
     })
 }
+
+/// Name of the whole result's file in a procedure's output directory.
+pub const PROCEDURE_JSON: &str = "procedure.json";
+
+/// Checks a procedure's output directory before any run and creates it: refused when the
+/// path exists and is not a directory, or cannot be created.
+///
+/// # Errors
+/// The reason, naming the path.
+pub fn prepare_out_dir(dir: &std::path::Path) -> Result<(), String> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(format!("--out {}: exists and is not a directory", dir.display()));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: cannot create the directory: {e}", dir.display()))
+}
+
+/// Carries out the procedure `kind` of a scenario and, with `out_dir`, writes its runs
+/// (docs/model.md §15, "Output files"): one MCAP file per run, `<name>.mcap` (`sis`,
+/// `swd_K1.5` .. `swd_K6.5`, `step`, `iso4138`; [`RecordedRun`]), each with the run's §15.6
+/// metrics on `/metrics` ([`crate::mcap_out::write_maneuver_run_mcap`]), and
+/// [`PROCEDURE_JSON`], the whole result as `evdyn run --json` prints it. Every file is
+/// written atomically (temporary file, then rename). Without `out_dir` no record is kept.
+/// `scenario_yaml` is the resolved scenario stored in each file.
+///
+/// # Errors
+/// A bad output directory (before any run), a failed run, or an I/O error.
+pub fn run_procedure_to(
+    kind: ProcedureKind,
+    spec: &RunSpec,
+    out_dir: Option<&std::path::Path>,
+    scenario_yaml: &str,
+    enc: crate::mcap_out::Encoding,
+) -> Result<ProcedureOutput, ProcedureError> {
+    let Some(dir) = out_dir else {
+        return run_procedure(kind, spec).map_err(ProcedureError::Run);
+    };
+    prepare_out_dir(dir).map_err(ProcedureError::Io)?;
+    let mut rec = Recording::new(spec.record_every);
+    let out = run_procedure_rec(kind, spec, Some(&mut rec)).map_err(ProcedureError::Run)?;
+    for run in &rec.runs {
+        let path = dir.join(format!("{}.mcap", run.name));
+        let file = crate::mcap_out::RunFile {
+            records: &run.records,
+            t0_s: run.t0_s,
+            fault: None,
+            detection: None,
+            metrics: None,
+            status: ("ok", ""),
+            scenario_yaml,
+        };
+        crate::mcap_out::write_maneuver_run_mcap(&path, &file, &run.metrics, enc)
+            .map_err(|e| ProcedureError::Io(format!("cannot write {}: {e}", path.display())))?;
+    }
+    let path = dir.join(PROCEDURE_JSON);
+    let text = serde_json::to_string_pretty(&out).map_err(|e| ProcedureError::Io(e.to_string()))? + "\n";
+    let mut f = crate::timeseries::AtomicFile::create(&path)
+        .map_err(|e| ProcedureError::Io(format!("cannot write {}: {e}", path.display())))?;
+    std::io::Write::write_all(f.writer(), text.as_bytes())
+        .and_then(|()| f.commit())
+        .map_err(|e| ProcedureError::Io(format!("cannot write {}: {e}", path.display())))?;
+    Ok(out)
+}
+
+/// Why [`run_procedure_to`] failed.
+#[derive(Debug)]
+pub enum ProcedureError {
+    /// A failed run or a crossing never reached.
+    Run(RunError),
+    /// The output directory or a file in it.
+    Io(String),
+}
+
+impl std::fmt::Display for ProcedureError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ProcedureError::Run(e) => write!(f, "{e}"),
+            ProcedureError::Io(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for ProcedureError {}

@@ -358,9 +358,39 @@ thread_local! {
 /// # Errors
 /// I/O or MCAP errors.
 pub fn write_run_mcap(dest: &Path, file: &RunFile<'_>, enc: Encoding) -> std::io::Result<()> {
+    write_atomic(dest, file, None, enc)
+}
+
+/// Schema name of the `/metrics` message of a procedure's run (docs/model.md §15).
+pub const MANEUVER_METRICS_SCHEMA: &str = "evdyn_msgs/msg/ManeuverMetrics";
+
+/// Writes one run of a standard procedure (`evdyn run maneuvers/fmvss126 --out DIR`) to
+/// `dest` atomically: `file` as for [`write_run_mcap`] (its `metrics` unused) with a
+/// `/metrics` message of `metrics`, the run's §15.6 metrics. Fields are the names in lower
+/// case (ROS 2), numbers `float64` (NaN when empty) then flags `bool` (false when empty),
+/// then `status` and `error`; the metadata record `evdyn.metrics` keeps the normative names
+/// in message order (`numbers`, `flags`, comma separated), which [`read_run_mcap`] returns.
+///
+/// # Errors
+/// I/O or MCAP errors.
+pub fn write_maneuver_run_mcap(
+    dest: &Path,
+    file: &RunFile<'_>,
+    metrics: &[(&str, crate::maneuver_metrics::Cell)],
+    enc: Encoding,
+) -> std::io::Result<()> {
+    write_atomic(dest, file, Some(metrics), enc)
+}
+
+fn write_atomic(
+    dest: &Path,
+    file: &RunFile<'_>,
+    named: Option<&[(&str, crate::maneuver_metrics::Cell)]>,
+    enc: Encoding,
+) -> std::io::Result<()> {
     let mut out = AtomicFile::create(dest)?;
     SCRATCH.with_borrow_mut(|s| -> std::io::Result<()> {
-        let bytes = write_mcap(s, file, enc).map_err(std::io::Error::other)?;
+        let bytes = write_mcap(s, file, named, enc).map_err(std::io::Error::other)?;
         out.writer().write_all(bytes)?;
         s.trim();
         Ok(())
@@ -374,13 +404,74 @@ pub fn write_run_mcap(dest: &Path, file: &RunFile<'_>, enc: Encoding) -> std::io
 /// MCAP errors.
 pub fn mcap_bytes(file: &RunFile<'_>, enc: Encoding) -> Result<Vec<u8>, WriteError> {
     SCRATCH.with_borrow_mut(|s| {
-        let bytes = write_mcap(s, file, enc).map(<[u8]>::to_vec);
+        let bytes = write_mcap(s, file, None, enc).map(<[u8]>::to_vec);
         s.trim();
         bytes
     })
 }
 
-fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Result<&'s [u8], WriteError> {
+/// The `/metrics` message's content: a run's [`Metrics`] (fixed layout) or named maneuver
+/// metrics.
+struct MetricsMsg {
+    schema_name: &'static str,
+    fields: MetricFields,
+    vals: Vec<f64>,
+    flags: Vec<bool>,
+    /// Normative names (numbers, flags) of named metrics, for the metadata record.
+    names: Option<(String, String)>,
+}
+
+impl MetricsMsg {
+    fn of(file: &RunFile<'_>, named: Option<&[(&str, crate::maneuver_metrics::Cell)]>) -> MetricsMsg {
+        use crate::maneuver_metrics::Cell;
+        match named {
+            None => {
+                let (vals, flags) = metric_values(file.metrics);
+                MetricsMsg {
+                    schema_name: "evdyn_msgs/msg/RunMetrics",
+                    fields: MetricFields::new(),
+                    vals,
+                    flags,
+                    names: None,
+                }
+            }
+            Some(named) => {
+                let (mut numbers, mut flag_names, mut vals, mut flags) = (vec![], vec![], vec![], vec![]);
+                for (name, cell) in named {
+                    match cell {
+                        Cell::Number(v) => {
+                            numbers.push(*name);
+                            vals.push(v.unwrap_or(f64::NAN));
+                        }
+                        Cell::Flag(b) => {
+                            flag_names.push(*name);
+                            flags.push(b.unwrap_or(false));
+                        }
+                    }
+                }
+                let lower = |v: &[&str]| v.iter().map(|n| n.to_ascii_lowercase()).collect();
+                MetricsMsg {
+                    schema_name: MANEUVER_METRICS_SCHEMA,
+                    fields: MetricFields {
+                        numbers: lower(&numbers),
+                        flags: lower(&flag_names),
+                    },
+                    vals,
+                    flags,
+                    names: Some((numbers.join(","), flag_names.join(","))),
+                }
+            }
+        }
+    }
+}
+
+fn write_mcap<'s>(
+    s: &'s mut Scratch,
+    file: &RunFile<'_>,
+    named: Option<&[(&str, crate::maneuver_metrics::Cell)]>,
+    enc: Encoding,
+) -> Result<&'s [u8], WriteError> {
+    let msg = MetricsMsg::of(file, named);
     let mut m = McapWriter::new(
         s,
         if enc == Encoding::Cdr { "ros2" } else { "" },
@@ -416,7 +507,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         )
         .as_bytes(),
     );
-    let metric_fields = MetricFields::new();
+    let metric_fields = &msg.fields;
     let metric_refs: Vec<&str> = metric_fields.numbers.iter().map(String::as_str).collect();
     let ros_flags: String = metric_fields.flags.iter().map(|f| format!("bool {f}\n")).collect();
     let json_flags: String = metric_fields
@@ -429,7 +520,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
         Encoding::Cdr => format!("{}{ros_flags}string status\nstring error\n", ros2_schema(&metric_refs)),
         Encoding::Json => json_schema(&metric_refs, true, &metrics_extra),
     };
-    let s_metrics = m.add_schema("evdyn_msgs/msg/RunMetrics", schema_enc, metrics_schema.as_bytes());
+    let s_metrics = m.add_schema(msg.schema_name, schema_enc, metrics_schema.as_bytes());
     let (tf_name, tf_schema) = frame_transform_schema(enc);
     let s_tf = m.add_schema(tf_name, schema_enc, tf_schema.as_bytes());
     let (path_name, path_schema) = poses_schema(enc);
@@ -514,7 +605,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
     }
     let t_end = file.records.last().map_or(t0, |r| r.t_s);
     // a failed run: NaN numbers, false flags
-    let (vals, flags) = metric_values(file.metrics);
+    let (vals, flags) = (&msg.vals, &msg.flags);
     let data = match enc {
         Encoding::Cdr => {
             let mut c = Cdr::new();
@@ -529,7 +620,7 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
             let flag_text: String = metric_fields
                 .flags
                 .iter()
-                .zip(&flags)
+                .zip(flags)
                 .map(|(f, b)| format!(",\"{f}\":{b}"))
                 .collect();
             format!(
@@ -551,6 +642,12 @@ fn write_mcap<'s>(s: &'s mut Scratch, file: &RunFile<'_>, enc: Encoding) -> Resu
             ("t0_s", &t0_text),
         ],
     )?;
+    if let Some((numbers, flags)) = &msg.names {
+        m.metadata(
+            METRICS_METADATA,
+            &[("numbers", numbers.as_str()), ("flags", flags.as_str())],
+        )?;
+    }
     m.attachment(0, 0, "scenario.yaml", "application/yaml", file.scenario_yaml.as_bytes())?;
     m.finish()
 }
@@ -572,6 +669,9 @@ fn fault_msg(f: &FaultEvent, enc: Encoding) -> Vec<u8> {
         }
     }
 }
+
+/// Name of the metadata record holding the normative `/metrics` names of a procedure's run.
+pub const METRICS_METADATA: &str = "evdyn.metrics";
 
 /// The `/metrics` field names from [`METRIC_COLUMNS`], lower case (ROS 2 field names):
 /// the numbers (`float64`, NaN when absent) first, then the flags (`bool`).
@@ -669,7 +769,33 @@ pub fn read_run_mcap(bytes: &[u8]) -> Result<RunTable, String> {
     };
     let bad = |what: &str| format!("unexpected {what} message layout");
     let (state_fields, wheel_fields) = (state_fields(), wheel_fields());
-    let metric_fields = MetricFields::new();
+    // original-case names, numbers then flags
+    let (metric_fields, number_names, flag_names) = match read_metadata_record(bytes, METRICS_METADATA) {
+        Some(md) => {
+            let split = |k: &str| -> Vec<String> {
+                md.get(k)
+                    .map(|v| v.split(',').filter(|n| !n.is_empty()).map(str::to_string).collect())
+                    .unwrap_or_default()
+            };
+            let (numbers, flags) = (split("numbers"), split("flags"));
+            let lower = |v: &[String]| v.iter().map(|n| n.to_ascii_lowercase()).collect();
+            (
+                MetricFields {
+                    numbers: lower(&numbers),
+                    flags: lower(&flags),
+                },
+                numbers,
+                flags,
+            )
+        }
+        None => {
+            let (numbers, flags): (Vec<&MetricColumn>, Vec<&MetricColumn>) = METRIC_COLUMNS
+                .iter()
+                .partition(|c| !matches!(c.cell, MetricCell::Flag(_)));
+            let names = |v: Vec<&MetricColumn>| v.iter().map(|c| c.name.to_string()).collect();
+            (MetricFields::new(), names(numbers), names(flags))
+        }
+    };
     for m in mcap::MessageStream::new(bytes).map_err(|e| e.to_string())? {
         let m = m.map_err(|e| e.to_string())?;
         let json = m.channel.message_encoding == "json";
@@ -713,15 +839,12 @@ pub fn read_run_mcap(bytes: &[u8]) -> Result<RunTable, String> {
                     cdr_tail(&m.data, refs.len(), n_flags).ok_or_else(|| bad("/metrics"))?
                 };
                 // original-case names, numbers then flags (as 0/1)
-                let (numbers, flag_names): (Vec<&MetricColumn>, Vec<&MetricColumn>) = METRIC_COLUMNS
-                    .iter()
-                    .partition(|c| !matches!(c.cell, MetricCell::Flag(_)));
-                table.metrics = numbers.iter().map(|c| c.name.to_string()).zip(vals).collect();
+                table.metrics = number_names.iter().cloned().zip(vals).collect();
                 table.metrics.extend(
                     flag_names
                         .iter()
                         .zip(flags)
-                        .map(|(c, b)| (c.name.to_string(), f64::from(u8::from(b)))),
+                        .map(|(c, b)| (c.clone(), f64::from(u8::from(b)))),
                 );
                 table.status = (status, error);
             }
@@ -733,10 +856,16 @@ pub fn read_run_mcap(bytes: &[u8]) -> Result<RunTable, String> {
 }
 
 fn read_metadata(bytes: &[u8]) -> Option<String> {
+    read_metadata_record(bytes, "evdyn.scenario")?
+        .get("scenario_yaml")
+        .cloned()
+}
+
+fn read_metadata_record(bytes: &[u8], name: &str) -> Option<std::collections::BTreeMap<String, String>> {
     for rec in mcap::read::LinearReader::new(bytes).ok()? {
         if let Ok(mcap::records::Record::Metadata(m)) = rec {
-            if m.name == "evdyn.scenario" {
-                return m.metadata.get("scenario_yaml").cloned();
+            if m.name == name {
+                return Some(m.metadata.into_iter().collect());
             }
         }
     }
@@ -836,6 +965,47 @@ mod tests {
     }
 
     /// Every `null` a JSON message holds is allowed by its schema (a failed run: all metrics).
+    #[test]
+    fn a_procedure_runs_metrics_read_back_under_their_normative_names() {
+        use crate::maneuver_metrics::Cell;
+        let recs = records();
+        let named = [
+            ("K", Cell::Number(Some(4.5))),
+            ("fmvss126_A_deg", Cell::Number(Some(17.25))),
+            ("swd_yrr_1s_pct", Cell::Number(None)),
+            ("swd_pass", Cell::Flag(Some(true))),
+        ];
+        for enc in [Encoding::Cdr, Encoding::Json] {
+            let path = std::env::temp_dir().join(format!("evdyn-named-{}-{enc:?}.mcap", std::process::id()));
+            write_maneuver_run_mcap(&path, &file(&recs, false), &named, enc).unwrap();
+            let bytes = std::fs::read(&path).unwrap();
+            std::fs::remove_file(&path).unwrap();
+            let t = read_run_mcap(&bytes).unwrap();
+            let names: Vec<&str> = t.metrics.iter().map(|(n, _)| n.as_str()).collect();
+            assert_eq!(names, ["K", "fmvss126_A_deg", "swd_yrr_1s_pct", "swd_pass"], "{enc:?}");
+            assert_eq!(t.metrics[0].1, 4.5);
+            assert_eq!(t.metrics[1].1, 17.25);
+            assert!(t.metrics[2].1.is_nan());
+            assert_eq!(t.metrics[3].1, 1.0);
+            assert_eq!(t.status, ("failed".to_string(), "test".to_string()));
+            assert_eq!(t.scenario_yaml, "name: t\n");
+            assert_eq!(t.data[0].len(), recs.len());
+            // the schema's fields are the names in lower case (ROS 2)
+            let m = mcap::MessageStream::new(&bytes)
+                .unwrap()
+                .map(Result::unwrap)
+                .find(|m| m.channel.topic == "/metrics")
+                .unwrap();
+            let schema = m.channel.schema.as_ref().unwrap();
+            assert_eq!(schema.name, MANEUVER_METRICS_SCHEMA);
+            let text = String::from_utf8_lossy(&schema.data);
+            assert!(
+                text.contains("fmvss126_a_deg") && !text.contains("fmvss126_A_deg"),
+                "{text}"
+            );
+        }
+    }
+
     #[test]
     fn json_metrics_are_nullable_numbers() {
         let recs = records();
