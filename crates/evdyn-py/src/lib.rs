@@ -499,6 +499,84 @@ fn metric_names() -> Vec<&'static str> {
     evdyn_scenario::Metrics::NAMES.to_vec()
 }
 
+/// Carries out a standard procedure (`maneuver.kind`, docs/model.md §15) of a scenario
+/// (YAML text) and returns its result as JSON (what `evdyn run --json` prints); with
+/// `out_dir` also writes its runs as MCAP files and `procedure.json` there.
+#[pyfunction]
+#[pyo3(signature = (text, *, out_dir = None))]
+fn procedure(py: Python<'_>, text: &str, out_dir: Option<String>) -> PyResult<String> {
+    use evdyn_scenario::maneuvers::{run_procedure_to, ProcedureError};
+    let sc = Scenario::from_yaml_str(text, None).map_err(PyEvdynErr::from)?;
+    let kind = sc.maneuver.kind.ok_or_else(|| {
+        PyEvdynErr::from(evdyn_scenario::ScenarioError::new(
+            "maneuver.kind",
+            "not a procedure: set fmvss126, step_steer or iso4138".to_string(),
+        ))
+    })?;
+    let spec = sc.resolve().map_err(PyEvdynErr::from)?;
+    let yaml = if out_dir.is_some() { sc.to_yaml() } else { String::new() };
+    let out = py
+        .detach(|| {
+            run_procedure_to(
+                kind,
+                &spec,
+                out_dir.as_deref().map(std::path::Path::new),
+                &yaml,
+                evdyn_scenario::mcap_out::Encoding::Cdr,
+            )
+        })
+        .map_err(|e| match e {
+            ProcedureError::Run(e) => PyErr::from(PyEvdynErr::from(e)),
+            ProcedureError::Io(e) => pyo3::exceptions::PyOSError::new_err(e),
+        })?;
+    serde_json::to_string(&out).map_err(|e| EvdynError::new_err(e.to_string()))
+}
+
+/// The gates A, B, C of an ISO 3888 course (`iso3888_2` or `iso3888_1`) for body width
+/// `body_width_m`, as (x_start, x_end, y_left, y_right) \[m\] with x shifted by `x_a0_m`
+/// (0: course coordinates, gate A entered at x = 0).
+#[pyfunction]
+fn iso3888_gates(course: &str, body_width_m: f64, x_a0_m: f64) -> PyResult<Vec<(f64, f64, f64, f64)>> {
+    let c = iso_course(course, body_width_m)?;
+    Ok(c.gates()
+        .iter()
+        .map(|g| (g.x_lo + x_a0_m, g.x_hi + x_a0_m, g.y_hi, g.y_lo))
+        .collect())
+}
+
+fn iso_course(course: &str, body_width_m: f64) -> PyResult<evdyn_core::path::IsoCourse> {
+    use evdyn_core::path::IsoCourse;
+    if !(body_width_m.is_finite() && body_width_m > 0.0) {
+        return Err(bad_input("body_width_m", format!("{body_width_m} is not a positive width")).into());
+    }
+    match course {
+        "iso3888_2" => Ok(IsoCourse::iso3888_2(body_width_m)),
+        "iso3888_1" => Ok(IsoCourse::iso3888_1(body_width_m)),
+        _ => Err(bad_input("course", format!("{course:?} is not one of iso3888_2, iso3888_1")).into()),
+    }
+}
+
+/// The ISO course of a scenario (YAML text) whose `driver.path` is one: (course name,
+/// body width \[m\], X_A0 \[m\], the run-frame X of the course's x = 0).
+#[pyfunction]
+fn iso3888_course_of(text: &str) -> PyResult<(String, f64, f64)> {
+    use evdyn_core::path::PathKind;
+    let sc = Scenario::from_yaml_str(text, None).map_err(PyEvdynErr::from)?;
+    let spec = sc.resolve().map_err(PyEvdynErr::from)?;
+    let (name, lc) = match spec.driver.map(|d| d.path) {
+        Some(PathKind::Iso3888_2 { lane_change_s }) => ("iso3888_2", lane_change_s),
+        Some(PathKind::Iso3888_1 { lane_change_s }) => ("iso3888_1", lane_change_s),
+        _ => return Err(bad_input("driver.path", "not an ISO 3888 course".to_string()).into()),
+    };
+    let b = spec.vehicle.body_width_m;
+    let c = iso_course(name, b)?;
+    Ok((
+        name.to_string(),
+        b,
+        c.entry_x_m(spec.maneuver.speed_ref_m_s, lc, spec.t0_s),
+    ))
+}
+
 #[pymodule]
 fn _evdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("EvdynError", m.py().get_type::<EvdynError>())?;
@@ -517,5 +595,8 @@ fn _evdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(manifest_json, m)?)?;
     m.add_function(wrap_pyfunction!(report, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(procedure, m)?)?;
+    m.add_function(wrap_pyfunction!(iso3888_gates, m)?)?;
+    m.add_function(wrap_pyfunction!(iso3888_course_of, m)?)?;
     Ok(())
 }

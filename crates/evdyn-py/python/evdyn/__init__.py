@@ -28,10 +28,12 @@ __all__ = [
     "bundled_scenarios",
     "compare",
     "find_boundary",
+    "iso3888_gates",
     "metric_names",
     "read_run",
     "read_sweep",
     "population",
+    "procedure",
     "read_population",
     "report",
     "run",
@@ -224,6 +226,52 @@ def simulate(scenario: ScenarioLike, rate_hz: float = 100.0, *, as_numpy: bool =
     df = pd.DataFrame(dict(zip(cols, arrays))).set_index("t_s")
     df.attrs["run"] = result
     return df
+
+
+def procedure(scenario: ScenarioLike, out_dir: Union[str, os.PathLike, None] = None) -> Dict[str, Any]:
+    """Carries out a standard procedure of several runs (``maneuver.kind``: ``fmvss126``,
+    ``step_steer`` or ``iso4138``; docs/model.md §15) and returns its result as a dict: the
+    JSON ``evdyn run SCEN --json`` prints, keyed by the kind (``result["fmvss126"]`` holds
+    ``fmvss126_A_deg``, ``runs`` and ``fmvss126_pass``), with the §15.6 metric names.
+
+    ``result["table"]`` adds a pandas DataFrame: FMVSS 126's per-K runs indexed by ``K``
+    (``A_K_deg``, ``swd_yaw_peak_deg_s``, ``swd_yrr_1s_pct``, ``swd_yrr_175s_pct``,
+    ``swd_lat_disp_m``, ``swd_pass``), ISO 4138's steady states (``v_m_s``, ``ay_m_s2``,
+    ``steer_deg``, ...); the step steer has none.
+
+    With ``out_dir`` the runs are also written there as ``evdyn run SCEN --out DIR`` writes
+    them: one MCAP file per run (``sis.mcap``, ``swd_K1.5.mcap`` .., ``step.mcap``,
+    ``iso4138.mcap``; read them with :func:`read_run`, their metrics in ``attrs["metrics"]``)
+    and ``procedure.json``. Raises :class:`ScenarioError` for a scenario without
+    ``maneuver.kind``, :class:`SimulationError` for a failed run, ``OSError`` for a bad
+    ``out_dir``.
+    """
+    sc = _as_scenario(scenario)
+    out = _evdyn.procedure(json.dumps(sc._data), out_dir=None if out_dir is None else os.fspath(out_dir))
+    result = json.loads(out)
+    import pandas as pd
+
+    if "fmvss126" in result:
+        result["table"] = pd.DataFrame(result["fmvss126"]["runs"]).set_index("K")
+    elif "iso4138" in result:
+        result["table"] = pd.DataFrame(result["iso4138"]["points"])
+    return result
+
+
+def iso3888_gates(course: Any = "iso3888_2", body_width_m: float = 1.475) -> list:
+    """The gates A, B, C of an ISO 3888 double lane change (docs/model.md §13.2) as
+    ``(x_start, x_end, y_left, y_right)`` [m], computed by the core.
+
+    ``course`` a name (``"iso3888_2"``, ``"iso3888_1"``): course coordinates, gate A entered
+    at x = 0, for ``body_width_m``. ``course`` a scenario on an ISO path (``driver.path``):
+    that course in the run frame (X = x + X_A0, X_A0 = v_ref (t_lc - t0) - L_A) for the
+    scenario's ``vehicle.body_width_m`` (``body_width_m`` is then not used).
+    """
+    if isinstance(course, (Scenario, dict)):
+        name, b, x_a0 = _evdyn.iso3888_course_of(json.dumps(_as_scenario(course)._data))
+    else:
+        name, b, x_a0 = _text("course", course), float(body_width_m), 0.0
+    return [tuple(g) for g in _evdyn.iso3888_gates(name, b, x_a0)]
 
 
 def bundled_scenarios() -> list:
@@ -592,7 +640,8 @@ def read_run(path: Union[str, os.PathLike]):
     cols, arrays, scenario_yaml, metrics, status, error = _evdyn.read_run_mcap(path)
     df = pd.DataFrame(dict(zip(cols, arrays))).set_index("t_s")
     df.attrs["scenario"] = json.loads(_evdyn.normalize(scenario_yaml)) if scenario_yaml else None
-    df.attrs["metrics"] = {k: (bool(v) if k == "unstable" else (None if v != v else v)) for k, v in metrics}
+    flags = ("unstable", "swd_pass")
+    df.attrs["metrics"] = {k: (bool(v) if k in flags else (None if v != v else v)) for k, v in metrics}
     df.attrs["status"] = status
     df.attrs["error"] = error
     return df

@@ -34,6 +34,19 @@ def run(scenario: ScenarioLike) -> Dict[str, Any]:
 def simulate(scenario: ScenarioLike, rate_hz: float = 100.0, *, as_numpy: bool = False) -> Any:
     """Time series at rate_hz [Hz]: a pandas DataFrame indexed by t [s], or a dict of numpy arrays."""
 
+def procedure(scenario: ScenarioLike, out_dir: Union[str, os.PathLike[str], None] = None) -> Dict[str, Any]:
+    """A standard procedure (maneuver.kind, docs/model.md §15): the `evdyn run --json` result as a
+    dict; result["table"] is a pandas DataFrame of FMVSS 126's per-K runs (indexed by K) or of
+    ISO 4138's steady states. With out_dir its runs are written there as MCAP files plus
+    procedure.json."""
+
+def iso3888_gates(
+    course: Union[str, Scenario, Dict[str, Any]] = "iso3888_2", body_width_m: float = 1.475
+) -> list[tuple[float, float, float, float]]:
+    """ISO 3888 gates A, B, C as (x_start, x_end, y_left, y_right) [m] (docs/model.md §13.2): for
+    a course name in course coordinates (gate A entered at x = 0); for a scenario on an ISO path
+    that course in its run frame (X = x + X_A0, its body width)."""
+
 def bundled_scenarios() -> list[str]: ...
 def metric_names() -> list[str]: ...
 

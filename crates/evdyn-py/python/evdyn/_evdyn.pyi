@@ -68,3 +68,9 @@ def report(
 ) -> str: ...
 
 def compare(base: str, new: str, *, tol: List[str] = ..., format: str = ...) -> str: ...
+def procedure(text: str, *, out_dir: Optional[str] = None) -> str:
+    """Runs a standard procedure (maneuver.kind); its result as JSON (`evdyn run --json`)."""
+def iso3888_gates(course: str, body_width_m: float, x_a0_m: float) -> List[Tuple[float, float, float, float]]:
+    """Gates A, B, C as (x_start, x_end, y_left, y_right) [m], x shifted by x_a0_m."""
+def iso3888_course_of(text: str) -> Tuple[str, float, float]:
+    """A scenario's ISO course: (name, body width [m], X_A0 [m])."""
