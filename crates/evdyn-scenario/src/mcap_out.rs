@@ -421,9 +421,59 @@ struct MetricsMsg {
     names: Option<(String, String)>,
 }
 
+/// Schema name of the `/metrics` message of a run with metrics beyond §10.3 (a driver's,
+/// docs/model.md §15.6; a mitigation's comparison, §14.4).
+pub const EXTENDED_METRICS_SCHEMA: &str = "evdyn_msgs/msg/RunMetricsExtended";
+
+/// Every metric of a run that has more than those of §10.3 (a driver's, a mitigation's
+/// comparison) under its normative name, in summary order; `None` for a run with the §10.3
+/// metrics only, whose `/metrics` keeps its fixed layout.
+fn extended_metrics(m: &Metrics) -> Option<Vec<(&'static str, crate::maneuver_metrics::Cell)>> {
+    use crate::driver_metrics::{DriverCell, DRIVER_METRIC_COLUMNS};
+    use crate::maneuver_metrics::Cell;
+    if m.driver.is_none() && m.mitigation.is_none() {
+        return None;
+    }
+    let mut out: Vec<(&'static str, Cell)> = METRIC_COLUMNS
+        .iter()
+        .map(|c| {
+            let cell = match c.cell {
+                MetricCell::Number(get) => Cell::Number(Some(get(m))),
+                MetricCell::Optional(get) => Cell::Number(get(m)),
+                MetricCell::Flag(get) => Cell::Flag(Some(get(m))),
+            };
+            (c.name, cell)
+        })
+        .collect();
+    if let Some(d) = &m.driver {
+        out.extend(DRIVER_METRIC_COLUMNS.iter().map(|c| {
+            let cell = match c.cell {
+                DriverCell::Number(get) => Cell::Number(Some(get(d))),
+                DriverCell::Optional(get) => Cell::Number(get(d)),
+                DriverCell::Flag(get) => Cell::Flag(Some(get(d))),
+                DriverCell::OptFlag(get) => Cell::Flag(get(d)),
+            };
+            (c.name, cell)
+        }));
+    }
+    if let Some(x) = &m.mitigation {
+        let [u, r] = crate::metrics::MITIGATION_METRIC_COLUMNS;
+        out.push((u, Cell::Number(Some(x.unmitigated_lat_dev_max_m))));
+        out.push((r, Cell::Number(Some(x.lat_dev_reduction_pct))));
+    }
+    Some(out)
+}
+
 impl MetricsMsg {
     fn of(file: &RunFile<'_>, named: Option<&[(&str, crate::maneuver_metrics::Cell)]>) -> MetricsMsg {
         use crate::maneuver_metrics::Cell;
+        if named.is_none() {
+            if let Some(all) = file.metrics.and_then(extended_metrics) {
+                let mut msg = MetricsMsg::of(file, Some(&all));
+                msg.schema_name = EXTENDED_METRICS_SCHEMA;
+                return msg;
+            }
+        }
         match named {
             None => {
                 let (vals, flags) = metric_values(file.metrics);

@@ -115,3 +115,71 @@ fn mcap_reads_back_as_the_csv_table() {
         assert_eq!(t.status, ("ok".to_string(), String::new()));
     }
 }
+
+/// A driven run's `/metrics` carries every metric of its summary row (§10.3, the driver's of
+/// docs/model.md §15.6, a mitigation's comparison of §14.4) under its normative name, in both
+/// encodings, equal to the summary's cells.
+#[test]
+fn a_driven_mitigated_runs_metrics_are_all_in_its_mcap_file() {
+    let mut sc = Scenario::bundled("driver/straight_100").unwrap();
+    sc.record.rate_hz = 50.0;
+    sc.mitigation = Some(evdyn_scenario::mitigation_spec::MitigationSpec {
+        strategy: evdyn_scenario::mitigation_spec::StrategyName::Yaw,
+        detect_s: 0.1,
+        ..Default::default()
+    });
+    let spec = sc.resolve().unwrap();
+    let mut records = Vec::new();
+    let out = run(&spec, Some(&mut |r| records.push(*r)), None).unwrap();
+    let m = &out.metrics;
+    let (d, x) = (m.driver.as_ref().unwrap(), m.mitigation.unwrap());
+    let yaml = sc.to_yaml();
+    let file = RunFile {
+        records: &records,
+        t0_s: spec.t0_s,
+        fault: None,
+        detection: None,
+        metrics: Some(m),
+        status: ("ok", ""),
+        scenario_yaml: &yaml,
+    };
+    let mut want: Vec<(&str, String)> = evdyn_scenario::Metrics::NAMES.iter().copied().zip(m.cells()).collect();
+    want.extend(
+        evdyn_scenario::driver_metrics::DRIVER_METRIC_COLUMNS
+            .iter()
+            .map(|c| c.name)
+            .zip(d.cells()),
+    );
+    want.push((
+        "unmitigated_lat_dev_max_m",
+        format!("{:?}", x.unmitigated_lat_dev_max_m),
+    ));
+    want.push(("lat_dev_reduction_pct", format!("{:?}", x.lat_dev_reduction_pct)));
+    for enc in [Encoding::Cdr, Encoding::Json] {
+        let t = read_run_mcap(&mcap_bytes(&file, enc).unwrap()).unwrap();
+        assert_eq!(t.metrics.len(), want.len(), "{enc:?}");
+        for (name, cell) in &want {
+            let got = t
+                .metrics
+                .iter()
+                .find(|(n, _)| n == name)
+                .unwrap_or_else(|| panic!("{name}"))
+                .1;
+            // an empty flag (no gates off the ISO courses) is written as false
+            let flag = evdyn_scenario::driver_metrics::DRIVER_METRIC_COLUMNS
+                .iter()
+                .any(|c| c.name == *name && c.is_flag());
+            let expect = match cell.as_str() {
+                "" if flag => 0.0,
+                "" => f64::NAN,
+                "true" => 1.0,
+                "false" => 0.0,
+                v => v.parse().unwrap(),
+            };
+            assert!(
+                got == expect || (got.is_nan() && expect.is_nan()),
+                "{enc:?} {name}: {got} vs {cell}"
+            );
+        }
+    }
+}
