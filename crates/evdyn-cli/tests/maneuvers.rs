@@ -81,7 +81,7 @@ fn fmvss126_out_writes_every_run_with_its_metrics() {
     // the slowly increasing steer stops just past a_y = 0.3 g
     let ay = &sis.data[sis.columns.iter().position(|c| c == "ay_m_s2").unwrap()];
     let last = *ay.last().unwrap();
-    assert!(last >= 0.3 * 9.81 - 0.05 && last < 0.3 * 9.81 + 0.2, "last a_y {last}");
+    assert!((0.3 * 9.81 - 0.05..0.3 * 9.81 + 0.2).contains(&last), "last a_y {last}");
 
     for r in runs {
         let k = r["K"].as_f64().unwrap();

@@ -228,20 +228,20 @@ struct Recorder {
 
 impl Observer for Recorder {
     fn next_record(&self) -> RecordDetail {
-        if self.k % self.every == 0 {
+        if self.k.is_multiple_of(self.every) {
             RecordDetail::Full
         } else {
             self.acc.next_record()
         }
     }
     fn on_record(&mut self, rec: &Record) -> ControlFlow<()> {
-        if self.k % self.every == 0 {
+        if self.k.is_multiple_of(self.every) {
             self.records.push(*rec);
         }
         self.k += 1;
         let flow = self.acc.on_record(rec);
         // the last record of a run that stops early (the slowly increasing steer) is kept
-        if flow.is_break() && (self.k - 1) % self.every != 0 {
+        if flow.is_break() && !(self.k - 1).is_multiple_of(self.every) {
             self.records.push(*rec);
         }
         flow

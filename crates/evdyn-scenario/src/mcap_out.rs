@@ -616,7 +616,7 @@ fn write_mcap<'s>(
             c.0
         }
         Encoding::Json => {
-            let base = json_obj(&metric_refs, &vals);
+            let base = json_obj(&metric_refs, vals);
             let flag_text: String = metric_fields
                 .flags
                 .iter()
