@@ -147,6 +147,31 @@ pub struct DriverRun<'a> {
     pub window: Option<ReactionWindow<'a>>,
 }
 
+/// The speed and heading terms of a state the steering law needs: v = hypot(v_x, v_y) \[m/s\]
+/// and sin, cos of psi.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kinematics {
+    /// Speed hypot(v_x, v_y) \[m/s\] (libm's hypot, in every math mode).
+    pub v_m_s: f64,
+    /// sin(psi) \[-\].
+    pub sin_psi: f64,
+    /// cos(psi) \[-\].
+    pub cos_psi: f64,
+}
+
+impl Kinematics {
+    /// The terms of `x`.
+    #[inline]
+    pub fn of(x: &State) -> Kinematics {
+        let (sin_psi, cos_psi) = math::sin_cos(x[state::PSI]);
+        Kinematics {
+            v_m_s: math::hypot(x[state::VX], x[state::VY]),
+            sin_psi,
+            cos_psi,
+        }
+    }
+}
+
 impl<'a> DriverRun<'a> {
     /// Fixes the path of `driver` from the initial state `x0` at `t0_s` \[s\] and computes the
     /// bias dH_b = x_17(t0) - i_s l kappa_c(x(t0)) (§13.5). `polyline` holds the points of a
@@ -202,12 +227,18 @@ impl<'a> DriverRun<'a> {
     /// body x axis.
     #[inline]
     pub fn curvature(&self, driver: &Driver, x: &State) -> f64 {
+        self.curvature_at(driver, x, &Kinematics::of(x))
+    }
+
+    /// [`DriverRun::curvature`] with the speed and heading terms of `x` already known.
+    #[inline]
+    fn curvature_at(&self, driver: &Driver, x: &State, k: &Kinematics) -> f64 {
         let (px, py) = (x[state::X], x[state::Y]);
-        let v = math::hypot(x[state::VX], x[state::VY]);
-        let g = self.geom.target(px, py, driver.params.lookahead_m(v), self.polyline);
+        let g = self
+            .geom
+            .target(px, py, driver.params.lookahead_m(k.v_m_s), self.polyline);
         let (dx, dy) = (g[0] - px, g[1] - py);
-        let (s, c) = math::sin_cos(x[state::PSI]);
-        let e_y = -dx * s + dy * c;
+        let e_y = -dx * k.sin_psi + dy * k.cos_psi;
         2.0 * e_y / (dx * dx + dy * dy)
     }
 
@@ -215,9 +246,14 @@ impl<'a> DriverRun<'a> {
     /// +-dH_max.
     #[inline]
     pub fn command_rad(&self, driver: &Driver, p: &VehicleParams, x: &State) -> f64 {
+        self.command_at(driver, p, x, &Kinematics::of(x))
+    }
+
+    #[inline]
+    fn command_at(&self, driver: &Driver, p: &VehicleParams, x: &State, k: &Kinematics) -> f64 {
         let a = driver.params.angle_max_rad;
         math::clamp(
-            p.steering_ratio * p.wheelbase_m * self.curvature(driver, x) + self.bias_rad,
+            p.steering_ratio * p.wheelbase_m * self.curvature_at(driver, x, k) + self.bias_rad,
             -a,
             a,
         )
@@ -227,12 +263,27 @@ impl<'a> DriverRun<'a> {
     /// limited law, the twin's rate in the reaction window, 0 when off.
     #[inline]
     pub fn rate_rad_s(&self, driver: &Driver, p: &VehicleParams, mode: DriverMode, t_s: f64, x: &State) -> f64 {
+        self.rate_at(driver, p, mode, t_s, x, &Kinematics::of(x))
+    }
+
+    /// [`DriverRun::rate_rad_s`] with the speed and heading terms of `x` already known (the
+    /// right-hand side has them; the same values, so the same bits).
+    #[inline]
+    pub fn rate_at(
+        &self,
+        driver: &Driver,
+        p: &VehicleParams,
+        mode: DriverMode,
+        t_s: f64,
+        x: &State,
+        k: &Kinematics,
+    ) -> f64 {
         match (mode, self.window) {
             (DriverMode::Off, _) => 0.0,
             (DriverMode::Window, Some(w)) => w.rate(t_s),
             _ => {
                 let w = driver.params.rate_max_rad_s;
-                let cmd = self.command_rad(driver, p, x);
+                let cmd = self.command_at(driver, p, x, k);
                 math::clamp((cmd - x[state::DELTA_H]) / driver.params.lag_s, -w, w)
             }
         }

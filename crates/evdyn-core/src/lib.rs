@@ -65,7 +65,7 @@ pub mod test_problems;
 pub mod tire;
 pub mod vehicle;
 
-pub use driver::{Driver, DriverMode, DriverParams, DriverRun, ReactionWindow};
+pub use driver::{Driver, DriverMode, DriverParams, DriverRun, Kinematics, ReactionWindow};
 pub use error::{IntegrateError, ParamError, SimError};
 pub use fault::{Fault, FaultKind, RippleMin};
 pub use integrate::{rk4_step_index, OdeSystem, Rk4, Rk45, StepStats, Tolerances};

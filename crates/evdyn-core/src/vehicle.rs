@@ -11,7 +11,7 @@
 
 use crate::control::speed_pi;
 use crate::drive::torque_limit_nm;
-use crate::driver::{Driver, DriverMode, DriverRun};
+use crate::driver::{Driver, DriverMode, DriverRun, Kinematics};
 use crate::error::{ParamError, SimError};
 use crate::fault::Fault;
 use crate::integrate::OdeSystem;
@@ -442,7 +442,12 @@ impl<T: TireModel> Vehicle<T> {
         dx[state::AX_LT] = (a_x - ax_lt) * d.inv_lag;
         dx[state::AY_LT] = (a_y - ay_lt) * d.inv_lag;
         dx[state::Z] = dz;
-        let steer_rate = self.steer_rate(t, x, phase, drv);
+        let kin = Kinematics {
+            v_m_s: if fast { math::hypot(vx, vy) } else { v },
+            sin_psi: sp,
+            cos_psi: cp,
+        };
+        let steer_rate = self.steer_rate(t, x, phase, drv, &kin);
         dx[state::DELTA_H] = steer_rate;
         if REC {
             self.fill_body(
@@ -536,9 +541,9 @@ impl<T: TireModel> Vehicle<T> {
 
     /// d(delta_H)/dt [rad/s] (docs/model.md §13.3, §13.4; 0 without a driver).
     #[inline(always)]
-    fn steer_rate(&self, t: f64, x: &State, phase: &Phase, drv: Option<&DriverRun<'_>>) -> f64 {
+    fn steer_rate(&self, t: f64, x: &State, phase: &Phase, drv: Option<&DriverRun<'_>>, kin: &Kinematics) -> f64 {
         match self.driving(phase, drv) {
-            Some((d, run)) => run.rate_rad_s(d, &self.params, phase.driver, t, x),
+            Some((d, run)) => run.rate_at(d, &self.params, phase.driver, t, x, kin),
             None => 0.0,
         }
     }

@@ -177,6 +177,25 @@ pub fn initial_state(spec: &RunSpec) -> Result<(State, InitInfo), RunError> {
     ))
 }
 
+/// Everything [`initial_state`] depends on, as text: the vehicle, slip, tire and maneuver
+/// parameters, t0, the method, and whether a driver steers (it sets x_17; its parameters do
+/// not enter, the driver being inactive in the pre-roll and the trim, docs/model.md §13.5).
+/// Two specs with the same key have bit-identical initial states. `Debug` prints every f64
+/// so that it reads back to the same bits (-0.0 included), so distinct inputs give
+/// distinct keys.
+pub fn initial_state_key(spec: &RunSpec) -> String {
+    format!(
+        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}",
+        spec.vehicle,
+        spec.slip,
+        spec.tire,
+        spec.maneuver,
+        spec.t0_s,
+        spec.initial,
+        spec.driver.is_some()
+    )
+}
+
 /// Runs a spec: its twin (if it has a fault) and itself, from one initial state.
 /// `series` receives the faulty run's records every `spec.record_every` grid points and the
 /// last one; `twin_series` the twin's.

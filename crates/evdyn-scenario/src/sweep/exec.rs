@@ -24,7 +24,7 @@ use std::sync::{mpsc, Arc, OnceLock};
 
 use evdyn_core::Record;
 
-use super::group::{self, Prepared};
+use super::group::{self, Inits, Prepared};
 use super::parquet_out::ParquetSink;
 use super::plan::{Plan, Task};
 use super::row::{Row, Status};
@@ -240,6 +240,7 @@ impl Gate {
 struct Worker<'a> {
     plan: &'a Plan,
     opts: &'a ExecOptions,
+    inits: &'a Inits,
     records: Vec<Record>,
 }
 
@@ -259,9 +260,9 @@ impl Worker<'_> {
         let record = self.wants_series();
         let prepared = match unit.shared {
             Some(s) => shared[s]
-                .get_or_init(|| Arc::new(group::prepare(self.plan, g, record)))
+                .get_or_init(|| Arc::new(group::prepare(self.plan, g, record, self.inits)))
                 .clone(),
-            None => Arc::new(group::prepare(self.plan, g, record)),
+            None => Arc::new(group::prepare(self.plan, g, record, self.inits)),
         };
         let start = self.plan.group_start(g);
         for i in unit.lo..unit.hi {
@@ -460,6 +461,7 @@ pub fn execute(
     let jobs = opts.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
     let (work, slots) = units(plan, resumed, jobs);
     let shared: Vec<OnceLock<Arc<Prepared>>> = (0..slots).map(|_| OnceLock::new()).collect();
+    let inits = Inits::default();
     let next = AtomicUsize::new(0);
     let failed_io = AtomicBool::new(false);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -472,11 +474,12 @@ pub fn execute(
     pool.in_place_scope(|s| {
         for _ in 0..jobs {
             let tx = tx.clone();
-            let (next, work, shared, failed_io, gate) = (&next, &work, &shared, &failed_io, &gate);
+            let (next, work, shared, failed_io, gate, inits) = (&next, &work, &shared, &failed_io, &gate, &inits);
             s.spawn(move |_| {
                 let mut w = Worker {
                     plan,
                     opts,
+                    inits,
                     records: Vec::new(),
                 };
                 let stop = || cancel.load(Ordering::Relaxed) || failed_io.load(Ordering::Relaxed);

@@ -419,6 +419,8 @@ impl Ctx<'_> {
         let mut seen: HashMap<String, Vec<String>> = HashMap::new();
         type Cache = (Vec<Option<f64>>, Arc<[FaultPoint]>, Arc<Prepared>);
         let mut twin_cache: Option<Cache> = None;
+        // a search over a group-level value that does not enter the trim (driver.*) trims once
+        let inits = group::Inits::default();
         let record = self.opts.record != RecordMode::Summary;
         loop {
             if self.stop() {
@@ -490,7 +492,7 @@ impl Ctx<'_> {
                     if let Some(p) = prepared {
                         return p.clone();
                     }
-                    let p = Arc::new(group::prepare(&mini, 0, record));
+                    let p = Arc::new(group::prepare(&mini, 0, record, &inits));
                     twin_cache = Some((values.clone(), mini.groups[0].faults.clone(), p.clone()));
                     *prepared = Some(p.clone());
                     p

@@ -2,7 +2,8 @@
 //! faultless twin run (split at the fault onset), then each faulty run from the twin's state
 //! at the onset against the twin's track.
 
-use std::sync::OnceLock;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 use evdyn_core::{Record, State};
 
@@ -99,8 +100,51 @@ impl Prepared {
     }
 }
 
-/// Trims group `g` and runs its twin (recording its series when `record`).
-pub fn prepare(plan: &Plan, g: usize, record: bool) -> Prepared {
+/// The initial steady states of one sweep, shared by its groups: groups that differ only in
+/// what does not enter the initial state (the driver's parameters of a population or a
+/// `--vary driver.*` axis, the lane width) trim or pre-roll once ([`run::initial_state_key`]).
+/// A state is a pure function of its key, so which group computes it first changes no bit.
+/// At most [`Inits::MAX_KEYS`] keys are kept; beyond, groups compute their own.
+#[derive(Default)]
+pub struct Inits {
+    cells: Mutex<HashMap<String, Arc<InitCell>>>,
+}
+
+type InitCell = OnceLock<Result<(State, InitInfo), RunError>>;
+
+impl Inits {
+    /// Keys kept (each a few kB of text).
+    pub const MAX_KEYS: usize = 4096;
+
+    /// The initial state of `spec`, computed once per key.
+    ///
+    /// # Errors
+    /// As [`run::initial_state`].
+    pub fn get(&self, spec: &RunSpec) -> Result<(State, InitInfo), RunError> {
+        // each spec's own parameters are checked, a shared state is no validation
+        run::vehicle(spec)?;
+        let key = run::initial_state_key(spec);
+        let cell = {
+            let mut cells = self.cells.lock().unwrap_or_else(PoisonError::into_inner);
+            match cells.get(&key) {
+                Some(c) => c.clone(),
+                None if cells.len() < Self::MAX_KEYS => cells.entry(key).or_default().clone(),
+                None => return run::initial_state(spec),
+            }
+        };
+        cell.get_or_init(|| run::initial_state(spec)).clone()
+    }
+
+    /// Keys held.
+    #[cfg(test)]
+    pub fn keys(&self) -> usize {
+        self.cells.lock().unwrap_or_else(PoisonError::into_inner).len()
+    }
+}
+
+/// Trims group `g` (or takes its initial state from `inits`) and runs its twin (recording
+/// its series when `record`).
+pub fn prepare(plan: &Plan, g: usize, record: bool, inits: &Inits) -> Prepared {
     let (slot_of, counterparts, keys) = slots(&plan.groups[g].faults);
     let fail = |e: RunError| {
         let e = RowError::of(e, false);
@@ -117,7 +161,7 @@ pub fn prepare(plan: &Plan, g: usize, record: bool) -> Prepared {
         Ok(s) => s,
         Err(e) => return fail(RunError::Scenario(e)),
     };
-    let (x0, init) = match run::initial_state(&spec) {
+    let (x0, init) = match inits.get(&spec) {
         Ok(s) => s,
         Err(e) => return fail(e),
     };

@@ -639,7 +639,12 @@ mod tests {
         let p = pop_plan(6);
         p.validate().unwrap();
         let g = (0..p.groups.len()).max_by_key(|&g| p.groups[g].faults.len()).unwrap();
-        let prepared = super::super::group::prepare(&p, g, false);
+        // the group's initial state is the one another cell computed (Inits)
+        let inits = super::super::group::Inits::default();
+        let other = usize::from(g == 0);
+        let _ = super::super::group::prepare(&p, other, false, &inits);
+        let prepared = super::super::group::prepare(&p, g, false, &inits);
+        assert_eq!(inits.keys(), 1);
         let twin = p.twin_spec(g).unwrap();
         for j in [0, p.groups[g].faults.len() - 1] {
             let f = &p.groups[g].faults[j];
@@ -654,6 +659,35 @@ mod tests {
             let alone = crate::run::run(&expect, None, None).unwrap().metrics;
             assert_eq!(shared, alone, "fault {j}");
         }
+    }
+
+    #[test]
+    fn cells_share_one_initial_state_equal_to_their_own() {
+        // T_p and T_n do not enter the initial state (the driver is inactive in the pre-roll,
+        // docs/model.md §13.5): every cell of a population trims once, and the shared state
+        // is bit for bit the one each cell finds alone
+        use crate::run;
+        let p = pop_plan(30);
+        let specs: Vec<_> = (0..p.groups.len()).map(|g| p.twin_spec(g).unwrap()).collect();
+        assert!(specs.len() > 3, "{} cells", specs.len());
+        assert!(specs.windows(2).any(|w| w[0].driver != w[1].driver));
+        let inits = super::super::group::Inits::default();
+        for s in &specs {
+            let (x, info) = inits.get(s).unwrap();
+            let (own, own_info) = run::initial_state(s).unwrap();
+            assert!(x.iter().zip(own.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_eq!(info, own_info);
+        }
+        assert_eq!(inits.keys(), 1);
+        // what enters it makes another key; a bad driver parameter is refused though its
+        // key is known
+        let mut later = specs[0].clone();
+        later.t0_s -= 1.0;
+        assert_ne!(run::initial_state_key(&later), run::initial_state_key(&specs[0]));
+        let mut bad = specs[0].clone();
+        bad.driver.as_mut().unwrap().params.lag_s = 0.0;
+        assert_eq!(run::initial_state_key(&bad), run::initial_state_key(&specs[0]));
+        assert!(inits.get(&bad).is_err());
     }
 
     #[test]
