@@ -25,11 +25,14 @@ if ! command -v chromium >/dev/null 2>&1; then
   apt-get update -qq && apt-get install -y -qq chromium >/dev/null
 fi
 export EVDYN_REQUIRE_BROWSER=1
+# the Python extension and the benchmarks have no Rust tests (clippy checks them above; the
+# Python suite below tests the extension), so they are not built a third time here
+NO_TESTS=(--exclude evdyn-py --exclude evdyn-benches)
 if command -v cargo-nextest >/dev/null 2>&1; then
-  cargo nextest run --workspace --no-fail-fast
-  cargo test --workspace --doc
+  cargo nextest run --workspace "${NO_TESTS[@]}" --no-fail-fast
+  cargo test --workspace "${NO_TESTS[@]}" --doc
 else
-  cargo test --workspace
+  cargo test --workspace "${NO_TESTS[@]}"
 fi
 
 step "instruction counts (callgrind; ./scripts/instructions.sh --update re-baselines)"

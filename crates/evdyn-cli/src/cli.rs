@@ -501,6 +501,7 @@ fn run_one(args: RunArgs) -> Result<u8> {
     }
     let spec = sc.resolve().map_err(|e| e.in_file(&args.scenario))?;
     print_warnings(&warning::integrator(&sc, args.integrator.given()));
+    print_warnings(&warning::run_mitigation(&sc));
     if let Some(kind) = sc.maneuver.kind {
         // a standard procedure of several runs (docs/model.md §15.4, 15.5, ISO 4138)
         return crate::maneuvers::run(&sc, &spec, kind, args.json, args.out.as_deref());

@@ -344,7 +344,20 @@ fn bad_input_is_rejected_before_any_work() {
         .arg(&used)
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("different sweep"));
+        .stderr(predicate::str::contains(
+            "different sweep (axes.wheels: RL there, RR here;",
+        ));
+    // the refusal names the setting that differs, here only the record mode
+    evdyn()
+        .args([
+            "sweep", "--fault", "open", "--wheels", "RL", "--record", "all", "--resume", "--out",
+        ])
+        .arg(&used)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "different sweep (record: summary there, all here;",
+        ));
     // a directory with other files, and an unwritable location
     let foreign = dir.path().join("foreign");
     std::fs::create_dir(&foreign).unwrap();

@@ -442,12 +442,7 @@ impl<T: TireModel> Vehicle<T> {
         dx[state::AX_LT] = (a_x - ax_lt) * d.inv_lag;
         dx[state::AY_LT] = (a_y - ay_lt) * d.inv_lag;
         dx[state::Z] = dz;
-        let kin = Kinematics {
-            v_m_s: if fast { math::hypot(vx, vy) } else { v },
-            sin_psi: sp,
-            cos_psi: cp,
-        };
-        let steer_rate = self.steer_rate(t, x, phase, drv, &kin);
+        let steer_rate = self.steer_rate(t, x, phase, drv, (v, fast), (sp, cp));
         dx[state::DELTA_H] = steer_rate;
         if REC {
             self.fill_body(
@@ -541,9 +536,31 @@ impl<T: TireModel> Vehicle<T> {
 
     /// d(delta_H)/dt [rad/s] (docs/model.md §13.3, §13.4; 0 without a driver).
     #[inline(always)]
-    fn steer_rate(&self, t: f64, x: &State, phase: &Phase, drv: Option<&DriverRun<'_>>, kin: &Kinematics) -> f64 {
+    ///
+    /// `(v, fast)`: the speed of the right-hand side and whether it came from the fast
+    /// `sqrt` (then the law takes its own `hypot`); `(sin, cos)` of psi.
+    fn steer_rate(
+        &self,
+        t: f64,
+        x: &State,
+        phase: &Phase,
+        drv: Option<&DriverRun<'_>>,
+        (v, fast): (f64, bool),
+        (sin_psi, cos_psi): (f64, f64),
+    ) -> f64 {
         match self.driving(phase, drv) {
-            Some((d, run)) => run.rate_at(d, &self.params, phase.driver, t, x, kin),
+            Some((d, run)) => {
+                let kin = Kinematics {
+                    v_m_s: if fast {
+                        math::hypot(x[state::VX], x[state::VY])
+                    } else {
+                        v
+                    },
+                    sin_psi,
+                    cos_psi,
+                };
+                run.rate_at(d, &self.params, phase.driver, t, x, &kin)
+            }
             None => 0.0,
         }
     }

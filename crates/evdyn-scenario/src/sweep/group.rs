@@ -100,9 +100,9 @@ impl Prepared {
     }
 }
 
-/// The initial steady states of one sweep, shared by its groups: groups that differ only in
-/// what does not enter the initial state (the driver's parameters of a population or a
-/// `--vary driver.*` axis, the lane width) trim or pre-roll once ([`run::initial_state_key`]).
+/// The initial steady states of one sweep, shared by its groups: driven groups that differ
+/// only in what does not enter the initial state (the driver's parameters of a population or
+/// a `--vary driver.*` axis, the lane width) trim or pre-roll once ([`run::initial_state_key`]).
 /// A state is a pure function of its key, so which group computes it first changes no bit.
 /// At most [`Inits::MAX_KEYS`] keys are kept; beyond, groups compute their own.
 #[derive(Default)]
@@ -121,6 +121,11 @@ impl Inits {
     /// # Errors
     /// As [`run::initial_state`].
     pub fn get(&self, spec: &RunSpec) -> Result<(State, InitInfo), RunError> {
+        // groups without a driver differ in what enters the state (mu, speed, steer, vehicle
+        // parameters): no key to share, so none is built
+        if spec.driver.is_none() {
+            return run::initial_state(spec);
+        }
         // each spec's own parameters are checked, a shared state is no validation
         run::vehicle(spec)?;
         let key = run::initial_state_key(spec);

@@ -106,7 +106,9 @@ pub struct Manifest {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum OutDirError {
     /// It holds another sweep.
-    #[error("{dir} holds a different sweep (sweep_id {found}, this one is {expected}); choose another --out")]
+    #[error(
+        "{dir} holds a different sweep ({differs}; sweep_id {found}, this one is {expected}); choose another --out"
+    )]
     Different {
         /// The directory.
         dir: String,
@@ -114,6 +116,8 @@ pub enum OutDirError {
         found: String,
         /// This sweep's id.
         expected: String,
+        /// What differs, in words ([`differences`]).
+        differs: String,
     },
     /// It holds this sweep, but `--resume` was not given.
     #[error("{dir} already holds this sweep ({state}); pass --resume to finish it, or choose another --out")]
@@ -186,6 +190,7 @@ pub fn prepare(
         if m.sweep_id != id {
             return Err(OutDirError::Different {
                 dir: d,
+                differs: differences(&m.sweep, def),
                 found: m.sweep_id,
                 expected: id,
             });
@@ -205,6 +210,57 @@ pub fn prepare(
     }
     fs::create_dir_all(dir).map_err(io)?;
     write(dir, def, rows, false, command_line).map_err(io)
+}
+
+/// What differs between the definition `there` (an out directory's) and `here`, in words:
+/// up to three settings by dotted path with both values (`record: summary there, all here`),
+/// then how many more.
+pub fn differences(there: &SweepDef, here: &SweepDef) -> String {
+    fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+        use serde_json::Value;
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+                for k in keys {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    walk(
+                        &p,
+                        x.get(k).unwrap_or(&Value::Null),
+                        y.get(k).unwrap_or(&Value::Null),
+                        out,
+                    );
+                }
+            }
+            _ if a != b => {
+                let show = |v: &Value| {
+                    let t = match v {
+                        Value::Null => "unset".to_string(),
+                        Value::String(s) => s.clone(),
+                        v => v.to_string(),
+                    };
+                    if t.chars().count() > 40 {
+                        format!("{}...", t.chars().take(37).collect::<String>())
+                    } else {
+                        t
+                    }
+                };
+                out.push(format!("{path}: {} there, {} here", show(a), show(b)));
+            }
+            _ => {}
+        }
+    }
+    let json = |d: &SweepDef| serde_json::to_value(d).unwrap_or(serde_json::Value::Null);
+    let mut out = Vec::new();
+    walk("", &json(there), &json(here), &mut out);
+    match out.len() {
+        0 => "the same settings written by another evdyn version".to_string(),
+        n if n > 3 => format!("{} and {} more", out[..3].join(", "), n - 3),
+        _ => out.join(", "),
+    }
 }
 
 /// The lock file of an out directory.
