@@ -535,10 +535,10 @@ impl<T: TireModel> Vehicle<T> {
     }
 
     /// d(delta_H)/dt [rad/s] (docs/model.md §13.3, §13.4; 0 without a driver).
-    #[inline(always)]
     ///
     /// `(v, fast)`: the speed of the right-hand side and whether it came from the fast
     /// `sqrt` (then the law takes its own `hypot`); `(sin, cos)` of psi.
+    #[inline(always)]
     fn steer_rate(
         &self,
         t: f64,
