@@ -12,7 +12,7 @@ use evdyn_scenario::sweep::{
     self, manifest, AxisTexts, ExecOptions, Plan, RecordMode, Sampling, SeriesFormat, SummaryFormat, AXES,
     PARAM_SHORTCUTS,
 };
-use evdyn_scenario::timeseries::CsvSeries;
+use evdyn_scenario::timeseries::CsvStream;
 use evdyn_scenario::{bundled, run, warning, Scenario};
 
 use crate::{bench, compare, find, table};
@@ -509,9 +509,27 @@ fn run_one(args: RunArgs) -> Result<u8> {
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
     }
-    let (mut series, mut twin) = (CsvSeries::default(), CsvSeries::default());
-    let mut push = |r: &evdyn_core::Record| series.push(r);
-    let mut push_twin = |r: &evdyn_core::Record| twin.push(r);
+    // the series are written while the run goes (a long run at a high rate never holds
+    // them); a failed run leaves no file
+    let stem = sc.name.replace('/', "_");
+    let open = |suffix: &str| -> Result<Option<(std::path::PathBuf, CsvStream)>> {
+        let Some(dir) = &args.out else { return Ok(None) };
+        let path = dir.join(format!("{stem}{suffix}.csv"));
+        let f = CsvStream::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(Some((path, f)))
+    };
+    let mut series = open("")?;
+    let mut twin = if spec.fault.is_some() { open("_twin")? } else { None };
+    let mut push = |r: &evdyn_core::Record| {
+        if let Some((_, f)) = &mut series {
+            f.push(r);
+        }
+    };
+    let mut push_twin = |r: &evdyn_core::Record| {
+        if let Some((_, f)) = &mut twin {
+            f.push(r);
+        }
+    };
     let writing = args.out.is_some();
     let result = run::run(
         &spec,
@@ -529,17 +547,10 @@ fn run_one(args: RunArgs) -> Result<u8> {
             return Ok(1);
         }
     };
+    for (path, f) in [series, twin].into_iter().flatten() {
+        f.finish().with_context(|| format!("cannot write {}", path.display()))?;
+    }
     if let Some(dir) = &args.out {
-        let stem = sc.name.replace('/', "_");
-        let path = dir.join(format!("{stem}.csv"));
-        series
-            .write(&path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        if !twin.is_empty() {
-            let path = dir.join(format!("{stem}_twin.csv"));
-            twin.write(&path)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-        }
         let path = dir.join(format!("{stem}_metrics.json"));
         std::fs::write(&path, serde_json::to_string_pretty(&out)? + "\n")
             .with_context(|| format!("cannot write {}", path.display()))?;

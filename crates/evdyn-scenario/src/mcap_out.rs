@@ -2,8 +2,9 @@
 //! (one shared schema), `/fault/events` and a final `/metrics` message; the resolved scenario
 //! as metadata and as an attachment. For Foxglove's 3D panel the car's pose is also published
 //! in Foxglove's own schemas: `/tf`, a `FrameTransform` from frame `world` (the road, X, Y)
-//! to the car's frame at every record, and `/path/<frame>`, one `PosesInFrame` at the start
-//! holding the whole CG path. The car's frame is `vehicle` for a run with a fault and `twin`
+//! to the car's frame at every record, and `/path/<frame>`, one `PosesInFrame` stamped at
+//! the start holding the CG path (every pose of a run of up to 16,384 records, every k-th of
+//! a longer one, [`PATH_POSES`]). The car's frame is `vehicle` for a run with a fault and `twin`
 //! for a faultless one, so a run and its twin opened together show both paths
 //! (`foxglove/run_layout.json`). Log time is simulation time counted from the run's start
 //! t0 (so runs line up in Foxglove); each message also carries `t_s`, the model time \[s\].
@@ -14,8 +15,11 @@
 //! Foxglove plots and Python decodes with `mcap-ros2-support`. `json` (JSON Schema + JSON)
 //! is for debugging. zstd chunks (one for a sweep's run), compressed on the calling thread (no compression
 //! threads: the sweep already runs one writer per rayon worker), by [`crate::mcap_write`],
-//! which assembles the file in memory with a complete, id-ordered summary; errors are
-//! returned, never swallowed. Files are byte-reproducible.
+//! with a complete, id-ordered summary. A file is written while its run goes ([`McapRun`]):
+//! each closed chunk goes to the temporary file, and the end of the run adds `/path`, the
+//! `/metrics` schema, channel and message (their layout depends on how the run ended), the
+//! scenario and the summary, so a long run never holds its series. Errors are returned, never
+//! swallowed. Files are byte-reproducible.
 
 use std::io::Write;
 use std::path::Path;
@@ -181,10 +185,15 @@ pub fn vehicle_frame(faulty: bool) -> &'static str {
 }
 
 /// A pose in the road plane: the CG at (X, Y, 0) \[m\], yawed by psi \[rad\] about z (the
-/// quaternion (0, 0, sin(psi/2), cos(psi/2))).
-fn pose_xyzw(rec: &Record) -> ([f64; 3], [f64; 4]) {
-    let half = 0.5 * rec.psi_rad;
-    ([rec.x_m, rec.y_m, 0.0], [0.0, 0.0, half.sin(), half.cos()])
+/// quaternion (0, 0, sin(psi/2), cos(psi/2))), from `[X, Y, psi]`.
+fn pose_xyzw([x, y, psi]: [f64; 3]) -> ([f64; 3], [f64; 4]) {
+    let half = 0.5 * psi;
+    ([x, y, 0.0], [0.0, 0.0, half.sin(), half.cos()])
+}
+
+/// A record's `[X, Y, psi]` (m, m, rad): what the pose messages take.
+fn planar(rec: &Record) -> [f64; 3] {
+    [rec.x_m, rec.y_m, rec.psi_rad]
 }
 
 /// A log time in ns as (sec, nanosec).
@@ -197,7 +206,7 @@ fn stamp(t_ns: u64) -> (i32, u32) {
 
 fn frame_transform_msg(enc: Encoding, t_ns: u64, child: &str, rec: &Record) -> Vec<u8> {
     let (sec, nsec) = stamp(t_ns);
-    let ([x, y, z], [qx, qy, qz, qw]) = pose_xyzw(rec);
+    let ([x, y, z], [qx, qy, qz, qw]) = pose_xyzw(planar(rec));
     match enc {
         Encoding::Cdr => {
             let mut c = Cdr::new();
@@ -220,7 +229,8 @@ fn frame_transform_msg(enc: Encoding, t_ns: u64, child: &str, rec: &Record) -> V
     }
 }
 
-fn poses_msg(enc: Encoding, t_ns: u64, records: &[Record]) -> Vec<u8> {
+/// The whole path, `[X, Y, psi]` per record.
+fn poses_msg(enc: Encoding, t_ns: u64, records: &[[f64; 3]]) -> Vec<u8> {
     let (sec, nsec) = stamp(t_ns);
     match enc {
         Encoding::Cdr => {
@@ -230,7 +240,7 @@ fn poses_msg(enc: Encoding, t_ns: u64, records: &[Record]) -> Vec<u8> {
             c.string(WORLD_FRAME);
             c.u32(u32::try_from(records.len()).unwrap_or(u32::MAX));
             for r in records {
-                let (p, q) = pose_xyzw(r);
+                let (p, q) = pose_xyzw(*r);
                 p.iter().chain(&q).for_each(|v| c.f64(*v));
             }
             c.0
@@ -239,7 +249,7 @@ fn poses_msg(enc: Encoding, t_ns: u64, records: &[Record]) -> Vec<u8> {
             let poses: Vec<serde_json::Value> = records
                 .iter()
                 .map(|r| {
-                    let ([x, y, z], [qx, qy, qz, qw]) = pose_xyzw(r);
+                    let ([x, y, z], [qx, qy, qz, qw]) = pose_xyzw(*r);
                     serde_json::json!({"position": {"x": x, "y": y, "z": z},
                         "orientation": {"x": qx, "y": qy, "z": qz, "w": qw}})
                 })
@@ -337,6 +347,31 @@ pub struct RunFile<'a> {
     pub scenario_yaml: &'a str,
 }
 
+/// What a run file holds besides its records and its end, known before the run.
+#[derive(Clone, Debug)]
+pub struct RunHead<'a> {
+    /// Run start t0 \[s\] (log time origin).
+    pub t0_s: f64,
+    /// The fault, if any.
+    pub fault: Option<FaultEvent>,
+    /// The detection of the fault by a mitigation that acts, if any (see [`RunFile`]).
+    pub detection: Option<FaultEvent>,
+    /// Resolved scenario YAML.
+    pub scenario_yaml: &'a str,
+}
+
+impl<'a> RunFile<'a> {
+    /// The part known before the run.
+    pub fn head(&self) -> RunHead<'a> {
+        RunHead {
+            t0_s: self.t0_s,
+            fault: self.fault.clone(),
+            detection: self.detection.clone(),
+            scenario_yaml: self.scenario_yaml,
+        }
+    }
+}
+
 fn ns(t: f64, t0: f64) -> u64 {
     ((t - t0) * 1e9).round().max(0.0) as u64
 }
@@ -388,14 +423,9 @@ fn write_atomic(
     named: Option<&[(&str, crate::maneuver_metrics::Cell)]>,
     enc: Encoding,
 ) -> std::io::Result<()> {
-    let mut out = AtomicFile::create(dest)?;
-    SCRATCH.with_borrow_mut(|s| -> std::io::Result<()> {
-        let bytes = write_mcap(s, file, named, enc).map_err(std::io::Error::other)?;
-        out.writer().write_all(bytes)?;
-        s.trim();
-        Ok(())
-    })?;
-    out.commit()
+    let mut run = McapRun::create(dest, &file.head(), enc)?;
+    file.records.iter().for_each(|r| run.record(r));
+    run.finish_named(file.metrics, file.status, named)
 }
 
 /// Serialises `file` into memory (used for size estimates and tests).
@@ -404,9 +434,15 @@ fn write_atomic(
 /// MCAP errors.
 pub fn mcap_bytes(file: &RunFile<'_>, enc: Encoding) -> Result<Vec<u8>, WriteError> {
     SCRATCH.with_borrow_mut(|s| {
-        let bytes = write_mcap(s, file, None, enc).map(<[u8]>::to_vec);
+        let mut w = McapWriter::new(&mut *s, profile(enc), LIBRARY, Compression::Zstd(ZSTD_LEVEL));
+        let mut msgs = RunMessages::begin(&mut w, &file.head(), enc);
+        for r in file.records {
+            msgs.record(&mut w, r)?;
+        }
+        msgs.finish(&mut w, file.metrics, file.status, None)?;
+        let bytes = w.finish()?.bytes().to_vec();
         s.trim();
-        bytes
+        Ok(bytes)
     })
 }
 
@@ -465,18 +501,18 @@ fn extended_metrics(m: &Metrics) -> Option<Vec<(&'static str, crate::maneuver_me
 }
 
 impl MetricsMsg {
-    fn of(file: &RunFile<'_>, named: Option<&[(&str, crate::maneuver_metrics::Cell)]>) -> MetricsMsg {
+    fn of(metrics: Option<&Metrics>, named: Option<&[(&str, crate::maneuver_metrics::Cell)]>) -> MetricsMsg {
         use crate::maneuver_metrics::Cell;
         if named.is_none() {
-            if let Some(all) = file.metrics.and_then(extended_metrics) {
-                let mut msg = MetricsMsg::of(file, Some(&all));
+            if let Some(all) = metrics.and_then(extended_metrics) {
+                let mut msg = MetricsMsg::of(metrics, Some(&all));
                 msg.schema_name = EXTENDED_METRICS_SCHEMA;
                 return msg;
             }
         }
         match named {
             None => {
-                let (vals, flags) = metric_values(file.metrics);
+                let (vals, flags) = metric_values(metrics);
                 MetricsMsg {
                     schema_name: "evdyn_msgs/msg/RunMetrics",
                     fields: MetricFields::new(),
@@ -515,191 +551,393 @@ impl MetricsMsg {
     }
 }
 
-fn write_mcap<'s>(
-    s: &'s mut Scratch,
-    file: &RunFile<'_>,
-    named: Option<&[(&str, crate::maneuver_metrics::Cell)]>,
+/// Fewest poses the `/path` message of a long run keeps: a run of up to `2 PATH_POSES`
+/// records (a 16 s run at 1 kHz) has every record's pose in it; a longer one every k-th
+/// (k = 2, 4, ...: between `PATH_POSES` and `2 PATH_POSES` of them) and the last. It is
+/// a picture of the path for Foxglove's 3D panel; every pose is in `/tf` and
+/// `/vehicle/state`.
+pub const PATH_POSES: usize = 8192;
+
+/// The header's profile: `ros2` for CDR files.
+fn profile(enc: Encoding) -> &'static str {
+    if enc == Encoding::Cdr {
+        "ros2"
+    } else {
+        ""
+    }
+}
+
+/// The header's library.
+const LIBRARY: &str = concat!("evdyn ", env!("CARGO_PKG_VERSION"));
+
+/// A run file's messages as the records come: the channels, the fault events at their
+/// times, and what the end needs (the path's poses, the last time).
+struct RunMessages {
     enc: Encoding,
-) -> Result<&'s [u8], WriteError> {
-    let msg = MetricsMsg::of(file, named);
-    let mut m = McapWriter::new(
-        s,
-        if enc == Encoding::Cdr { "ros2" } else { "" },
-        concat!("evdyn ", env!("CARGO_PKG_VERSION")),
-        Compression::Zstd(ZSTD_LEVEL),
-    );
-    let (schema_enc, msg_enc) = match enc {
-        Encoding::Cdr => ("ros2msg", "cdr"),
-        Encoding::Json => ("jsonschema", "json"),
-    };
-    let schema = |fields: &[&str], extra_ros: &str, extra_json: &str| match enc {
-        Encoding::Cdr => format!("{}{extra_ros}", ros2_schema(fields)),
-        Encoding::Json => json_schema(fields, false, extra_json),
-    };
-    let (state_fields, wheel_fields) = (state_fields(), wheel_fields());
-    let s_state = m.add_schema(
-        "evdyn_msgs/msg/VehicleState",
-        schema_enc,
-        schema(&state_fields, "", "").as_bytes(),
-    );
-    let s_wheel = m.add_schema(
-        "evdyn_msgs/msg/WheelState",
-        schema_enc,
-        schema(&wheel_fields, "", "").as_bytes(),
-    );
-    let s_fault = m.add_schema(
-        "evdyn_msgs/msg/FaultEvent",
-        schema_enc,
-        schema(
-            &["t_s"],
-            "string kind\nstring wheels\nstring description\n",
-            ",\"kind\":{\"type\":\"string\"},\"wheels\":{\"type\":\"string\"},\"description\":{\"type\":\"string\"}",
-        )
-        .as_bytes(),
-    );
-    let metric_fields = &msg.fields;
-    let metric_refs: Vec<&str> = metric_fields.numbers.iter().map(String::as_str).collect();
-    let ros_flags: String = metric_fields.flags.iter().map(|f| format!("bool {f}\n")).collect();
-    let json_flags: String = metric_fields
-        .flags
-        .iter()
-        .map(|f| format!(",\"{f}\":{{\"type\":\"boolean\"}}"))
-        .collect();
-    let metrics_extra = format!("{json_flags},\"status\":{{\"type\":\"string\"}},\"error\":{{\"type\":\"string\"}}");
-    let metrics_schema = match enc {
-        Encoding::Cdr => format!("{}{ros_flags}string status\nstring error\n", ros2_schema(&metric_refs)),
-        Encoding::Json => json_schema(&metric_refs, true, &metrics_extra),
-    };
-    let s_metrics = m.add_schema(msg.schema_name, schema_enc, metrics_schema.as_bytes());
-    let (tf_name, tf_schema) = frame_transform_schema(enc);
-    let s_tf = m.add_schema(tf_name, schema_enc, tf_schema.as_bytes());
-    let (path_name, path_schema) = poses_schema(enc);
-    let s_path = m.add_schema(path_name, schema_enc, path_schema.as_bytes());
-    let c_state = m.add_channel(s_state, "/vehicle/state", msg_enc);
-    let c_wheels = Wheel::ALL.map(|w| m.add_channel(s_wheel, &format!("/wheel/{}", w.name()), msg_enc));
-    let c_fault = m.add_channel(s_fault, "/fault/events", msg_enc);
-    let c_metrics = m.add_channel(s_metrics, "/metrics", msg_enc);
-    let frame = vehicle_frame(file.fault.is_some());
-    let c_tf = m.add_channel(s_tf, "/tf", msg_enc);
-    let c_path = m.add_channel(s_path, &format!("/path/{frame}"), msg_enc);
-    let drive_fields = drive_fields();
-    let drive_refs: Vec<&str> = drive_fields.iter().map(String::as_str).collect();
-    let c_drive = match file.detection {
-        Some(_) => {
+    t0_s: f64,
+    frame: &'static str,
+    fault: Option<FaultEvent>,
+    detection: Option<FaultEvent>,
+    scenario_yaml: String,
+    schema_enc: &'static str,
+    msg_enc: &'static str,
+    state_fields: [&'static str; N_VEHICLE_COLUMNS],
+    wheel_fields: [&'static str; N_WHEEL_FIELDS],
+    drive_fields: Vec<String>,
+    c_state: u16,
+    c_wheels: [u16; 4],
+    c_fault: u16,
+    c_tf: u16,
+    c_path: u16,
+    c_drive: Option<u16>,
+    fault_written: bool,
+    detection_written: bool,
+    /// `[X, Y, psi]` of every `pose_every`-th record, for the `/path` message written at the
+    /// end (see [`PATH_POSES`]).
+    poses: Vec<[f64; 3]>,
+    pose_every: u64,
+    /// Records seen, and the last one's pose.
+    n_records: u64,
+    last_pose: [f64; 3],
+    first_t_s: Option<f64>,
+    last_t_s: Option<f64>,
+}
+
+impl RunMessages {
+    /// Schemas and channels (all but `/metrics`, whose layout the run's end decides).
+    fn begin<S: std::borrow::BorrowMut<Scratch>>(m: &mut McapWriter<S>, head: &RunHead<'_>, enc: Encoding) -> Self {
+        let (schema_enc, msg_enc) = match enc {
+            Encoding::Cdr => ("ros2msg", "cdr"),
+            Encoding::Json => ("jsonschema", "json"),
+        };
+        let schema = |fields: &[&str], extra_ros: &str, extra_json: &str| match enc {
+            Encoding::Cdr => format!("{}{extra_ros}", ros2_schema(fields)),
+            Encoding::Json => json_schema(fields, false, extra_json),
+        };
+        let (state_fields, wheel_fields) = (state_fields(), wheel_fields());
+        let s_state = m.add_schema(
+            "evdyn_msgs/msg/VehicleState",
+            schema_enc,
+            schema(&state_fields, "", "").as_bytes(),
+        );
+        let s_wheel = m.add_schema(
+            "evdyn_msgs/msg/WheelState",
+            schema_enc,
+            schema(&wheel_fields, "", "").as_bytes(),
+        );
+        let s_fault = m.add_schema(
+            "evdyn_msgs/msg/FaultEvent",
+            schema_enc,
+            schema(
+                &["t_s"],
+                "string kind\nstring wheels\nstring description\n",
+                ",\"kind\":{\"type\":\"string\"},\"wheels\":{\"type\":\"string\"},\"description\":{\"type\":\"string\"}",
+            )
+            .as_bytes(),
+        );
+        let (tf_name, tf_schema) = frame_transform_schema(enc);
+        let s_tf = m.add_schema(tf_name, schema_enc, tf_schema.as_bytes());
+        let (path_name, path_schema) = poses_schema(enc);
+        let s_path = m.add_schema(path_name, schema_enc, path_schema.as_bytes());
+        let c_state = m.add_channel(s_state, "/vehicle/state", msg_enc);
+        let c_wheels = Wheel::ALL.map(|w| m.add_channel(s_wheel, &format!("/wheel/{}", w.name()), msg_enc));
+        let c_fault = m.add_channel(s_fault, "/fault/events", msg_enc);
+        let frame = vehicle_frame(head.fault.is_some());
+        let c_tf = m.add_channel(s_tf, "/tf", msg_enc);
+        let c_path = m.add_channel(s_path, &format!("/path/{frame}"), msg_enc);
+        let drive_fields = drive_fields();
+        let c_drive = head.detection.as_ref().map(|_| {
+            let refs: Vec<&str> = drive_fields.iter().map(String::as_str).collect();
             let s_drive = m.add_schema(
                 "evdyn_msgs/msg/DriveCommands",
                 schema_enc,
-                schema(&drive_refs, "", "").as_bytes(),
+                schema(&refs, "", "").as_bytes(),
             );
-            Some(m.add_channel(s_drive, "/drive/commands", msg_enc))
-        }
-        None => None,
-    };
-    let t0 = file.t0_s;
-    let put = |m: &mut McapWriter<'_>, ch: u16, t: f64, data: &[u8]| m.message(ch, ns(t, t0), ns(t, t0), data);
-    if let Some(first) = file.records.first() {
-        put(
-            &mut m,
+            m.add_channel(s_drive, "/drive/commands", msg_enc)
+        });
+        RunMessages {
+            enc,
+            t0_s: head.t0_s,
+            frame,
+            fault: head.fault.clone(),
+            detection: head.detection.clone(),
+            scenario_yaml: head.scenario_yaml.to_string(),
+            schema_enc,
+            msg_enc,
+            state_fields,
+            wheel_fields,
+            drive_fields,
+            c_state,
+            c_wheels,
+            c_fault,
+            c_tf,
             c_path,
-            first.t_s,
-            &poses_msg(enc, ns(first.t_s, t0), file.records),
-        )?;
+            c_drive,
+            fault_written: head.fault.is_none(),
+            detection_written: head.detection.is_none(),
+            poses: Vec::new(),
+            pose_every: 1,
+            n_records: 0,
+            last_pose: [0.0; 3],
+            first_t_s: None,
+            last_t_s: None,
+        }
     }
-    let mut fault_written = file.fault.is_none();
-    let mut detection_written = file.detection.is_none();
-    for rec in file.records {
+
+    fn put<S: std::borrow::BorrowMut<Scratch>>(
+        &self,
+        m: &mut McapWriter<S>,
+        ch: u16,
+        t: f64,
+        data: &[u8],
+    ) -> Result<(), WriteError> {
+        let t_ns = ns(t, self.t0_s);
+        m.message(ch, t_ns, t_ns, data)
+    }
+
+    /// Keeps every `pose_every`-th pose; when `2 PATH_POSES` are kept, every other one goes
+    /// and the stride doubles (so memory is bounded whatever the run's length).
+    fn keep_pose(&mut self, pose: [f64; 3]) {
+        if self.n_records.is_multiple_of(self.pose_every) {
+            if self.poses.len() == 2 * PATH_POSES {
+                let mut k = 0;
+                self.poses.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.pose_every *= 2;
+            }
+            if self.n_records.is_multiple_of(self.pose_every) {
+                self.poses.push(pose);
+            }
+        }
+        self.n_records += 1;
+        self.last_pose = pose;
+    }
+
+    /// The path's poses: those kept, and the last record's.
+    fn path(&self) -> Vec<[f64; 3]> {
+        let mut p = self.poses.clone();
+        if !(self.n_records - 1).is_multiple_of(self.pose_every) {
+            p.push(self.last_pose);
+        }
+        p
+    }
+
+    /// One record's messages (and a fault event whose time has come).
+    fn record<S: std::borrow::BorrowMut<Scratch>>(
+        &mut self,
+        m: &mut McapWriter<S>,
+        rec: &Record,
+    ) -> Result<(), WriteError> {
+        let enc = self.enc;
+        self.first_t_s.get_or_insert(rec.t_s);
+        self.last_t_s = Some(rec.t_s);
+        self.keep_pose(planar(rec));
         let v = values(rec);
-        if !fault_written {
-            if let Some(f) = &file.fault {
+        if !self.fault_written {
+            if let Some(f) = &self.fault {
                 if rec.t_s >= f.t_s - 1e-12 {
-                    put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
-                    fault_written = true;
+                    self.put(m, self.c_fault, f.t_s, &fault_msg(f, enc))?;
+                    self.fault_written = true;
                 }
             }
         }
-        if let (false, Some(d)) = (detection_written, &file.detection) {
+        if let (false, Some(d)) = (self.detection_written, &self.detection) {
             if rec.t_s >= d.t_s - 1e-12 {
-                put(&mut m, c_fault, d.t_s, &fault_msg(d, enc))?;
-                detection_written = true;
+                self.put(m, self.c_fault, d.t_s, &fault_msg(d, enc))?;
+                self.detection_written = true;
             }
         }
-        if let Some(ch) = c_drive {
+        let t_ns = ns(rec.t_s, self.t0_s);
+        if let Some(ch) = self.c_drive {
             let dv = drive_values(rec);
-            let t_ns = ns(rec.t_s, t0);
             match enc {
                 Encoding::Cdr => m.message_f64s(ch, t_ns, t_ns, &CDR_HEADER, &dv)?,
-                Encoding::Json => m.message(ch, t_ns, t_ns, json_obj(&drive_refs, &dv).as_bytes())?,
+                Encoding::Json => {
+                    let refs: Vec<&str> = self.drive_fields.iter().map(String::as_str).collect();
+                    m.message(ch, t_ns, t_ns, json_obj(&refs, &dv).as_bytes())?;
+                }
             }
         }
         let state = &v[..N_VEHICLE_COLUMNS];
-        let t_ns = ns(rec.t_s, t0);
         match enc {
-            Encoding::Cdr => m.message_f64s(c_state, t_ns, t_ns, &CDR_HEADER, state)?,
-            Encoding::Json => m.message(c_state, t_ns, t_ns, json_obj(&state_fields, state).as_bytes())?,
+            Encoding::Cdr => m.message_f64s(self.c_state, t_ns, t_ns, &CDR_HEADER, state)?,
+            Encoding::Json => m.message(self.c_state, t_ns, t_ns, json_obj(&self.state_fields, state).as_bytes())?,
         }
-        for (i, ch) in c_wheels.iter().enumerate() {
+        for (i, ch) in self.c_wheels.iter().enumerate() {
             let mut wv = [rec.t_s; N_WHEEL_FIELDS];
             wv[1..].copy_from_slice(&v[wheel_columns(i)]);
             match enc {
                 Encoding::Cdr => m.message_f64s(*ch, t_ns, t_ns, &CDR_HEADER, &wv)?,
-                Encoding::Json => m.message(*ch, t_ns, t_ns, json_obj(&wheel_fields, &wv).as_bytes())?,
+                Encoding::Json => m.message(*ch, t_ns, t_ns, json_obj(&self.wheel_fields, &wv).as_bytes())?,
             }
         }
-        m.message(c_tf, t_ns, t_ns, &frame_transform_msg(enc, t_ns, frame, rec))?;
+        m.message(self.c_tf, t_ns, t_ns, &frame_transform_msg(enc, t_ns, self.frame, rec))
     }
-    if let (false, Some(f)) = (fault_written, &file.fault) {
-        put(&mut m, c_fault, f.t_s, &fault_msg(f, enc))?;
-    }
-    if let (false, Some(d)) = (detection_written, &file.detection) {
-        put(&mut m, c_fault, d.t_s, &fault_msg(d, enc))?;
-    }
-    let t_end = file.records.last().map_or(t0, |r| r.t_s);
-    // a failed run: NaN numbers, false flags
-    let (vals, flags) = (&msg.vals, &msg.flags);
-    let data = match enc {
-        Encoding::Cdr => {
-            let mut c = Cdr::new();
-            vals.iter().for_each(|x| c.f64(*x));
-            flags.iter().for_each(|b| c.bool(*b));
-            c.string(file.status.0);
-            c.string(file.status.1);
-            c.0
+
+    /// The end: fault events after the last record, the path (at the first record's time),
+    /// `/metrics` (its schema and channel, then the message at the last record's time), the
+    /// scenario as metadata and attachment.
+    fn finish<S: std::borrow::BorrowMut<Scratch>>(
+        self,
+        m: &mut McapWriter<S>,
+        metrics: Option<&Metrics>,
+        status: (&str, &str),
+        named: Option<&[(&str, crate::maneuver_metrics::Cell)]>,
+    ) -> Result<(), WriteError> {
+        let enc = self.enc;
+        if let (false, Some(f)) = (self.fault_written, &self.fault) {
+            self.put(m, self.c_fault, f.t_s, &fault_msg(f, enc))?;
         }
-        Encoding::Json => {
-            let base = json_obj(&metric_refs, vals);
-            let flag_text: String = metric_fields
-                .flags
-                .iter()
-                .zip(flags)
-                .map(|(f, b)| format!(",\"{f}\":{b}"))
-                .collect();
-            format!(
-                "{}{flag_text},\"status\":{},\"error\":{}}}",
-                &base[..base.len() - 1],
-                serde_json::to_string(file.status.0).unwrap_or_default(),
-                serde_json::to_string(file.status.1).unwrap_or_default()
-            )
-            .into_bytes()
+        if let (false, Some(d)) = (self.detection_written, &self.detection) {
+            self.put(m, self.c_fault, d.t_s, &fault_msg(d, enc))?;
         }
-    };
-    put(&mut m, c_metrics, t_end, &data)?;
-    let t0_text = format!("{:?}", file.t0_s);
-    m.metadata(
-        "evdyn.scenario",
-        &[
-            ("scenario_yaml", file.scenario_yaml),
-            ("status", file.status.0),
-            ("t0_s", &t0_text),
-        ],
-    )?;
-    if let Some((numbers, flags)) = &msg.names {
+        if let Some(first) = self.first_t_s {
+            let msg = poses_msg(enc, ns(first, self.t0_s), &self.path());
+            self.put(m, self.c_path, first, &msg)?;
+        }
+        let msg = MetricsMsg::of(metrics, named);
+        let metric_fields = &msg.fields;
+        let metric_refs: Vec<&str> = metric_fields.numbers.iter().map(String::as_str).collect();
+        let metrics_schema = match enc {
+            Encoding::Cdr => {
+                let ros_flags: String = metric_fields.flags.iter().map(|f| format!("bool {f}\n")).collect();
+                format!("{}{ros_flags}string status\nstring error\n", ros2_schema(&metric_refs))
+            }
+            Encoding::Json => {
+                let json_flags: String = metric_fields
+                    .flags
+                    .iter()
+                    .map(|f| format!(",\"{f}\":{{\"type\":\"boolean\"}}"))
+                    .collect();
+                let extra =
+                    format!("{json_flags},\"status\":{{\"type\":\"string\"}},\"error\":{{\"type\":\"string\"}}");
+                json_schema(&metric_refs, true, &extra)
+            }
+        };
+        let s_metrics = m.add_schema(msg.schema_name, self.schema_enc, metrics_schema.as_bytes());
+        let c_metrics = m.add_channel(s_metrics, "/metrics", self.msg_enc);
+        // a failed run: NaN numbers, false flags
+        let (vals, flags) = (&msg.vals, &msg.flags);
+        let data = match enc {
+            Encoding::Cdr => {
+                let mut c = Cdr::new();
+                vals.iter().for_each(|x| c.f64(*x));
+                flags.iter().for_each(|b| c.bool(*b));
+                c.string(status.0);
+                c.string(status.1);
+                c.0
+            }
+            Encoding::Json => {
+                let base = json_obj(&metric_refs, vals);
+                let flag_text: String = metric_fields
+                    .flags
+                    .iter()
+                    .zip(flags)
+                    .map(|(f, b)| format!(",\"{f}\":{b}"))
+                    .collect();
+                format!(
+                    "{}{flag_text},\"status\":{},\"error\":{}}}",
+                    &base[..base.len() - 1],
+                    serde_json::to_string(status.0).unwrap_or_default(),
+                    serde_json::to_string(status.1).unwrap_or_default()
+                )
+                .into_bytes()
+            }
+        };
+        self.put(m, c_metrics, self.last_t_s.unwrap_or(self.t0_s), &data)?;
+        let t0_text = format!("{:?}", self.t0_s);
         m.metadata(
-            METRICS_METADATA,
-            &[("numbers", numbers.as_str()), ("flags", flags.as_str())],
+            "evdyn.scenario",
+            &[
+                ("scenario_yaml", &self.scenario_yaml),
+                ("status", status.0),
+                ("t0_s", &t0_text),
+            ],
         )?;
+        if let Some((numbers, flags)) = &msg.names {
+            m.metadata(
+                METRICS_METADATA,
+                &[("numbers", numbers.as_str()), ("flags", flags.as_str())],
+            )?;
+        }
+        m.attachment(0, 0, "scenario.yaml", "application/yaml", self.scenario_yaml.as_bytes())
     }
-    m.attachment(0, 0, "scenario.yaml", "application/yaml", file.scenario_yaml.as_bytes())?;
-    m.finish()
+}
+
+/// A run's MCAP file written while the run goes ([`McapRun::record`] per record, then
+/// [`McapRun::finish`]), atomically: closed chunks go to the temporary file as they are made,
+/// so a long run holds about one chunk and its path's poses (24 B a record), not the file.
+/// The bytes equal [`mcap_bytes`] of the same run. Dropped unfinished, it leaves nothing.
+pub struct McapRun {
+    out: AtomicFile,
+    w: McapWriter<Scratch>,
+    msgs: RunMessages,
+    /// The first error (later records are ignored; [`McapRun::finish`] returns it).
+    error: Option<std::io::Error>,
+}
+
+impl McapRun {
+    /// Starts `dest` (as a temporary file beside it).
+    ///
+    /// # Errors
+    /// The temporary file cannot be created.
+    pub fn create(dest: &Path, head: &RunHead<'_>, enc: Encoding) -> std::io::Result<McapRun> {
+        let out = AtomicFile::create(dest)?;
+        // the thread's buffers and zstd context, given back by `finish`
+        let scratch = SCRATCH.with_borrow_mut(std::mem::take);
+        let mut w = McapWriter::new(scratch, profile(enc), LIBRARY, Compression::Zstd(ZSTD_LEVEL));
+        let msgs = RunMessages::begin(&mut w, head, enc);
+        Ok(McapRun {
+            out,
+            w,
+            msgs,
+            error: None,
+        })
+    }
+
+    /// Writes one record's messages (an error is kept for [`McapRun::finish`]).
+    pub fn record(&mut self, rec: &Record) {
+        if self.error.is_some() {
+            return;
+        }
+        let r = self
+            .msgs
+            .record(&mut self.w, rec)
+            .map_err(std::io::Error::other)
+            .and_then(|()| self.w.spill(self.out.writer()));
+        self.error = r.err();
+    }
+
+    /// Ends the file with the run's metrics (`None`: a failed run) and status, and renames
+    /// it into place.
+    ///
+    /// # Errors
+    /// The first I/O or MCAP error of the file.
+    pub fn finish(self, metrics: Option<&Metrics>, status: (&str, &str)) -> std::io::Result<()> {
+        self.finish_named(metrics, status, None)
+    }
+
+    fn finish_named(
+        mut self,
+        metrics: Option<&Metrics>,
+        status: (&str, &str),
+        named: Option<&[(&str, crate::maneuver_metrics::Cell)]>,
+    ) -> std::io::Result<()> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        self.msgs
+            .finish(&mut self.w, metrics, status, named)
+            .map_err(std::io::Error::other)?;
+        let mut scratch = self.w.finish().map_err(std::io::Error::other)?;
+        let written = self.out.writer().write_all(scratch.bytes());
+        scratch.trim();
+        SCRATCH.with_borrow_mut(|s| *s = scratch);
+        written?;
+        self.out.commit()
+    }
 }
 
 fn fault_msg(f: &FaultEvent, enc: Encoding) -> Vec<u8> {
@@ -995,6 +1233,48 @@ mod tests {
                 assert_eq!(tf, recs.len());
                 assert_eq!(paths, [format!("/path/{}", vehicle_frame(fault))]);
             }
+        }
+    }
+
+    /// A long run's `/path` keeps every k-th pose (k a power of 2, between `PATH_POSES` and
+    /// `2 PATH_POSES` of them) and the last; up to `2 PATH_POSES` records it keeps them all.
+    /// A streamed file equals the one made in memory.
+    #[test]
+    fn long_paths_are_thinned_to_a_bounded_number_of_poses() {
+        for (n, want) in [
+            (5, 5),
+            (2 * PATH_POSES, 2 * PATH_POSES),
+            (2 * PATH_POSES + 1, PATH_POSES + 1),
+            (40_001, 10_001),
+        ] {
+            let recs: Vec<Record> = (0..n)
+                .map(|k| Record {
+                    t_s: -1.0 + 1e-3 * k as f64,
+                    x_m: k as f64,
+                    ..Record::default()
+                })
+                .collect();
+            let bytes = mcap_bytes(&file(&recs, true), Encoding::Json).unwrap();
+            let path = mcap::MessageStream::new(&bytes)
+                .unwrap()
+                .map(Result::unwrap)
+                .find(|m| m.channel.topic.starts_with("/path/"))
+                .unwrap();
+            let v: serde_json::Value = serde_json::from_slice(&path.data).unwrap();
+            let xs: Vec<f64> = v["poses"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| p["position"]["x"].as_f64().unwrap())
+                .collect();
+            assert_eq!(xs.len(), want, "{n} records");
+            assert_eq!((xs[0], xs[xs.len() - 1]), (0.0, (n - 1) as f64));
+            let stride = if n > 5 { xs[1] - xs[0] } else { 1.0 };
+            assert!(xs[..xs.len() - 1].windows(2).all(|w| w[1] - w[0] == stride));
+            let dir = std::env::temp_dir().join(format!("evdyn-path-{}-{n}.mcap", std::process::id()));
+            write_run_mcap(&dir, &file(&recs, true), Encoding::Json).unwrap();
+            assert!(std::fs::read(&dir).unwrap() == bytes);
+            std::fs::remove_file(&dir).unwrap();
         }
     }
 

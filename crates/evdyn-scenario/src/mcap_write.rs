@@ -5,7 +5,9 @@
 //! is one chunk, a long run one per [`CHUNK_BYTES`] of messages), metadata and
 //! attachment records, data end, and a summary section (schemas, channels, statistics, the
 //! chunk, attachment and metadata indexes, summary offsets), footer and magic. The file is
-//! assembled in a reusable buffer and handed to the caller as one slice.
+//! assembled in a reusable buffer and handed to the caller as one slice, or, for a long run,
+//! streamed: [`McapWriter::spill`] moves the closed chunks to a writer as they are made (the
+//! bytes are the same either way), so memory stays at about two chunks whatever the length.
 //!
 //! Why not `mcap::Writer` (which the reading side and the tests do use): it streams every
 //! message through a CRC writer into a streaming zstd encoder, several small writes and an
@@ -19,7 +21,9 @@
 //! Not written: message indexes (readers decompress a chunk whole; the index would be 16
 //! bytes per message, uncompressed).
 
+use std::borrow::BorrowMut;
 use std::fmt;
+use std::io::Write;
 
 /// Chunk compression.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -182,9 +186,15 @@ struct AttachmentIndex {
     media_type: String,
 }
 
-/// One MCAP file being assembled in a [`Scratch`].
-pub struct McapWriter<'s> {
-    s: &'s mut Scratch,
+/// One MCAP file being assembled in a [`Scratch`] (borrowed, or owned by a file that is
+/// streamed, see [`McapWriter::spill`]).
+pub struct McapWriter<S: BorrowMut<Scratch>> {
+    s: S,
+    /// Bytes already handed to a writer by [`McapWriter::spill`] (offsets count from the
+    /// file's start).
+    base: u64,
+    /// CRC of those bytes (the data section's CRC covers them).
+    spilled_crc: crc32fast::Hasher,
     compression: Compression,
     schemas: Vec<SchemaRec>,
     channels: Vec<ChannelRec>,
@@ -200,18 +210,21 @@ pub struct McapWriter<'s> {
     metadata: Vec<MetadataIndex>,
 }
 
-impl<'s> McapWriter<'s> {
+impl<S: BorrowMut<Scratch>> McapWriter<S> {
     /// Starts a file: magic and header.
-    pub fn new(s: &'s mut Scratch, profile: &str, library: &str, compression: Compression) -> Self {
-        s.out.clear();
-        s.chunk.clear();
-        s.out.extend_from_slice(MAGIC);
-        let at = s.out.open(op::HEADER);
-        s.out.string(profile);
-        s.out.string(library);
-        s.out.close(at);
+    pub fn new(mut s: S, profile: &str, library: &str, compression: Compression) -> Self {
+        let b = s.borrow_mut();
+        b.out.clear();
+        b.chunk.clear();
+        b.out.extend_from_slice(MAGIC);
+        let at = b.out.open(op::HEADER);
+        b.out.string(profile);
+        b.out.string(library);
+        b.out.close(at);
         McapWriter {
             s,
+            base: 0,
+            spilled_crc: crc32fast::Hasher::new(),
             compression,
             schemas: Vec::new(),
             channels: Vec::new(),
@@ -234,7 +247,7 @@ impl<'s> McapWriter<'s> {
             encoding: encoding.into(),
             data: data.into(),
         };
-        put_schema(&mut self.s.chunk, &rec);
+        put_schema(&mut self.s.borrow_mut().chunk, &rec);
         self.schemas.push(rec);
         id
     }
@@ -248,7 +261,7 @@ impl<'s> McapWriter<'s> {
             topic: topic.into(),
             encoding: encoding.into(),
         };
-        put_channel(&mut self.s.chunk, &rec);
+        put_channel(&mut self.s.borrow_mut().chunk, &rec);
         self.channels.push(rec);
         self.counts.push(0);
         id
@@ -261,7 +274,7 @@ impl<'s> McapWriter<'s> {
     /// Compression of a full chunk.
     pub fn message(&mut self, channel: u16, log_time: u64, publish_time: u64, data: &[u8]) -> Result<(), WriteError> {
         let sequence = self.next_sequence();
-        let b = &mut self.s.chunk;
+        let b = &mut self.s.borrow_mut().chunk;
         let at = b.open(op::MESSAGE);
         b.u16(channel);
         b.u32(sequence);
@@ -302,7 +315,7 @@ impl<'s> McapWriter<'s> {
         for (dst, v) in body[prefix.len()..].chunks_exact_mut(8).zip(values) {
             dst.copy_from_slice(&v.to_le_bytes());
         }
-        self.s.chunk.extend_from_slice(&buf[..9 + len]);
+        self.s.borrow_mut().chunk.extend_from_slice(&buf[..9 + len]);
         self.count(channel, log_time)
     }
 
@@ -317,7 +330,7 @@ impl<'s> McapWriter<'s> {
         for bounds in [&mut self.bounds, &mut self.chunk_bounds] {
             *bounds = Some(bounds.map_or((log_time, log_time), |(a, z)| (a.min(log_time), z.max(log_time))));
         }
-        if self.s.chunk.len() >= CHUNK_BYTES {
+        if self.s.borrow().chunk.len() >= CHUNK_BYTES {
             self.finish_chunk()?;
         }
         Ok(())
@@ -325,10 +338,10 @@ impl<'s> McapWriter<'s> {
 
     /// Closes the open chunk (if it holds anything): compresses it and appends the record.
     fn finish_chunk(&mut self) -> Result<(), WriteError> {
-        if self.s.chunk.is_empty() {
+        let s: &mut Scratch = self.s.borrow_mut();
+        if s.chunk.is_empty() {
             return Ok(());
         }
-        let s = &mut *self.s;
         let crc = crc32fast::hash(&s.chunk);
         let (name, body): (&str, &[u8]) = match self.compression {
             Compression::None => ("", &s.chunk),
@@ -359,7 +372,7 @@ impl<'s> McapWriter<'s> {
         self.chunks.push(ChunkIndex {
             start_time,
             end_time,
-            offset: offset as u64,
+            offset: self.base + offset as u64,
             length: (s.out.len() - offset) as u64,
             compressed: body.len() as u64,
             uncompressed: s.chunk.len() as u64,
@@ -374,7 +387,7 @@ impl<'s> McapWriter<'s> {
     /// Compression of the open chunk.
     pub fn metadata(&mut self, name: &str, entries: &[(&str, &str)]) -> Result<(), WriteError> {
         self.finish_chunk()?;
-        let out = &mut self.s.out;
+        let out = &mut self.s.borrow_mut().out;
         let offset = out.len();
         let at = out.open(op::METADATA);
         out.string(name);
@@ -382,7 +395,7 @@ impl<'s> McapWriter<'s> {
         out.close(at);
         self.metadata.push(MetadataIndex {
             at: Span {
-                offset: offset as u64,
+                offset: self.base + offset as u64,
                 length: (out.len() - offset) as u64,
             },
             name: name.into(),
@@ -403,7 +416,7 @@ impl<'s> McapWriter<'s> {
         data: &[u8],
     ) -> Result<(), WriteError> {
         self.finish_chunk()?;
-        let out = &mut self.s.out;
+        let out = &mut self.s.borrow_mut().out;
         let offset = out.len();
         let at = out.open(op::ATTACHMENT);
         out.u64(log_time);
@@ -417,7 +430,7 @@ impl<'s> McapWriter<'s> {
         out.close(at);
         self.attachments.push(AttachmentIndex {
             at: Span {
-                offset: offset as u64,
+                offset: self.base + offset as u64,
                 length: (out.len() - offset) as u64,
             },
             log_time,
@@ -429,14 +442,36 @@ impl<'s> McapWriter<'s> {
         Ok(())
     }
 
-    /// Ends the data section, writes the summary and footer, and returns the whole file.
+    /// Moves the bytes made so far (closed chunks, metadata, attachments) to `w` and forgets
+    /// them: a long file is streamed with a call after each message (cheap while a chunk is
+    /// open: there is nothing to move). The file's bytes do not depend on where it is called.
+    ///
+    /// # Errors
+    /// `w`'s.
+    pub fn spill(&mut self, w: &mut dyn Write) -> std::io::Result<()> {
+        let out = &mut self.s.borrow_mut().out;
+        if out.is_empty() {
+            return Ok(());
+        }
+        w.write_all(out)?;
+        self.spilled_crc.update(out);
+        self.base += out.len() as u64;
+        out.clear();
+        Ok(())
+    }
+
+    /// Ends the data section and writes the summary and footer; returns the scratch, whose
+    /// [`Scratch::bytes`] are the whole file (or, after [`McapWriter::spill`], the rest of it).
     ///
     /// # Errors
     /// Compression of the open chunk.
-    pub fn finish(mut self) -> Result<&'s [u8], WriteError> {
+    pub fn finish(mut self) -> Result<S, WriteError> {
         self.finish_chunk()?;
-        let out = &mut self.s.out;
-        let data_crc = crc32fast::hash(out);
+        let base = self.base;
+        let out = &mut self.s.borrow_mut().out;
+        let mut crc = self.spilled_crc.clone();
+        crc.update(out);
+        let data_crc = crc.finalize();
         let at = out.open(op::DATA_END);
         out.u32(data_crc);
         out.close(at);
@@ -523,23 +558,28 @@ impl<'s> McapWriter<'s> {
         for (opcode, start, len) in &groups {
             let at = out.open(op::SUMMARY_OFFSET);
             out.u8(*opcode);
-            out.u64(*start as u64);
+            out.u64(base + *start as u64);
             out.u64(*len as u64);
             out.close(at);
         }
         // the summary CRC covers the footer up to its own field, length included
         out.u8(op::FOOTER);
         out.u64(20);
-        out.u64(summary_start as u64);
-        out.u64(offsets_start as u64);
+        out.u64(base + summary_start as u64);
+        out.u64(base + offsets_start as u64);
         let crc = crc32fast::hash(&out[summary_start..]);
         out.u32(crc);
         out.extend_from_slice(MAGIC);
-        Ok(&self.s.out)
+        Ok(self.s)
     }
 }
 
 impl Scratch {
+    /// The bytes of the last file [`McapWriter::finish`] ended that were not spilled.
+    pub fn bytes(&self) -> &[u8] {
+        &self.out
+    }
+
     /// Releases buffers grown beyond a few MiB by a long run (called after the file is out).
     pub fn trim(&mut self) {
         for b in [&mut self.out, &mut self.chunk, &mut self.packed] {
@@ -591,7 +631,7 @@ mod tests {
         }
         w.metadata("meta", &[("k1", "v1"), ("k2", "v2")]).unwrap();
         w.attachment(5, 6, "file.yaml", "application/yaml", b"a: 1\n").unwrap();
-        w.finish().unwrap().to_vec()
+        w.finish().unwrap().bytes().to_vec()
     }
 
     fn sample_by_mcap_crate() -> Vec<u8> {
@@ -754,7 +794,7 @@ mod tests {
                     w.message(c, 10 * u64::from(k), 5, &b).unwrap();
                 }
             }
-            w.finish().unwrap().to_vec()
+            w.finish().unwrap().bytes().to_vec()
         };
         assert_eq!(file(true), file(false));
     }
@@ -771,7 +811,7 @@ mod tests {
             w.message_f64s(c, u64::from(k), u64::from(k), &[0, 1, 0, 0], &v)
                 .unwrap();
         }
-        let bytes = w.finish().unwrap().to_vec();
+        let bytes = w.finish().unwrap().bytes().to_vec();
         let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
         assert_eq!(summary.chunk_indexes.len(), 3);
         assert!(summary
@@ -788,6 +828,37 @@ mod tests {
         assert!(s.out.capacity() <= KEEP_BYTES);
     }
 
+    /// A streamed file (chunks spilled to a writer as they close, from an owned scratch) has
+    /// the bytes of the same file assembled in memory, and holds about one chunk at a time.
+    #[test]
+    fn spilled_files_equal_files_made_in_memory() {
+        // (file, most bytes held in the scratch)
+        let file = |spill: bool| -> (Vec<u8>, usize) {
+            let mut streamed = Vec::new();
+            let mut w = McapWriter::new(Scratch::default(), "", "x", Compression::Zstd(-5));
+            let a = w.add_schema("A", "ros2msg", b"float64 a\n");
+            let c = w.add_channel(a, "/a", "cdr");
+            let mut held = 0;
+            for k in 0..40_000u32 {
+                let v = [f64::from(k); 4];
+                w.message_f64s(c, u64::from(k), u64::from(k), &[0, 1, 0, 0], &v)
+                    .unwrap();
+                if spill {
+                    w.spill(&mut streamed).unwrap();
+                }
+                held = held.max(w.s.out.len() + w.s.chunk.len());
+            }
+            w.metadata("m", &[("k", "v")]).unwrap();
+            streamed.extend_from_slice(w.finish().unwrap().bytes());
+            (streamed, held)
+        };
+        let (whole, _) = file(false);
+        let (streamed, held) = file(true);
+        assert!(streamed == whole, "streamed bytes differ");
+        assert!(held <= CHUNK_BYTES + 64, "{held} bytes held");
+        assert!(validated_records(&streamed) > 3);
+    }
+
     #[test]
     fn scratch_reuse_gives_identical_files() {
         let mut s = Scratch::default();
@@ -798,7 +869,7 @@ mod tests {
             for k in 0..n {
                 w.message(c, u64::from(k), u64::from(k), b"{\"v\":1}").unwrap();
             }
-            w.finish().unwrap().to_vec()
+            w.finish().unwrap().bytes().to_vec()
         };
         let first = one(&mut s, 30);
         let _other = one(&mut s, 7);

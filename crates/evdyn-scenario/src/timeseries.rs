@@ -283,23 +283,66 @@ impl CsvSeries {
     /// # Errors
     /// I/O errors.
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
-        let mut f = AtomicFile::create(path)?;
-        {
-            let w = f.writer();
-            writeln!(w, "{}", columns().join(","))?;
-            let mut line = String::new();
-            for row in &self.rows {
-                line.clear();
-                for (i, v) in row.iter().enumerate() {
-                    if i > 0 {
-                        line.push(',');
-                    }
-                    line.push_str(&format!("{v:?}"));
-                }
-                writeln!(w, "{line}")?;
-            }
+        let mut f = CsvStream::create(path)?;
+        self.rows.iter().for_each(|row| f.push_values(row));
+        f.finish()
+    }
+}
+
+/// A run's CSV time series written while the run goes, atomically ([`AtomicFile`]): the same
+/// bytes as [`CsvSeries::write`], with one line in memory instead of the whole run.
+pub struct CsvStream {
+    out: AtomicFile,
+    line: String,
+    /// The first error (later rows are ignored; [`CsvStream::finish`] returns it).
+    error: Option<std::io::Error>,
+}
+
+impl CsvStream {
+    /// Starts `path` with the header line.
+    ///
+    /// # Errors
+    /// The temporary file cannot be created or written.
+    pub fn create(path: &Path) -> std::io::Result<CsvStream> {
+        let mut out = AtomicFile::create(path)?;
+        writeln!(out.writer(), "{}", columns().join(","))?;
+        Ok(CsvStream {
+            out,
+            line: String::new(),
+            error: None,
+        })
+    }
+
+    /// Appends a record.
+    pub fn push(&mut self, r: &Record) {
+        self.push_values(&values(r));
+    }
+
+    fn push_values(&mut self, row: &[f64; N_COLUMNS]) {
+        use std::fmt::Write as _;
+        if self.error.is_some() {
+            return;
         }
-        f.commit()
+        self.line.clear();
+        for (i, v) in row.iter().enumerate() {
+            if i > 0 {
+                self.line.push(',');
+            }
+            let _ = write!(self.line, "{v:?}");
+        }
+        self.line.push('\n');
+        self.error = self.out.writer().write_all(self.line.as_bytes()).err();
+    }
+
+    /// Renames the file into place.
+    ///
+    /// # Errors
+    /// The first I/O error of the file.
+    pub fn finish(self) -> std::io::Result<()> {
+        match self.error {
+            Some(e) => Err(e),
+            None => self.out.commit(),
+        }
     }
 }
 

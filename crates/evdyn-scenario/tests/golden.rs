@@ -84,11 +84,14 @@ fn output_bytes_are_pinned() {
     ];
     // MCAP re-pinned when the vehicle gained its body geometry (body_width_m, overhangs) and
     // the unit-named columns (and the descriptions citing docs/model.md); issue 9 item 10: this run ends 0.3 s after the fault, so its `*_1s` metrics are empty
-    // (they were the values at the run end); the time series are unchanged
+    // (they were the values at the run end); the time series are unchanged. Re-pinned when
+    // run files became streamed (issue 9 item 7): `/path` and the `/metrics` schema and
+    // channel are written at the end; every message (topic, times, schema, payload) is the
+    // same, only their order in the file changed (checked by decoding both)
     let want = [
         ("csv", 31319, 14551991214967852094),
-        ("mcap cdr", 22509, 7312324455402906040),
-        ("mcap json", 36712, 11392252492154431707),
+        ("mcap cdr", 22163, 5332585663069531163),
+        ("mcap json", 36866, 6310748013686270848),
         ("summary", 406, 5292552233443298151),
     ];
     assert_eq!(got, want);

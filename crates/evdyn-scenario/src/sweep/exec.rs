@@ -24,14 +24,14 @@ use std::sync::{mpsc, Arc, OnceLock};
 
 use evdyn_core::Record;
 
-use super::group::{self, Inits, Prepared};
+use super::group::{self, Inits, Prepared, TwinSeries};
 use super::parquet_out::ParquetSink;
 use super::plan::{Plan, Task};
 use super::row::{Row, Status};
+use super::series::{write_series, SeriesFile};
 use super::sink::{CsvJournal, Sink};
-use crate::mcap_out::{write_run_mcap, Encoding, FaultEvent, RunFile};
+use crate::mcap_out::Encoding;
 use crate::run::SeriesSink;
-use crate::timeseries::CsvSeries;
 
 /// Which runs get time-series files.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -241,133 +241,147 @@ struct Worker<'a> {
     plan: &'a Plan,
     opts: &'a ExecOptions,
     inits: &'a Inits,
+    /// Rows before this one were done before this invocation (their files exist).
+    resumed: usize,
     records: Vec<Record>,
 }
 
+/// A group after its twin run, and whether the twin's file (written while it ran) is out.
+struct Group {
+    prepared: Prepared,
+    /// `Err((kind, message))` when the twin's file could not be written.
+    twin_file: Result<(), (std::io::ErrorKind, String)>,
+}
+
 impl Worker<'_> {
-    fn wants_series(&self) -> bool {
-        self.opts.record != RecordMode::Summary
+    /// Trims group `g` and runs its twin. With `--record all` the twin's file is written
+    /// while it runs (when its row is still to do); with `--record failed` its records are
+    /// kept until the row's verdict.
+    fn prepare(&self, g: usize) -> Group {
+        let start = self.plan.group_start(g);
+        if self.opts.record != RecordMode::All || start < self.resumed {
+            let buffer = self.opts.record == RecordMode::Failed;
+            return Group {
+                prepared: group::prepare(self.plan, g, buffer, self.inits),
+                twin_file: Ok(()),
+            };
+        }
+        let task = self.plan.task(start);
+        let run_id = self.plan.run_id(&task);
+        let mut file = match SeriesFile::create(self.plan, self.opts, &task, &run_id) {
+            Ok(f) => f,
+            Err(e) => {
+                return Group {
+                    prepared: group::prepare(self.plan, g, false, self.inits),
+                    twin_file: Err((e.kind(), e.to_string())),
+                }
+            }
+        };
+        let mut push = |r: &Record| file.push(r);
+        let prepared = group::prepare_into(self.plan, g, TwinSeries::Sink(&mut push), self.inits);
+        let row = Row {
+            index: start,
+            run_id,
+            outcome: prepared.twin_row.clone(),
+        };
+        let twin_file = file.finish(&row).map_err(|e| (e.kind(), e.to_string()));
+        Group { prepared, twin_file }
     }
 
     fn unit(
         &mut self,
         unit: &Unit,
-        shared: &[OnceLock<Arc<Prepared>>],
+        shared: &[OnceLock<Arc<Group>>],
         stop: &dyn Fn() -> bool,
         tx: &mpsc::Sender<Done>,
     ) -> bool {
         let g = unit.group;
-        let record = self.wants_series();
-        let prepared = match unit.shared {
-            Some(s) => shared[s]
-                .get_or_init(|| Arc::new(group::prepare(self.plan, g, record, self.inits)))
-                .clone(),
-            None => Arc::new(group::prepare(self.plan, g, record, self.inits)),
+        let group = match unit.shared {
+            Some(s) => shared[s].get_or_init(|| Arc::new(self.prepare(g))).clone(),
+            None => Arc::new(self.prepare(g)),
         };
+        let prepared = &group.prepared;
         let start = self.plan.group_start(g);
         for i in unit.lo..unit.hi {
             if stop() {
                 return false;
             }
             let task = self.plan.task(i);
-            let row = if i == start {
-                Row {
+            let run_id = self.plan.run_id(&task);
+            let written = if i == start {
+                let row = Row {
                     index: i,
-                    run_id: self.plan.run_id(&task),
+                    run_id,
                     outcome: prepared.twin_row.clone(),
-                }
-            } else {
-                self.records.clear();
-                let mut records = std::mem::take(&mut self.records);
-                let mut push = |r: &Record| records.push(*r);
-                let sink: Option<SeriesSink<'_>> = if record { Some(&mut push) } else { None };
-                let outcome = group::fault_row(self.plan, g, i - start - 1, &prepared, sink);
-                self.records = records;
-                Row {
-                    index: i,
-                    run_id: self.plan.run_id(&task),
-                    outcome,
-                }
-            };
-            if self.opts.record.writes(&row) {
-                let recs = if i == start {
-                    &prepared.twin_records
-                } else {
-                    &self.records
                 };
-                if let Err(e) = write_series(self.plan, self.opts, &task, &row, recs) {
+                let written = match (&group.twin_file, self.opts.record) {
+                    (Err((kind, msg)), _) => Err(std::io::Error::new(*kind, msg.clone())),
+                    (Ok(()), RecordMode::Failed) if self.opts.record.writes(&row) => {
+                        write_series(self.plan, self.opts, &task, &row, &prepared.twin_records)
+                    }
+                    (Ok(()), _) => Ok(()),
+                };
+                written.map(|()| row)
+            } else {
+                self.fault_row(&task, run_id, prepared)
+            };
+            let row = match written {
+                Ok(row) => row,
+                Err(e) => {
                     let _ = tx.send(Err(e));
                     return false;
                 }
-            }
+            };
             if tx.send(Ok(row)).is_err() {
                 return false;
             }
         }
         true
     }
-}
 
-pub(crate) fn write_series(
-    plan: &Plan,
-    opts: &ExecOptions,
-    task: &Task<'_>,
-    row: &Row,
-    records: &[Record],
-) -> std::io::Result<()> {
-    let dir = opts.out_dir.join("runs");
-    let (path, result) = match opts.format {
-        SeriesFormat::Csv => {
-            let path = dir.join(format!("{}.csv", row.run_id));
-            let mut s = CsvSeries::default();
-            records.iter().for_each(|r| s.push(r));
-            let r = s.write(&path);
-            (path, r)
+    /// A faulty row and its file: streamed with `--record all`, from its buffered records
+    /// when it failed with `--record failed`.
+    fn fault_row(&mut self, task: &Task<'_>, run_id: String, prepared: &Prepared) -> std::io::Result<Row> {
+        let (i, start) = (task.index, self.plan.group_start(task.group));
+        let j = i - start - 1;
+        match self.opts.record {
+            RecordMode::Summary => Ok(Row {
+                index: i,
+                run_id,
+                outcome: group::fault_row(self.plan, task.group, j, prepared, None),
+            }),
+            RecordMode::All => {
+                let mut file = SeriesFile::create(self.plan, self.opts, task, &run_id)?;
+                let mut push = |r: &Record| file.push(r);
+                let outcome = group::fault_row(self.plan, task.group, j, prepared, Some(&mut push));
+                let row = Row {
+                    index: i,
+                    run_id,
+                    outcome,
+                };
+                file.finish(&row).map(|()| row)
+            }
+            RecordMode::Failed => {
+                let mut records = std::mem::take(&mut self.records);
+                records.clear();
+                let mut push = |r: &Record| records.push(*r);
+                let sink: SeriesSink<'_> = &mut push;
+                let outcome = group::fault_row(self.plan, task.group, j, prepared, Some(sink));
+                let row = Row {
+                    index: i,
+                    run_id,
+                    outcome,
+                };
+                let written = if self.opts.record.writes(&row) {
+                    write_series(self.plan, self.opts, task, &row, &records)
+                } else {
+                    Ok(())
+                };
+                self.records = records;
+                written.map(|()| row)
+            }
         }
-        SeriesFormat::Mcap => {
-            let path = dir.join(format!("{}.mcap", row.run_id));
-            let sc = plan.row_scenario(task).map_err(std::io::Error::other)?;
-            let yaml = sc.to_yaml();
-            let tf = sc.metrics.fault_time_s;
-            let fault = task.fault.map(|f| FaultEvent {
-                t_s: tf,
-                kind: f.kind.as_str().into(),
-                wheels: f.wheels.to_string(),
-                description: match f.torque_nm {
-                    Some(t) => format!("{} fault on {}, {t} N m at the wheel", f.kind.as_str(), f.wheels),
-                    None => format!("{} fault on {}", f.kind.as_str(), f.wheels),
-                },
-            });
-            let detection = task.fault.and_then(|f| {
-                let m = f.mitigation?;
-                let t_d = m.detect_s.filter(|_| m.strategy.core().acts())?;
-                Some(FaultEvent {
-                    t_s: tf + t_d,
-                    kind: "detected".into(),
-                    wheels: f.wheels.to_string(),
-                    description: format!(
-                        "{} fault on {} detected after {t_d} s; mitigation {} (docs/model.md §14)",
-                        f.kind.as_str(),
-                        f.wheels,
-                        m.strategy.as_str()
-                    ),
-                })
-            });
-            let error = row.outcome.as_ref().err().map_or(String::new(), ToString::to_string);
-            let file = RunFile {
-                records,
-                t0_s: sc.time.start_s,
-                fault,
-                detection,
-                metrics: row.outcome.as_ref().ok(),
-                status: (row.status().as_str(), &error),
-                scenario_yaml: &yaml,
-            };
-            let r = write_run_mcap(&path, &file, opts.encoding);
-            (path, r)
-        }
-    };
-    result.map_err(|e| std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display())))
+    }
 }
 
 /// The MCAP trailer magic: a file that does not end with it is torn.
@@ -460,7 +474,7 @@ pub fn execute(
     };
     let jobs = opts.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
     let (work, slots) = units(plan, resumed, jobs);
-    let shared: Vec<OnceLock<Arc<Prepared>>> = (0..slots).map(|_| OnceLock::new()).collect();
+    let shared: Vec<OnceLock<Arc<Group>>> = (0..slots).map(|_| OnceLock::new()).collect();
     let inits = Inits::default();
     let next = AtomicUsize::new(0);
     let failed_io = AtomicBool::new(false);
@@ -480,6 +494,7 @@ pub fn execute(
                     plan,
                     opts,
                     inits,
+                    resumed,
                     records: Vec::new(),
                 };
                 let stop = || cancel.load(Ordering::Relaxed) || failed_io.load(Ordering::Relaxed);

@@ -388,7 +388,7 @@ impl Ctx<'_> {
     fn emit(&self, mini: &Plan, row: &Row, records: &[evdyn_core::Record]) -> (Vec<String>, String) {
         let task = mini.task(row.index);
         if self.opts.record.writes(row) {
-            if let Err(e) = exec::write_series(mini, self.opts, &task, row, records) {
+            if let Err(e) = super::series::write_series(mini, self.opts, &task, row, records) {
                 self.io_fail(e);
             }
         }

@@ -147,9 +147,29 @@ impl Inits {
     }
 }
 
-/// Trims group `g` (or takes its initial state from `inits`) and runs its twin (recording
-/// its series when `record`).
+/// Where a group's twin run sends its records.
+pub enum TwinSeries<'a> {
+    /// Nowhere (no file, or its row is already done).
+    None,
+    /// Into [`Prepared::twin_records`] (a file written after its row's verdict).
+    Buffer,
+    /// To a sink as they come (a file written while the twin runs).
+    Sink(SeriesSink<'a>),
+}
+
+/// Trims group `g` (or takes its initial state from `inits`) and runs its twin (keeping its
+/// records when `record`).
 pub fn prepare(plan: &Plan, g: usize, record: bool, inits: &Inits) -> Prepared {
+    prepare_into(
+        plan,
+        g,
+        if record { TwinSeries::Buffer } else { TwinSeries::None },
+        inits,
+    )
+}
+
+/// [`prepare`], with the twin's records sent to `twin`.
+pub fn prepare_into(plan: &Plan, g: usize, twin: TwinSeries<'_>, inits: &Inits) -> Prepared {
     let (slot_of, counterparts, keys) = slots(&plan.groups[g].faults);
     let fail = |e: RunError| {
         let e = RowError::of(e, false);
@@ -172,7 +192,11 @@ pub fn prepare(plan: &Plan, g: usize, record: bool, inits: &Inits) -> Prepared {
     };
     let mut twin_records = Vec::new();
     let mut push = |r: &Record| twin_records.push(*r);
-    let sink: Option<SeriesSink<'_>> = if record { Some(&mut push) } else { None };
+    let sink: Option<SeriesSink<'_>> = match twin {
+        TwinSeries::None => None,
+        TwinSeries::Buffer => Some(&mut push),
+        TwinSeries::Sink(s) => Some(s),
+    };
     let share = !plan.groups[g].faults.is_empty();
     match run::run_twin(&spec, &x0, init.clone(), share, sink) {
         Ok((out, track)) => Prepared {

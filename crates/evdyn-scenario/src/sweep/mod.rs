@@ -16,6 +16,7 @@ pub mod plan;
 pub mod population;
 pub mod predicate;
 pub mod row;
+pub mod series;
 pub mod sink;
 pub mod summary;
 
