@@ -35,11 +35,44 @@ fn err(axis: &str, text: &str, reason: impl Into<String>) -> AxisError {
     }
 }
 
-/// Rounds to 12 significant digits (see the module docs).
+/// Rounds to 12 significant digits (see the module docs): the double nearest to `v`
+/// printed with 12 significant digits.
 pub fn tidy(v: f64) -> f64 {
     if v == 0.0 || !v.is_finite() {
         return v;
     }
+    tidy_fast(v).unwrap_or_else(|| tidy_by_text(v))
+}
+
+/// Exact powers of ten as f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20,
+    1e21, 1e22,
+];
+
+/// [`tidy`] by arithmetic, where it is provably the same double (a 1e6-point axis spends
+/// most of its planning here): with `s = 10^p` exact (0 <= p <= 22) and `y = |v| s` in
+/// [1e11, 1e12) (12 digits before the point), `y` is one rounding away from the exact
+/// product (error < 1.2e-4); unless its fraction is within 1e-3 of one half, rounding it
+/// gives the integer the decimal printing rounds to, and `n / s`, an exact integer below
+/// 2^53 over an exact power, is the correctly rounded double of that decimal, i.e. what
+/// parsing the printed text gives. `None` elsewhere (then the text path decides).
+fn tidy_fast(v: f64) -> Option<f64> {
+    let a = v.abs();
+    if !(a > 0.0 && a.is_finite()) {
+        return None;
+    }
+    let p = 11 - a.log10().floor() as i32;
+    let s = *POW10.get(usize::try_from(p).ok()?)?;
+    let y = a * s;
+    if !(1e11..1e12).contains(&y) || (y - y.floor() - 0.5).abs() < 1e-3 {
+        return None;
+    }
+    Some((y.round() / s).copysign(v))
+}
+
+/// [`tidy`] through text: `v` printed with 12 significant digits and parsed back.
+fn tidy_by_text(v: f64) -> f64 {
     // formatted on the stack (the hot path of a 1e7-point axis), parsed back
     let mut buf = [0u8; 40];
     let mut w: &mut [u8] = &mut buf;
@@ -373,6 +406,38 @@ pub fn parse_strategies(text: &str) -> Result<Vec<StrategyName>, AxisError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The arithmetic path of `tidy` gives the double the text path gives, bit for bit, on
+    /// random doubles of every magnitude and on the points of ranges.
+    #[test]
+    fn tidy_by_arithmetic_equals_tidy_by_text() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut fast, mut n) = (0, 0);
+        let mut check = |v: f64| {
+            n += 1;
+            if let Some(t) = tidy_fast(v) {
+                fast += 1;
+                assert_eq!(t.to_bits(), tidy_by_text(v).to_bits(), "{v:e}");
+            }
+        };
+        for _ in 0..300_000 {
+            let v = f64::from_bits(rng.random::<u64>());
+            if v.is_finite() && v != 0.0 {
+                check(v);
+            }
+            // magnitudes of sweep values, and values next to 12-digit decimals
+            let m = rng.random_range(-14.0..16.0f64);
+            check((rng.random::<f64>() + 0.05) * 10f64.powf(m));
+            let d = rng.random_range(100_000_000_000u64..1_000_000_000_000) as f64 + 0.5;
+            check(d / POW10[rng.random_range(0..23)] * if rng.random() { 1.0 } else { -1.0 });
+        }
+        for k in 0..100_000 {
+            check(0.01 + f64::from(k) * (0.99 / 99_999.0));
+            check(f64::from(k) * 0.1);
+        }
+        assert!(fast > n / 3, "{fast} of {n} by arithmetic");
+    }
 
     fn vals(s: &str) -> Vec<f64> {
         parse_values("mu", s, |_| None).unwrap()

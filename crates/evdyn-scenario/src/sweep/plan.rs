@@ -404,11 +404,16 @@ impl Plan {
                 GroupAxisRef::Param(p) => texts.vary[p].as_str(),
             };
             // the ends of every range first (the sample's bounds), then the distinct points
+            // (an end is usually also a point and is then checked twice: cheaper than sorting
+            // a large axis to drop it)
             let ends = its.iter().flat_map(|it| {
                 let (lo, hi) = it.bounds();
                 [lo, hi]
             });
-            let values = axes::distinct(ends.chain(points.iter().copied()));
+            let values: Vec<f64> = axes::distinct(ends)
+                .into_iter()
+                .chain(axes::distinct(points.iter().copied()))
+                .collect();
             // a built-in axis's edge setter overwrites only its own fields
             let mut s = probe.clone();
             for (n, v) in values.into_iter().enumerate() {
