@@ -520,6 +520,22 @@ fn run_one(args: RunArgs) -> Result<u8> {
     };
     let mut series = open("")?;
     let mut twin = if spec.fault.is_some() { open("_twin")? } else { None };
+    // Ctrl-C during a long run removes the temporary files instead of leaving them
+    let temps: Vec<std::path::PathBuf> = [&series, &twin]
+        .into_iter()
+        .flatten()
+        .map(|(_, f)| f.temp_path().to_path_buf())
+        .collect();
+    if !temps.is_empty() {
+        ctrlc::set_handler(move || {
+            temps.iter().for_each(|t| {
+                let _ = std::fs::remove_file(t);
+            });
+            eprintln!("interrupted; no file was written");
+            std::process::exit(130);
+        })
+        .context("cannot install the Ctrl-C handler")?;
+    }
     let mut push = |r: &evdyn_core::Record| {
         if let Some((_, f)) = &mut series {
             f.push(r);

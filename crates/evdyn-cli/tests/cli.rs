@@ -69,6 +69,56 @@ fn run_out_writes_time_series_atomically() {
     assert!(leftovers.is_empty());
 }
 
+/// The series of `evdyn run --out` are written while the run goes; Ctrl-C in a long run
+/// removes their temporary files (exit 130) instead of leaving them behind.
+#[test]
+fn ctrl_c_in_a_long_run_leaves_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let sc = std::fs::read_to_string(format!("{root}/scenarios/paper/ripple_rl.yaml"))
+        .unwrap()
+        .replace("end_s: 3.0", "end_s: 299.0");
+    let long = dir.path().join("long.yaml");
+    std::fs::write(&long, sc).unwrap();
+    let out = dir.path().join("out");
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("evdyn"))
+        .arg("run")
+        .arg(&long)
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // wait until the series are on their way to disk, then interrupt
+    let start = std::time::Instant::now();
+    let temps = || -> u64 {
+        std::fs::read_dir(&out).map_or(0, |d| {
+            d.filter_map(Result::ok)
+                .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+                .map(|e| e.metadata().map_or(0, |m| m.len()))
+                .sum()
+        })
+    };
+    while temps() < 1 << 16 && start.elapsed() < std::time::Duration::from_secs(60) {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(child.id() as i32),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .unwrap();
+    let done = child.wait_with_output().unwrap();
+    assert_eq!(
+        done.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let left: Vec<_> = std::fs::read_dir(&out).unwrap().filter_map(Result::ok).collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
 #[test]
 fn malformed_scenario_names_file_line_and_field() {
     let dir = tempfile::tempdir().unwrap();

@@ -214,6 +214,11 @@ impl AtomicFile {
         })
     }
 
+    /// The temporary file being written (renamed to its destination by a commit).
+    pub fn temp_path(&self) -> &Path {
+        &self.tmp
+    }
+
     /// The writer.
     pub fn writer(&mut self) -> &mut BufWriter<File> {
         self.out.as_mut().expect("not committed")
@@ -316,6 +321,11 @@ impl CsvStream {
     /// Appends a record.
     pub fn push(&mut self, r: &Record) {
         self.push_values(&values(r));
+    }
+
+    /// The temporary file being written.
+    pub fn temp_path(&self) -> &Path {
+        self.out.temp_path()
     }
 
     fn push_values(&mut self, row: &[f64; N_COLUMNS]) {

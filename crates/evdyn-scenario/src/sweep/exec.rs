@@ -257,9 +257,10 @@ impl Worker<'_> {
     /// Trims group `g` and runs its twin. With `--record all` the twin's file is written
     /// while it runs (when its row is still to do); with `--record failed` its records are
     /// kept until the row's verdict.
-    fn prepare(&self, g: usize) -> Group {
+    fn prepare(&self, g: usize, stop: &dyn Fn() -> bool) -> Group {
         let start = self.plan.group_start(g);
-        if self.opts.record != RecordMode::All || start < self.resumed {
+        // after a stop request the twin row is never sent: write no file for it
+        if self.opts.record != RecordMode::All || start < self.resumed || stop() {
             let buffer = self.opts.record == RecordMode::Failed;
             return Group {
                 prepared: group::prepare(self.plan, g, buffer, self.inits),
@@ -297,8 +298,8 @@ impl Worker<'_> {
     ) -> bool {
         let g = unit.group;
         let group = match unit.shared {
-            Some(s) => shared[s].get_or_init(|| Arc::new(self.prepare(g))).clone(),
-            None => Arc::new(self.prepare(g)),
+            Some(s) => shared[s].get_or_init(|| Arc::new(self.prepare(g, stop))).clone(),
+            None => Arc::new(self.prepare(g, stop)),
         };
         let prepared = &group.prepared;
         let start = self.plan.group_start(g);
