@@ -300,11 +300,12 @@ impl Cdr {
     }
 }
 
-fn json_obj(fields: &[&str], vals: &[f64]) -> String {
+fn json_obj<S: AsRef<str>>(fields: &[S], vals: &[f64]) -> String {
     let parts: Vec<String> = fields
         .iter()
         .zip(vals)
         .map(|(f, v)| {
+            let f = f.as_ref();
             if v.is_finite() {
                 format!("\"{f}\":{v:?}")
             } else {
@@ -715,9 +716,9 @@ impl RunMessages {
         self.last_pose = pose;
     }
 
-    /// The path's poses: those kept, and the last record's.
-    fn path(&self) -> Vec<[f64; 3]> {
-        let mut p = self.poses.clone();
+    /// The path's poses: those kept, and the last record's (taken: called once, at the end).
+    fn take_path(&mut self) -> Vec<[f64; 3]> {
+        let mut p = std::mem::take(&mut self.poses);
         if !(self.n_records - 1).is_multiple_of(self.pose_every) {
             p.push(self.last_pose);
         }
@@ -754,10 +755,7 @@ impl RunMessages {
             let dv = drive_values(rec);
             match enc {
                 Encoding::Cdr => m.message_f64s(ch, t_ns, t_ns, &CDR_HEADER, &dv)?,
-                Encoding::Json => {
-                    let refs: Vec<&str> = self.drive_fields.iter().map(String::as_str).collect();
-                    m.message(ch, t_ns, t_ns, json_obj(&refs, &dv).as_bytes())?;
-                }
+                Encoding::Json => m.message(ch, t_ns, t_ns, json_obj(&self.drive_fields, &dv).as_bytes())?,
             }
         }
         let state = &v[..N_VEHICLE_COLUMNS];
@@ -780,7 +778,7 @@ impl RunMessages {
     /// `/metrics` (its schema and channel, then the message at the last record's time), the
     /// scenario as metadata and attachment.
     fn finish<S: std::borrow::BorrowMut<Scratch>>(
-        self,
+        mut self,
         m: &mut McapWriter<S>,
         metrics: Option<&Metrics>,
         status: (&str, &str),
@@ -794,7 +792,7 @@ impl RunMessages {
             self.put(m, self.c_fault, d.t_s, &fault_msg(d, enc))?;
         }
         if let Some(first) = self.first_t_s {
-            let msg = poses_msg(enc, ns(first, self.t0_s), &self.path());
+            let msg = poses_msg(enc, ns(first, self.t0_s), &self.take_path());
             self.put(m, self.c_path, first, &msg)?;
         }
         let msg = MetricsMsg::of(metrics, named);
