@@ -557,6 +557,7 @@ fn a_run_file_that_cannot_be_written_stops_the_sweep_naming_the_path() {
         .clone();
     let e = String::from_utf8(o).unwrap();
     assert!(e.contains("cannot write") && e.contains(&id5), "{e}");
+    assert_eq!(e.matches("cannot write").count(), 1, "said once: {e}");
     assert!(!out.join("summary.csv").exists());
     let partial = std::fs::read_to_string(out.join("summary.csv.partial")).unwrap();
     assert_eq!(partial.lines().count(), 1 + 4, "only the rows whose files were written");

@@ -57,8 +57,9 @@ pub enum StudyError {
     /// Output directory refused.
     #[error(transparent)]
     OutDir(#[from] manifest::OutDirError),
-    /// I/O while running.
-    #[error("{0}")]
+    /// I/O while running (the message names the path; `transparent`, so that a report of
+    /// the error and its sources prints it once).
+    #[error(transparent)]
     Io(#[from] std::io::Error),
     /// Cancelled (Ctrl-C) while the plan was made, before anything ran.
     #[error("interrupted while planning (nothing was run)")]
