@@ -6,11 +6,20 @@ time grid). Run on demand, not in the test suite:
     .venv/bin/pip install commonroad-vehicle-models scipy
     .venv/bin/python benches/peer/commonroad_compare.py
 
-Both sides are timed in this one process, best of several repeats, so the machine's drift
-hits them alike. evdyn is timed through its Python API (the scenario's trim, a 4 s RK4 run
-at 1 ms, metrics and a 100 Hz time series as a DataFrame), i.e. what a Python user pays.
+Both sides are timed in this one run, best of several repeats, interleaved, so the machine's
+drift hits them alike. evdyn is timed through its Python API (the scenario's trim, a 4 s RK4
+run at 1 ms, metrics and a 100 Hz time series as a DataFrame), i.e. what a Python user pays,
+and per row of a summary-only sweep through the CLI (issue 8's 402-row brake-RL torque sweep,
+`--jobs 1`, the sweep's own wall time) with the default integrator (the scenario's RK4 at
+1 ms) and with `--integrator auto` (RK45 at rtol 1e-9, atol 1e-10). The CLI is `target/release/evdyn` unless EVDYN_BIN says:
+
+    cargo build --release -p evdyn-cli && .venv/bin/python benches/peer/commonroad_compare.py [--sweep-only]
 """
 
+import os
+import re
+import subprocess
+import tempfile
 import time
 
 import numpy as np
@@ -46,6 +55,35 @@ def commonroad_mb(t_final=4.0, v0=13.9, delta0=np.deg2rad(3.9), dt_out=0.01):
     return go, len(x0)
 
 
+SWEEP = ["sweep", "--fault", "brake", "--wheels", "RL", "--torque", "50..300:0.625", "--record", "summary", "--jobs", "1"]
+
+
+def sweep_row_s(integrator):
+    """Wall time per row of the issue-8 torque sweep (best of 3), from the sweep's own line."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    exe = os.environ.get("EVDYN_BIN", os.path.join(root, "target", "release", "evdyn"))
+    best = float("inf")
+    for _ in range(3):
+        with tempfile.TemporaryDirectory() as d:
+            args = [exe] + SWEEP + ["--out", os.path.join(d, "x")]
+            if integrator:
+                args += ["--integrator", integrator]
+            p = subprocess.run(args, capture_output=True, text=True, check=True)
+            m = re.search(r"^(\d+) rows .* in ([0-9.]+) s", p.stdout + p.stderr, re.M)
+            best = min(best, float(m.group(2)) / int(m.group(1)))
+    return best
+
+
+def sweep_rows():
+    cr, _ = commonroad_mb()
+    for i in range(3):
+        t_cr, _ = best_of(3, cr)
+        t_rk4 = sweep_row_s(None)
+        t_auto = sweep_row_s("auto")
+        print(f"round {i + 1}: CommonRoad MB {t_cr * 1e3:6.1f} ms per run | sweep row, default (RK4) "
+              f"{t_rk4 * 1e3:.3f} ms ({t_cr / t_rk4:.0f}x) | --integrator auto {t_auto * 1e3:.3f} ms ({t_cr / t_auto:.0f}x)")
+
+
 def main():
     import evdyn
 
@@ -63,4 +101,8 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    if "--sweep-only" not in sys.argv:
+        main()
+    sweep_rows()

@@ -15,5 +15,6 @@ mod rk45_metrics;
 mod rk45_split;
 mod scenarios;
 mod steady_verdict;
+mod sweep_default_integrator;
 mod symmetry;
 mod validation;

@@ -8,6 +8,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use evdyn_scenario::mcap_out::Encoding;
 use evdyn_scenario::schema::MethodName;
+use evdyn_scenario::sweep::integrator::IntegratorChoice;
 use evdyn_scenario::sweep::{
     self, manifest, AxisTexts, ExecOptions, Plan, RecordMode, Sampling, SeriesFormat, SummaryFormat, AXES,
     PARAM_SHORTCUTS,
@@ -161,9 +162,9 @@ pub struct SweepArgs {
     /// t_r, T_p, T_n distributions (docs/populations.md); writes population.csv.
     #[arg(long, value_name = "N", conflicts_with = "samples", allow_negative_numbers = true)]
     pub population: Option<usize>,
-    /// Integrator overrides.
+    /// Integrator choice and overrides.
     #[command(flatten)]
-    pub integrator: IntegratorOverride,
+    pub integrator: SweepIntegrator,
     /// Lane half-width for lane_exit_s (m).
     #[arg(long = "lane-half-width", allow_negative_numbers = true)]
     pub lane_half_width: Option<f64>,
@@ -423,6 +424,59 @@ impl IntegratorOverride {
     }
 }
 
+/// A sweep's integrator on the command line: the choice of
+/// [`sweep::integrator::IntegratorChoice`] or an override of the scenario's method.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum SweepIntegratorArg {
+    /// RK45 at rtol 1e-9, atol 1e-10 (docs/model.md §11.2) where the scenario asks for RK4 at
+    /// 1 ms (metrics within 1e-6, a row about 2x cheaper); the scenario's own otherwise.
+    Auto,
+    /// The scenario's own integrator (the default).
+    Scenario,
+    /// Fixed-step classic RK4 (the scenario's step unless --dt).
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) (the scenario's tolerance unless --rtol).
+    Rk45,
+}
+
+/// `--integrator`, `--dt`, `--rtol` of a sweep.
+#[derive(clap::Args, Debug)]
+pub struct SweepIntegrator {
+    /// The runs' integrator (default: the scenario's own).
+    #[arg(long = "integrator", value_enum)]
+    pub method: Option<SweepIntegratorArg>,
+    /// Override the RK4 step (s).
+    #[arg(long, allow_negative_numbers = true)]
+    pub dt: Option<f64>,
+    /// Override the RK45 relative tolerance.
+    #[arg(long, allow_negative_numbers = true)]
+    pub rtol: Option<f64>,
+}
+
+impl SweepIntegrator {
+    /// The overrides of the scenario's block (no method for auto and scenario).
+    fn overrides(&self) -> IntegratorOverride {
+        IntegratorOverride {
+            method: match self.method {
+                Some(SweepIntegratorArg::Rk4) => Some(IntegratorArg::Rk4),
+                Some(SweepIntegratorArg::Rk45) => Some(IntegratorArg::Rk45),
+                _ => None,
+            },
+            dt: self.dt,
+            rtol: self.rtol,
+        }
+    }
+
+    /// Applies the overrides, then with `auto` its rule; returns the line that says what
+    /// `auto` chose (nothing without it).
+    fn apply(&self, sc: &mut Scenario) -> Option<String> {
+        self.overrides().apply(sc);
+        let auto = matches!(self.method, Some(SweepIntegratorArg::Auto));
+        let replaced = auto && IntegratorChoice::Auto.apply(sc, self.rtol);
+        auto.then(|| sweep::integrator::describe(sc, replaced))
+    }
+}
+
 /// `evdyn run`.
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
@@ -665,7 +719,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
     // flags override the sweep file's axes and the scenario's own values; a flag not given
     // changes nothing
     a.axes.apply(&mut axes)?;
-    a.integrator.apply(&mut base);
+    let auto_integrator = a.integrator.apply(&mut base);
     if let Some(w) = a.lane_half_width {
         base.metrics.lane_half_width_m = Some(w);
     }
@@ -727,7 +781,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         &study,
         warning::Given {
             encoding: a.encoding.is_some(),
-            ..a.integrator.given()
+            ..a.integrator.overrides().given()
         },
     ));
     let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -737,6 +791,9 @@ fn sweep(a: SweepArgs) -> Result<u8> {
             .context("cannot install the Ctrl-C handler")?;
     }
     if let Some(spec) = &find_spec {
+        if let Some(line) = &auto_integrator {
+            eprintln!("{line}");
+        }
         return find::run(&study, spec, a.resume, a.dry_run, &cancel);
     }
     let plan = match study.plan_cancellable(&cancel) {
@@ -746,6 +803,9 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         }
         plan => plan?,
     };
+    if let Some(line) = &auto_integrator {
+        eprintln!("{line}");
+    }
     if a.dry_run {
         return dry_run(&plan, record, format, encoding, jobs);
     }

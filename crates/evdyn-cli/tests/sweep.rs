@@ -427,3 +427,52 @@ fn sweep_file_latin_hypercube_and_csv_format() {
         .count();
     assert_eq!(csvs, 12);
 }
+
+/// `--integrator auto` (docs/model.md §11.5) says what it chose and stays within 1e-6 of the
+/// default (the scenario's RK4 at 1 ms); `--integrator scenario` is the default, byte for byte.
+#[test]
+fn integrator_auto_says_what_it_chose_and_stays_within_1e6_of_rk4() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let a = evdyn()
+            .args([
+                "sweep", "--fault", "brake", "--wheels", "RL,RR", "--mu", "0.5,1.0", "--record", "summary",
+            ])
+            .args(extra)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        let stderr = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        (std::fs::read_to_string(out.join("summary.csv")).unwrap(), stderr)
+    };
+    let (default, quiet) = sweep("default", &[]);
+    let (scenario, _) = sweep("scenario", &["--integrator", "scenario"]);
+    let (auto, said) = sweep("auto", &["--integrator", "auto"]);
+    assert_eq!(default, scenario);
+    assert!(!quiet.contains("integrator"), "{quiet}");
+    assert!(
+        said.contains("integrator: RK45, rtol 1e-9, atol 1e-10 (auto: in place of the scenario's RK4 at 1 ms)"),
+        "{said}"
+    );
+    assert_ne!(default, auto);
+    let (d, a) = (
+        common::rows(&dir.path().join("default/summary.csv")),
+        common::rows(&dir.path().join("auto/summary.csv")),
+    );
+    assert_eq!(d.len(), 6);
+    for (rd, ra) in d.iter().zip(&a) {
+        assert_eq!(rd["run_id"], ra["run_id"]);
+        for col in ["yaw_rate_1s_deg_s", "ay_peak_m_s2", "lat_dev_max_m", "beta_peak_deg"] {
+            let (x, y): (f64, f64) = (rd[col].parse().unwrap(), ra[col].parse().unwrap());
+            assert!((x - y).abs() <= 1e-6 * x.abs().max(1.0), "{col}: {x} vs {y}");
+        }
+    }
+    // a scenario with its own step keeps it, and says so
+    let (_, kept) = sweep("braking", &["braking", "--integrator", "auto"]);
+    assert!(
+        kept.contains("integrator: RK4, dt 0.2 ms (auto: the scenario's own)"),
+        "{kept}"
+    );
+}

@@ -90,6 +90,8 @@ struct StudyArgs<'a> {
     record: &'a str,
     format: &'a str,
     encoding: &'a str,
+    /// `auto` or `scenario` ([`evdyn_scenario::sweep::integrator::IntegratorChoice`]).
+    integrator: &'a str,
 }
 
 fn bad_input(field: &str, reason: String) -> PyEvdynErr {
@@ -106,7 +108,10 @@ impl StudyArgs<'_> {
         summary: evdyn_scenario::sweep::SummaryFormat,
     ) -> PyResult<evdyn_scenario::sweep::Study> {
         use evdyn_scenario::sweep::{self, ExecOptions, RecordMode, SeriesFormat};
-        let base = Scenario::from_yaml_str(self.scenario_json, None).map_err(PyEvdynErr::from)?;
+        let mut base = Scenario::from_yaml_str(self.scenario_json, None).map_err(PyEvdynErr::from)?;
+        sweep::integrator::IntegratorChoice::parse(self.integrator)
+            .map_err(|e| bad_input("integrator", e))?
+            .apply(&mut base, None);
         let mut ax = sweep::AxisTexts::default();
         for (k, v) in self.axes {
             ax.set(&k, v)
@@ -206,7 +211,7 @@ fn interruptible<T: Send + 'static>(
 /// as JSON. The GIL is released while Rust works; Ctrl-C (KeyboardInterrupt) stops it
 /// within ~50 ms, keeping finished rows (resume with `resume=True`).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, axes, *, out_dir, zip = Vec::new(), samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", summary_format = "csv", resume = false, population = None))]
+#[pyo3(signature = (scenario_json, axes, *, out_dir, zip = Vec::new(), samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", summary_format = "csv", resume = false, population = None, integrator = "scenario"))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -224,6 +229,7 @@ fn sweep<'py>(
     summary_format: &str,
     resume: bool,
     population: Option<usize>,
+    integrator: &str,
 ) -> PyResult<(String, Vec<String>, Vec<Bound<'py, PyAny>>)> {
     use evdyn_scenario::sweep::{self, Sampling};
     let sampling = match (population, samples) {
@@ -253,6 +259,7 @@ fn sweep<'py>(
         record,
         format,
         encoding,
+        integrator,
     };
     let study = args.study(py, sampling, summary)?;
     // planning (which reports bad input before anything runs) happens on the worker too, so
@@ -290,7 +297,7 @@ fn sweep<'py>(
 /// entry per combination under `boundaries` (the columns of boundary.csv; empty cells as
 /// null, numbers as numbers).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, axes, *, find, until, out_dir, tol = None, check = false, zip = Vec::new(), shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false))]
+#[pyo3(signature = (scenario_json, axes, *, find, until, out_dir, tol = None, check = false, zip = Vec::new(), shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false, integrator = "scenario"))]
 #[allow(clippy::too_many_arguments)]
 fn find_boundary(
     py: Python<'_>,
@@ -308,6 +315,7 @@ fn find_boundary(
     format: &str,
     encoding: &str,
     resume: bool,
+    integrator: &str,
 ) -> PyResult<String> {
     use evdyn_scenario::sweep::{self, find::FindSpec, summary::ColumnType, Sampling};
     let args = StudyArgs {
@@ -320,6 +328,7 @@ fn find_boundary(
         record,
         format,
         encoding,
+        integrator,
     };
     let study = args.study(py, Sampling::Grid, sweep::SummaryFormat::Csv)?;
     let spec = FindSpec::parse(find, until, tol, check).map_err(|e| bad_input(&e.axis.clone(), e.to_string()))?;

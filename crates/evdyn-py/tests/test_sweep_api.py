@@ -40,6 +40,22 @@ def test_sweep_is_deterministic_across_jobs():
     pd.testing.assert_frame_equal(a, b, check_exact=True)
 
 
+def test_integrator_auto_equals_the_cli_and_unknown_choices_are_refused(tmp_path):
+    cli_sweep(tmp_path / "cli", "--record", "summary", "--integrator", "auto")
+    cli = evdyn.read_sweep(tmp_path / "cli")
+    auto = evdyn.sweep("paper/cornering", AXES, integrator="auto")
+    pd.testing.assert_frame_equal(auto, cli, check_exact=True)
+    rk4 = evdyn.sweep("paper/cornering", AXES)
+    pd.testing.assert_frame_equal(rk4, evdyn.sweep("paper/cornering", AXES, integrator="scenario"), check_exact=True)
+    for col in ["yaw_rate_1s_deg_s", "ay_peak_m_s2", "lat_dev_max_m"]:
+        diff = (auto[col] - rk4[col]).abs() / rk4[col].abs().clip(lower=1.0)
+        assert diff.max() <= 1e-6, col
+    assert (auto["yaw_rate_1s_deg_s"] != rk4["yaw_rate_1s_deg_s"]).any()
+    with pytest.raises(evdyn.ScenarioError, match="auto, scenario") as e:
+        evdyn.sweep("paper/cornering", {"mu": "0.5,1.0"}, integrator="euler")
+    assert e.value.field == "integrator"
+
+
 def test_bad_axes_raise_scenario_error_naming_the_axis():
     with pytest.raises(evdyn.ScenarioError, match="unknown wheel") as e:
         evdyn.sweep("paper/cornering", {"fault": "brake", "wheels": "RL,XX"})

@@ -395,6 +395,7 @@ def sweep(
     zip: Optional[list] = None,
     summary_format: str = "csv",
     population: Optional[int] = None,
+    integrator: str = "scenario",
 ):
     """Runs a sweep (the CLI's engine and grammar) and returns its summary as a DataFrame.
 
@@ -416,8 +417,15 @@ def sweep(
     from the documented reaction-time, preview and lag distributions (docs/populations.md); the
     per-case shares, Clopper-Pearson intervals and classes are in ``df.attrs["population"]``
     (see ``evdyn.population``).
+
+    ``integrator="scenario"`` (the default) runs the scenario's own integrator block;
+    ``"auto"`` (the CLI's ``--integrator auto``) integrates a scenario that asks for RK4 at
+    1 ms with RK45 at rtol 1e-9, atol 1e-10 (docs/model.md §11.2: metrics within 1e-6 of RK4,
+    a row about 2x cheaper; slow where the model is discontinuous along the run, e.g. a
+    driver at its steering-rate limit).
     """
     sc = _as_scenario(scenario)
+    _text("integrator", integrator)
     ax, jobs, shard, zip = _study_args(axes, jobs, shard, zip, resume, record=record, format=format, encoding=encoding)
     samples = None if samples is None else _count("samples", samples, 1)
     population = None if population is None else _count("population", population, 1)
@@ -428,7 +436,7 @@ def sweep(
             json.dumps(sc._data), ax, out_dir=out, zip=zip, samples=samples,
             seed=seed, shard=shard, jobs=jobs, record=record,
             format=format, encoding=encoding, summary_format=summary_format, resume=resume,
-            population=population,
+            population=population, integrator=integrator,
         )
         report = json.loads(report)
         if report["interrupted"]:
@@ -458,6 +466,7 @@ def find_boundary(
     encoding: str = "cdr",
     resume: bool = False,
     zip: Optional[list] = None,
+    integrator: str = "scenario",
 ):
     """Boundary search (``evdyn sweep --find FIND --until UNTIL``, docs/boundary.md): for every
     combination of ``axes``, bisects the axis of ``find`` (``"mu=0.2..1.0"``,
@@ -467,7 +476,8 @@ def find_boundary(
     columns of boundary.csv: the other axes, ``axis``, ``boundary``, ``bracket_lo``,
     ``bracket_hi``, ``holds_below``, ``runs``, ``status``); ``df.attrs["report"]`` holds the
     run counts. Every run is an ordinary summary row in ``out_dir`` (read it with
-    ``read_sweep``). Bad predicates raise ScenarioError before anything runs.
+    ``read_sweep``). Bad predicates raise ScenarioError before anything runs. ``integrator``
+    is that of :func:`sweep`.
     """
     import pandas as pd
 
@@ -475,6 +485,7 @@ def find_boundary(
     ax, jobs, shard, zip = _study_args(axes, jobs, shard, zip, resume, record=record, format=format, encoding=encoding)
     _text("find", find)
     _text("until", until)
+    _text("integrator", integrator)
     if tol is not None and (isinstance(tol, bool) or not isinstance(tol, (int, float))):
         raise ScenarioError(f"tol: expected a number, got {tol!r}", "tol")
     if not isinstance(check, bool):
@@ -485,7 +496,7 @@ def find_boundary(
                 json.dumps(sc._data), ax, find=find, until=until, out_dir=out,
                 tol=None if tol is None else float(tol), check=check,
                 zip=zip, shard=shard, jobs=jobs, record=record,
-                format=format, encoding=encoding, resume=resume,
+                format=format, encoding=encoding, resume=resume, integrator=integrator,
             )
         )
         if report["interrupted"]:

@@ -9,6 +9,7 @@ pub mod exec;
 pub mod file;
 pub mod find;
 pub mod group;
+pub mod integrator;
 pub mod manifest;
 pub mod param;
 pub mod parquet_out;

@@ -1,0 +1,138 @@
+//! Which integrator a sweep's runs use (docs/model.md §11.5, "The integrator of a sweep").
+//!
+//! A scenario's own `integrator` block is the integrator of a single run (`evdyn run`, the
+//! calibration of §12), and by default ([`IntegratorChoice::Scenario`]) of a sweep's runs too.
+//! [`IntegratorChoice::Auto`] (`--integrator auto`) integrates a base scenario that asks for
+//! the reference RK4 at 1 ms (§11.1, the cornering and lane-change class) with RK45 at the
+//! tolerances of §11.2 instead: rtol [`SWEEP_RTOL`], atol [`SWEEP_ATOL`], where §11.2
+//! requires agreement with RK4 at 1 ms within 1e-7 relative. On the paper's brake fault the
+//! step is limited by the stability of the wheel-spin mode, not by the tolerance (3235
+//! right-hand sides at rtol 1e-6, 3475 at 1e-9, against 12,000 for RK4), so the tight
+//! tolerance costs 7 % and a sweep row is about 2.2x cheaper than with RK4.
+//! `tests/it/sweep_default_integrator.rs` holds every bundled scenario's metrics within 1e-6
+//! relative of the reference.
+//!
+//! Why it is not the default yet: where the right-hand side is discontinuous along the
+//! trajectory (a driver at its steering-rate limit, back and forth, after a brake fault sends
+//! the car off the ISO 3888-2 course; the motor's torque cut at n_max), RK45 at a tight
+//! tolerance takes steps of microseconds at every crossing: the two rows of `evdyn sweep
+//! driver/straight_100 --fault brake --wheels RL --path iso3888_2` take 81 s against 0.17 s
+//! with RK4 (0.19 s at rtol 1e-6, 8.6 s at 1e-8). A default needs a work bound (e.g. an RK4
+//! fallback once RK45 has spent the RK4 run's right-hand sides).
+//!
+//! Any block other than RK4 at 1 ms is kept: RK4 at another step (braking and acceleration
+//! at 0.2 ms, §11.1; on the bundled acceleration, where the wheels slide along the n_max cut,
+//! RK45 at rtol 1e-8 needs 12 million right-hand sides against 600,000 for RK4), or RK45 at
+//! the scenario's own tolerances.
+
+use crate::schema::{MethodName, Scenario};
+
+/// RK45 relative tolerance of [`IntegratorChoice::Auto`] (docs/model.md §11.2).
+pub const SWEEP_RTOL: f64 = 1e-9;
+
+/// RK45 absolute tolerance of [`IntegratorChoice::Auto`] (docs/model.md §11.2).
+pub const SWEEP_ATOL: f64 = 1e-10;
+
+/// The reference RK4 step \[s\] (docs/model.md §11.1) that [`IntegratorChoice::Auto`] replaces.
+pub const REFERENCE_DT_S: f64 = 1e-3;
+
+/// How a sweep picks its integrator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum IntegratorChoice {
+    /// RK45 at [`SWEEP_RTOL`] / [`SWEEP_ATOL`] where the base asks for RK4 at 1 ms; the
+    /// base's own integrator otherwise.
+    Auto,
+    /// The base scenario's own integrator block, as given (with any overrides; the default).
+    #[default]
+    Scenario,
+}
+
+impl IntegratorChoice {
+    /// The names users give (`--integrator auto|scenario`, Python `integrator=`).
+    pub const NAMES: [&'static str; 2] = ["auto", "scenario"];
+
+    /// Parses a user's name.
+    ///
+    /// # Errors
+    /// An unknown name (the message lists the known ones).
+    pub fn parse(s: &str) -> Result<IntegratorChoice, String> {
+        match s {
+            "auto" => Ok(IntegratorChoice::Auto),
+            "scenario" => Ok(IntegratorChoice::Scenario),
+            _ => Err(format!(
+                "unknown integrator choice {s:?} (expected one of: {}, or rk4 / rk45 on the scenario)",
+                Self::NAMES.join(", ")
+            )),
+        }
+    }
+
+    /// Applies the choice to a sweep's base scenario, with the relative tolerance `rtol` when
+    /// the user gave one (else [`SWEEP_RTOL`]); returns whether it changed the base.
+    pub fn apply(self, base: &mut Scenario, rtol: Option<f64>) -> bool {
+        let reference = base.integrator.method == MethodName::Rk4 && base.integrator.dt == REFERENCE_DT_S;
+        if self == IntegratorChoice::Scenario || !reference {
+            return false;
+        }
+        base.integrator.method = MethodName::Rk45;
+        base.integrator.rtol = rtol.unwrap_or(SWEEP_RTOL);
+        base.integrator.atol = SWEEP_ATOL;
+        true
+    }
+}
+
+/// One line that says which integrator [`IntegratorChoice::Auto`] gave a sweep's runs, for
+/// the terminal (`replaced`: it replaced the scenario's RK4 at 1 ms).
+pub fn describe(base: &Scenario, replaced: bool) -> String {
+    let i = &base.integrator;
+    let what = match i.method {
+        MethodName::Rk45 => format!("RK45, rtol {:e}, atol {:e}", i.rtol, i.atol),
+        MethodName::Rk4 => format!("RK4, dt {} ms", i.dt * 1e3),
+    };
+    if replaced {
+        format!("integrator: {what} (auto: in place of the scenario's RK4 at 1 ms)")
+    } else {
+        format!("integrator: {what} (auto: the scenario's own)")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_the_reference_rk4_is_replaced() {
+        let mut sc = Scenario::bundled("paper/brake_rl").unwrap();
+        assert!(IntegratorChoice::Auto.apply(&mut sc, None));
+        assert_eq!(sc.integrator.method, MethodName::Rk45);
+        assert_eq!((sc.integrator.rtol, sc.integrator.atol), (SWEEP_RTOL, SWEEP_ATOL));
+        sc.resolve().unwrap();
+        let mut given = Scenario::bundled("paper/brake_rl").unwrap();
+        assert!(IntegratorChoice::Auto.apply(&mut given, Some(1e-7)));
+        assert_eq!(given.integrator.rtol, 1e-7);
+
+        let mut kept = Scenario::bundled("paper/brake_rl").unwrap();
+        let before = kept.integrator.clone();
+        assert!(!IntegratorChoice::Scenario.apply(&mut kept, None));
+        assert_eq!(kept.integrator, before);
+
+        for name in ["braking", "acceleration"] {
+            let mut sc = Scenario::bundled(name).unwrap();
+            let before = sc.integrator.clone();
+            assert!(!IntegratorChoice::Auto.apply(&mut sc, None), "{name}");
+            assert_eq!(sc.integrator, before, "{name}");
+        }
+        let mut own = Scenario::bundled("lane_change").unwrap();
+        own.integrator.method = MethodName::Rk45;
+        own.integrator.rtol = 1e-5;
+        assert!(!IntegratorChoice::Auto.apply(&mut own, None));
+        assert_eq!(own.integrator.rtol, 1e-5);
+    }
+
+    #[test]
+    fn names_parse_and_unknown_ones_are_listed() {
+        assert_eq!(IntegratorChoice::parse("auto"), Ok(IntegratorChoice::Auto));
+        assert_eq!(IntegratorChoice::parse("scenario"), Ok(IntegratorChoice::Scenario));
+        let e = IntegratorChoice::parse("euler").unwrap_err();
+        assert!(e.contains("auto, scenario"), "{e}");
+    }
+}

@@ -1,0 +1,131 @@
+//! The sweep integrator `auto` (docs/model.md §11.5; `sweep::integrator`): on every
+//! bundled scenario a sweep can run, the summary row's metrics with `auto` stay
+//! within 1e-6 relative of the scenario's own RK4, through the sweep engine as users run it.
+//!
+//! "Relative" is to `max(|reference|, floor)`, the floor a small value of the column's unit
+//! (1 deg/s, 1 m/s^2, 0.1 deg, 0.1 m, 1 %, ...), so that a metric that is zero in a scenario
+//! (the yaw rate of a straight braking) is held to an absolute 1e-6 of that unit. The
+//! reference is RK4 at the scenario's step; where that is itself further than a tenth of the
+//! tolerance from RK4 at a quarter of the step (its dt -> 0 limit), the finer RK4 is the
+//! reference, as in `rk45_metrics.rs`.
+
+use std::sync::atomic::AtomicBool;
+
+use evdyn_scenario::schema::MethodName;
+use evdyn_scenario::sweep::columns::{Column, ColumnSink, Table};
+use evdyn_scenario::sweep::integrator::IntegratorChoice;
+use evdyn_scenario::sweep::{self, ExecOptions, RecordMode, Sampling, SeriesFormat, SummaryFormat};
+use evdyn_scenario::{bundled, Scenario};
+
+/// The summary table of a sweep of `base` alone (no axes: its twin and, with a fault, its
+/// faulty row).
+fn table(base: Scenario, tag: &str) -> Table {
+    let dir = std::env::temp_dir().join(format!("evdyn-default-integrator-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let study = sweep::Study {
+        base,
+        axes: sweep::AxisTexts::default(),
+        sampling: Sampling::Grid,
+        shard: None,
+        exec: ExecOptions {
+            out_dir: dir.clone(),
+            jobs: Some(1),
+            record: RecordMode::Summary,
+            format: SeriesFormat::Mcap,
+            encoding: evdyn_scenario::mcap_out::Encoding::Cdr,
+            summary: SummaryFormat::Csv,
+        },
+    };
+    let mut sink = ColumnSink::new(&dir);
+    study
+        .run(false, &[], &AtomicBool::new(false), &mut [&mut sink], &mut |_, _| {})
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    sink.table.expect("rows")
+}
+
+/// A small value of a column's unit, by the unit its name ends with.
+fn floor(name: &str) -> f64 {
+    const FLOORS: [(&str, f64); 9] = [
+        ("_deg_s", 1.0),
+        ("_m_s3", 1.0),
+        ("_m_s2", 1.0),
+        ("_m_s", 1.0),
+        ("_deg", 0.1),
+        ("_pct", 1.0),
+        ("_m", 0.1),
+        ("_s", 1.0),
+        ("_nm", 1.0),
+    ];
+    FLOORS.iter().find(|(s, _)| name.ends_with(s)).map_or(1.0, |f| f.1)
+}
+
+fn numbers(c: &Column) -> Option<Vec<f64>> {
+    match c {
+        Column::Number(v) => Some(v.clone()),
+        Column::OptNumber(v) => Some(v.iter().map(|x| x.unwrap_or(f64::NAN)).collect()),
+        _ => None,
+    }
+}
+
+/// Worst `|got - reference| / max(|reference|, floor)` over the numeric cells, with its
+/// column; texts and booleans must be equal.
+fn worst(got: &Table, rk4: &Table, fine: &Table, name: &str) -> (f64, String) {
+    assert_eq!(got.names, rk4.names, "{name}");
+    let mut w = (0.0, String::new());
+    for (i, col) in got.names.iter().enumerate() {
+        let (Some(g), Some(r), Some(f)) = (
+            numbers(&got.columns[i]),
+            numbers(&rk4.columns[i]),
+            numbers(&fine.columns[i]),
+        ) else {
+            assert_eq!(got.columns[i], rk4.columns[i], "{name}: column {col}");
+            continue;
+        };
+        for ((g, r), f) in g.into_iter().zip(r).zip(f) {
+            if g.is_nan() && r.is_nan() {
+                continue;
+            }
+            assert!(g.is_finite() && r.is_finite(), "{name} {col}: {g} vs {r}");
+            let scale = r.abs().max(floor(col));
+            let reference = if (r - f).abs() <= 0.1 * 1e-6 * scale { r } else { f };
+            let d = (g - reference).abs() / scale;
+            if d > w.0 {
+                w = (d, col.clone());
+            }
+        }
+    }
+    w
+}
+
+#[test]
+fn default_metrics_stay_within_1e6_of_rk4_on_every_bundled_scenario() {
+    let (mut compared, mut kept, mut procedures) = (Vec::new(), Vec::new(), Vec::new());
+    for (name, _) in bundled::BUNDLED {
+        let sc = Scenario::bundled(name).unwrap();
+        if sc.maneuver.kind.is_some() {
+            // a procedure of several runs (evdyn run), which a sweep refuses
+            procedures.push(*name);
+            continue;
+        }
+        let mut auto = sc.clone();
+        if !IntegratorChoice::Auto.apply(&mut auto, None) {
+            // the scenario's own integrator: the sweep runs exactly it
+            assert_eq!(auto.integrator, sc.integrator, "{name}");
+            kept.push(*name);
+            continue;
+        }
+        assert_eq!(sc.integrator.method, MethodName::Rk4);
+        let mut fine_sc = sc.clone();
+        fine_sc.integrator.dt = sc.integrator.dt / 4.0;
+        let (got, rk4, fine) = (table(auto, "auto"), table(sc, "rk4"), table(fine_sc, "fine"));
+        let (w, col) = worst(&got, &rk4, &fine, name);
+        println!("{name}: worst {w:.2e} ({col})");
+        assert!(w <= 1e-6, "{name}: {col} differs by {w:e} relative");
+        compared.push(*name);
+    }
+    println!("compared {compared:?}; own integrator {kept:?}; procedures {procedures:?}");
+    assert!(compared.len() >= 14, "{compared:?}");
+    kept.sort_unstable();
+    assert_eq!(kept, ["acceleration", "braking", "braking_split_mu"]);
+}
