@@ -11,31 +11,54 @@
 //! Decision (docs/model.md leaves the choice open): [`Initial::Trim`] is the default; if the
 //! trim does not converge, or converges to a state the pre-roll cannot reach (PI integral
 //! beyond its anti-windup limit), it falls back to the pre-roll, which is extended in 20 s
-//! chunks up to 120 s until steady. Neither reaching steadiness is `NoSteadyState`.
+//! chunks up to 120 s until steady. Neither reaching steadiness is `NoSteadyState`; the
+//! pre-roll may decide that early by the validated prediction below.
 //!
-//! # Why an infeasible point still costs the 120 s pre-roll (issue 8)
+//! # Early verdict: a validated linearised prediction (issue 8)
 //!
-//! An early `NoSteadyState` would need a proof that none of the six pre-roll checkpoints can
-//! meet the residual, i.e. (short of running them) that no steady state exists. The physical
-//! bounds do not give one on the rows issue 8 reports as infeasible:
+//! An early `NoSteadyState` cannot be *proved* on the rows issue 8 reports as infeasible: the
+//! physical bounds do not exclude a steady state there (friction `|F_i| <= mu_i F_z,i` only
+//! forces the limit-understeer branch; a wound-up PI admits states with v < v_ref), and at most
+//! of them a *stable* steady state exists that the pre-roll reaches after 150-300 s, beyond the
+//! 120 s cap (`benches/examples/steady_equilibria.rs`, `tests/it/steady_verdict.rs`). Their
+//! verdict is a property of how fast the pre-roll settles. evdyn therefore *predicts* the
+//! remaining checkpoints instead of running them, and only where the prediction is checked
+//! against the pre-roll itself and leaves a wide margin. After each 20 s checkpoint that does
+//! not settle (and is not the last):
 //!
-//! - Friction (6.4): `|F_i| <= mu_i F_z,i`, so a steady state needs `|r| v <= ~mu g` (4.1 with
-//!   dv/dt = 0). With delta fixed this only forces the limit-understeer branch (front slip
-//!   angle `~ delta - l r / v`, large, front axle saturated, r small); HSRI's friction
-//!   reduction `1 - A_s v_s` is ~1-2 % there, so the bound is met, not violated.
-//! - Drive (7.1, 7.2): a steady state of 8.0 need not have v = v_ref: with `z >= z_max` and
-//!   `e > 0` the integral is frozen, so wound-up states at any v < v_ref count too, and
-//!   `a_x,lt`, `a_y,lt` are not in the residual. A bound must exclude all of them; the power
-//!   balance cannot (a spinning wheel's slip power absorbs any surplus torque).
-//! - Measured (`benches/examples/steady_equilibria.rs`): at 74 deg, of the 22 infeasible
-//!   points of the sweep mu 0.3..1.0 x v 10..24, Newton from a pre-roll state finds an
-//!   equilibrium at 21, about 16 of them stable (largest eigenvalue real part -0.02 ..
-//!   -0.18 1/s): the pre-roll does settle there, after 150 s (mu 0.5, 20 m/s) or 300 s
-//!   (mu 0.3, 20 m/s), onto that state; it is the 120 s cap and the trim's starting guess
-//!   of 8.0 step 1 that make those rows infeasible (tests/it/steady_verdict.rs pins this).
+//! 1. If no predictor exists yet: Newton ([`trim_from`]) from the checkpoint state x(t_k) to an
+//!    equilibrium x* (with |z| <= z_max); the central-difference Jacobian A of the 14 states of
+//!    the trim there; the linearised RK4 map of one step `R(hA) = I + hA + (hA)^2/2 + (hA)^3/6 +
+//!    (hA)^4/24` (h = dt_pre) raised to the chunk's 20,000 steps by repeated squaring (the
+//!    linearisation of exactly the discrete map the pre-roll applies; no matrix exponential).
+//!    The prediction of the next checkpoint is `x* + P (x(t_k) - x*)`, `P = R(hA)^20000`.
+//! 2. At the next checkpoint the pre-roll's state validates it: the 14-state deviation and the
+//!    residual vector (derivatives of v_x, v_y, r, omega_i, alpha'_i) predicted must be within
+//!    [`PREDICTION_VALIDATION`] (50 %) of the pre-roll's, relative to its deviation from x* and
+//!    to its residual vector (largest component).
+//! 3. If validated, the remaining checkpoints (up to 120 s) are predicted from the pre-roll's
+//!    state: `e_j = P^j e_0`. `NoSteadyState` is returned early (method [`PREDICTED_METHOD`],
+//!    with the residual predicted at the last checkpoint) only if every `|e_j|` (max norm) is no
+//!    larger than the one before (the prediction stays where the linearisation was validated;
+//!    an unstable or oscillating-away equilibrium never decides) and the residual of
+//!    [`steady_residual`] at every predicted state `x* + e_j` exceeds
+//!    [`PREDICTION_MARGIN`] x [`STEADY_TOLERANCE`] = 1e-6. Otherwise the pre-roll continues as
+//!    written, and a point that settles at any checkpoint returns that checkpoint's state,
+//!    bit for bit as before (the prediction never alters the integration).
 //!
-//! So the verdict there depends on how fast the pre-roll settles, which only the pre-roll
-//! decides; no certificate is applied and the normative procedure stands as written.
+//! This is a prediction, not a proof: it can only turn a would-be `feasible` point into
+//! `NoSteadyState` if the pre-roll later settles at a checkpoint whose predicted residual was
+//! > 1e-6, i.e. a prediction error of more than 1000x after a validated 20 s chunk. Measured
+//! (`benches/examples/steady_predict.rs`), on the 22 infeasible points of the issue-8 sweep
+//! (mu 0.3..1.0 x v 10..24 at 74 deg) a validated prediction's residual at 120 s is within a
+//! factor 4 of the pre-roll's (mostly within 10 %); the 1,080-point grid of
+//! `tests/it/steady_verdict.rs` keeps every verdict and every feasible state. It decides 14 of the
+//! 22 after 40-100 s of pre-roll (160k-400k instead of 480k RHS calls); the other eight still
+//! run the full 120 s: two settle too close to 1e-9 by 120 s for the margin (residual 1.0e-7
+//! and 2.7e-7), one's prediction does not contract (mu 0.7, 24 m/s), four have an unstable
+//! equilibrium (the prediction grows) and one none that Newton finds (mu 1.0, 24 m/s). The residual reported
+//! is the prediction's, so a sweep's `error` text of those rows differs in its digits and says
+//! "predicted".
 
 use nalgebra::{SMatrix, SVector};
 
@@ -188,8 +211,10 @@ pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s:
     }
     let chunk = math::round(duration_s / dt_s).max(1.0) as u64;
     let max_steps = math::round(MAX_PREROLL_S / dt_s) as u64;
+    let last = max_steps.max(chunk);
     let mut x = initial_guess(veh, t0_s);
     let mut steps = 0;
+    let mut predictor: Option<Predictor> = None;
     loop {
         // positions grow during the pre-roll and do not feed back; reset them between chunks
         x = reset_position(preroll_from(veh, t0_s, x, chunk, dt_s)?);
@@ -203,12 +228,186 @@ pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s:
                 rhs_calls: 4 * steps + 1,
             });
         }
-        if steps + chunk > max_steps.max(chunk) {
+        if steps + chunk > last {
             return Err(SimError::NoSteadyState {
                 residual,
                 method: "pre-roll",
             });
         }
+        // checkpoints still to come: steps + chunk, .., steps + remaining * chunk <= last
+        let remaining = (last - steps) / chunk;
+        match early_verdict(veh, t0_s, &x, predictor.as_ref(), remaining) {
+            Verdict::Infeasible { residual } => {
+                return Err(SimError::NoSteadyState {
+                    residual,
+                    method: PREDICTED_METHOD,
+                });
+            }
+            Verdict::Continue => {}
+        }
+        if predictor.is_none() {
+            predictor = Predictor::at(veh, t0_s, &x, chunk, dt_s);
+        }
+        if let Some(p) = predictor.as_mut() {
+            p.predict_from(&x);
+        }
+    }
+}
+
+/// The `method` of a `NoSteadyState` decided by [`Predictor`] (see the module docs).
+pub const PREDICTED_METHOD: &str = "pre-roll, predicted to 120 s";
+
+/// Factor by which every predicted checkpoint residual must exceed [`STEADY_TOLERANCE`] for an
+/// early `NoSteadyState` (module docs, "Early verdict").
+pub const PREDICTION_MARGIN: f64 = 1e3;
+
+/// Largest relative error of the validated one-chunk prediction (module docs, "Early verdict").
+pub const PREDICTION_VALIDATION: f64 = 0.5;
+
+type Mat14 = SMatrix<f64, N_TRIM, N_TRIM>;
+type Vec14 = SVector<f64, N_TRIM>;
+
+/// The pre-roll linearised at a Newton equilibrium: `e -> P e` maps the deviation from the
+/// equilibrium (the 14 states of [`TRIM_STATES`]) over one chunk of RK4 steps.
+struct Predictor {
+    /// The equilibrium (X = Y = psi = 0).
+    eq: State,
+    /// The linearised RK4 map of one chunk, `R(h A)^chunk`.
+    chunk_map: Mat14,
+    /// The state predicted at the next checkpoint, if a prediction was made.
+    next: Option<State>,
+}
+
+enum Verdict {
+    Infeasible { residual: f64 },
+    Continue,
+}
+
+fn deviation(x: &State, eq: &State) -> Vec14 {
+    let mut e = Vec14::zeros();
+    for (j, &sj) in TRIM_STATES.iter().enumerate() {
+        e[j] = x[sj] - eq[sj];
+    }
+    e
+}
+
+fn with_deviation(eq: &State, e: &Vec14) -> State {
+    let mut x = *eq;
+    for (j, &sj) in TRIM_STATES.iter().enumerate() {
+        x[sj] += e[j];
+    }
+    x
+}
+
+fn max_abs(v: &Vec14) -> f64 {
+    v.iter().fold(0.0f64, |a, b| a.max(math::abs(*b)))
+}
+
+/// Derivatives of v_x, v_y, r, omega_i, alpha'_i (the residual of [`steady_residual`]) \[SI\].
+fn residual_vector<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, x: &State) -> SVector<f64, 11> {
+    let dx = veh.derivatives(t0_s, x, &Phase::preroll(veh.maneuver(), t0_s));
+    let mut f = SVector::<f64, 11>::zeros();
+    for (j, i) in (state::VX..state::AX_LT).enumerate() {
+        f[j] = dx[i];
+    }
+    f
+}
+
+impl Predictor {
+    /// Newton ([`trim_from`]) from the pre-roll state `x`; on convergence, the central-difference
+    /// Jacobian A of the 14 states there and the linearised RK4 map of `chunk` steps of `dt_s`
+    /// \[s\], `R(hA) = I + hA + (hA)^2/2 + (hA)^3/6 + (hA)^4/24` raised to `chunk` by squaring.
+    fn at<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, x: &State, chunk: u64, dt_s: f64) -> Option<Self> {
+        let eq = trim_from(veh, t0_s, *x).ok()?.x;
+        let ph = Phase::preroll(veh.maneuver(), t0_s);
+        let mut a = Mat14::zeros();
+        for (c, &sc) in TRIM_STATES.iter().enumerate() {
+            let h = 1e-6 * math::abs(eq[sc]).max(1.0);
+            let (mut xp, mut xm) = (eq, eq);
+            xp[sc] += h;
+            xm[sc] -= h;
+            let (fp, fm) = (veh.derivatives(t0_s, &xp, &ph), veh.derivatives(t0_s, &xm, &ph));
+            for (r, &sr) in TRIM_STATES.iter().enumerate() {
+                a[(r, c)] = (fp[sr] - fm[sr]) / (2.0 * h);
+            }
+        }
+        let ha = a * dt_s;
+        let ha2 = ha * ha;
+        let ha3 = ha2 * ha;
+        let step = Mat14::identity() + ha + ha2 * 0.5 + ha3 * (1.0 / 6.0) + ha3 * ha * (1.0 / 24.0);
+        let chunk_map = matrix_power(step, chunk);
+        chunk_map.iter().all(|v| v.is_finite()).then_some(Predictor {
+            eq,
+            chunk_map,
+            next: None,
+        })
+    }
+
+    fn predict_from(&mut self, x: &State) {
+        let e = self.chunk_map * deviation(x, &self.eq);
+        self.next = Some(with_deviation(&self.eq, &e));
+    }
+}
+
+/// `m^n` by binary exponentiation (n >= 1).
+fn matrix_power(mut m: Mat14, mut n: u64) -> Mat14 {
+    let mut acc = Mat14::identity();
+    while n > 0 {
+        if n & 1 == 1 {
+            acc *= m;
+        }
+        n >>= 1;
+        if n > 0 {
+            m = m * m;
+        }
+    }
+    acc
+}
+
+/// The early verdict at a checkpoint `x` that did not settle (module docs, "Early verdict"):
+/// `Infeasible` only if the prediction made one chunk ago is validated by `x` and the
+/// prediction from `x` of each of the `remaining` checkpoints approaches the equilibrium and
+/// keeps the residual above `PREDICTION_MARGIN * STEADY_TOLERANCE`.
+fn early_verdict<T: TireModel>(
+    veh: &Vehicle<T>,
+    t0_s: f64,
+    x: &State,
+    predictor: Option<&Predictor>,
+    remaining: u64,
+) -> Verdict {
+    let Some(p) = predictor else { return Verdict::Continue };
+    let Some(pred) = p.next.as_ref() else {
+        return Verdict::Continue;
+    };
+    // validation: the state and the residual vector predicted one chunk ago against the pre-roll
+    let e = deviation(x, &p.eq);
+    let e_norm = max_abs(&e);
+    let state_err = max_abs(&deviation(x, pred));
+    let f = residual_vector(veh, t0_s, x);
+    let f_err = (residual_vector(veh, t0_s, pred) - f).amax();
+    let valid =
+        e_norm.is_finite() && state_err <= PREDICTION_VALIDATION * e_norm && f_err <= PREDICTION_VALIDATION * f.amax();
+    if !valid {
+        return Verdict::Continue;
+    }
+    let mut ek = e;
+    let mut residual = f64::INFINITY;
+    for _ in 0..remaining {
+        let next = p.chunk_map * ek;
+        // only a contracting prediction stays where the linearisation was validated
+        if !(max_abs(&next) <= max_abs(&ek)) {
+            return Verdict::Continue;
+        }
+        ek = next;
+        residual = steady_residual(veh, t0_s, &with_deviation(&p.eq, &ek));
+        if !(residual > PREDICTION_MARGIN * STEADY_TOLERANCE) {
+            return Verdict::Continue;
+        }
+    }
+    if residual.is_finite() {
+        Verdict::Infeasible { residual }
+    } else {
+        Verdict::Continue
     }
 }
 
@@ -320,4 +519,34 @@ pub fn initial_state<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, method: Initial)
             .steering_wheel_angle_rad(t0_s, &Phase::preroll(veh.maneuver(), t0_s));
     }
     Ok(ss)
+}
+
+/// Diagnostics of the early verdict (for benches and tests): the predictor built at the
+/// checkpoint `x_prev` (Newton from it), its prediction of the next checkpoint compared with the
+/// pre-roll's `x` (returned: relative state and residual-vector errors, as validated), and the
+/// residuals \[SI\] it predicts from `x` for the next `out.len()` checkpoints of `chunk` steps of
+/// `dt_s` \[s\]. `None` if Newton from `x_prev` does not converge.
+#[doc(hidden)]
+pub fn prediction_diagnostics<T: TireModel>(
+    veh: &Vehicle<T>,
+    t0_s: f64,
+    x_prev: &State,
+    x: &State,
+    chunk: u64,
+    dt_s: f64,
+    out: &mut [f64],
+) -> Option<(f64, f64)> {
+    let mut p = Predictor::at(veh, t0_s, x_prev, chunk, dt_s)?;
+    p.predict_from(x_prev);
+    let pred = p.next?;
+    let e = deviation(x, &p.eq);
+    let f = residual_vector(veh, t0_s, x);
+    let state_err = max_abs(&deviation(x, &pred)) / max_abs(&e);
+    let f_err = (residual_vector(veh, t0_s, &pred) - f).amax() / f.amax();
+    let mut ek = e;
+    for o in out.iter_mut() {
+        ek = p.chunk_map * ek;
+        *o = steady_residual(veh, t0_s, &with_deviation(&p.eq, &ek));
+    }
+    Some((state_err, f_err))
 }
