@@ -108,8 +108,33 @@ fn summaries_are_byte_identical_to_before_the_redesign() {
         // an intended change: `lane_exit_s` counts grid steps of 1 ms (1.683, not
         // 1.6830000000000003); every other cell is unchanged
         want = lane_exit_on_grid(&want);
+        let got = if *name == "d" {
+            // an intended change (issue 8): these points' `no steady state` is predicted from
+            // 60-100 s of pre-roll (docs/model.md §8.0), so the residual is the prediction's at
+            // 120 s and the text says so; verdicts and every other cell are unchanged
+            assert_eq!(got.matches("after pre-roll, predicted to 120 s)").count(), 12);
+            want = without_residual(&want);
+            without_residual(&got.replace("after pre-roll, predicted to 120 s)", "after pre-roll)"))
+        } else {
+            got
+        };
         assert!(got == want, "pinned sweep {name} differs");
     }
+}
+
+/// A summary with the residual of every `no steady state (residual R after ...)` replaced by `R`.
+fn without_residual(csv: &str) -> String {
+    let mut out = String::new();
+    let mut rest = csv;
+    while let Some(i) = rest.find("(residual ") {
+        out.push_str(&rest[..i + "(residual ".len()]);
+        rest = &rest[i + "(residual ".len()..];
+        let end = rest.find(' ').unwrap_or(rest.len());
+        out.push('R');
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// A pinned summary with each `lane_exit_s` cell rounded to the 1 ms metric grid.
