@@ -112,9 +112,9 @@ fn summaries_are_byte_identical_to_before_the_redesign() {
             // an intended change (issue 8): these points' `no steady state` is predicted from
             // 60-100 s of pre-roll (docs/model.md §8.0), so the residual is the prediction's at
             // 120 s and the text says so; verdicts and every other cell are unchanged
-            assert_eq!(got.matches("after pre-roll, predicted to 120 s)").count(), 12);
+            assert_eq!(got.matches("after pre-roll predicted to 120 s)").count(), 12);
             want = without_residual(&want);
-            without_residual(&got.replace("after pre-roll, predicted to 120 s)", "after pre-roll)"))
+            without_residual(&got.replace("after pre-roll predicted to 120 s)", "after pre-roll)"))
         } else {
             got
         };

@@ -48,17 +48,17 @@
 //!
 //! This is a prediction, not a proof: it can only turn a would-be `feasible` point into
 //! `NoSteadyState` if the pre-roll later settles at a checkpoint whose predicted residual was
-//! > 1e-6, i.e. a prediction error of more than 1000x after a validated 20 s chunk. Measured
-//! (`benches/examples/steady_predict.rs`), on the 22 infeasible points of the issue-8 sweep
-//! (mu 0.3..1.0 x v 10..24 at 74 deg) a validated prediction's residual at 120 s is within a
-//! factor 4 of the pre-roll's (mostly within 10 %); the 1,080-point grid of
-//! `tests/it/steady_verdict.rs` keeps every verdict and every feasible state. It decides 14 of the
-//! 22 after 40-100 s of pre-roll (160k-400k instead of 480k RHS calls); the other eight still
-//! run the full 120 s: two settle too close to 1e-9 by 120 s for the margin (residual 1.0e-7
-//! and 2.7e-7), one's prediction does not contract (mu 0.7, 24 m/s), four have an unstable
-//! equilibrium (the prediction grows) and one none that Newton finds (mu 1.0, 24 m/s). The residual reported
-//! is the prediction's, so a sweep's `error` text of those rows differs in its digits and says
-//! "predicted".
+//! above 1e-6, i.e. a prediction error of more than 1000x after a validated 20 s chunk.
+//! Measured (`benches/examples/steady_predict.rs`) on the 22 infeasible points of the issue-8
+//! sweep (mu 0.3..1.0 x v 10..24 at 74 deg), a validated prediction's residual at 120 s is
+//! within a factor 4 of the pre-roll's (mostly within 10 %); the 1,080-point grid of
+//! `tests/it/steady_verdict.rs` keeps every verdict and every feasible state. It decides 14 of
+//! the 22 after 40-100 s of pre-roll (160k-400k instead of 480k RHS calls). The other eight
+//! still run the full 120 s: two settle too close to 1e-9 by 120 s for the margin (residual
+//! 1.0e-7 and 2.7e-7), one's prediction does not contract (mu 0.7, 24 m/s), four have an
+//! unstable equilibrium (the prediction grows) and one none that Newton finds (mu 1.0,
+//! 24 m/s). The residual reported is the prediction's, so a sweep's `error` text of those rows
+//! differs in its digits and says "predicted".
 
 use nalgebra::{SMatrix, SVector};
 
@@ -255,7 +255,7 @@ pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s:
 }
 
 /// The `method` of a `NoSteadyState` decided by [`Predictor`] (see the module docs).
-pub const PREDICTED_METHOD: &str = "pre-roll, predicted to 120 s";
+pub const PREDICTED_METHOD: &str = "pre-roll predicted to 120 s";
 
 /// Factor by which every predicted checkpoint residual must exceed [`STEADY_TOLERANCE`] for an
 /// early `NoSteadyState` (module docs, "Early verdict").
@@ -395,12 +395,13 @@ fn early_verdict<T: TireModel>(
     for _ in 0..remaining {
         let next = p.chunk_map * ek;
         // only a contracting prediction stays where the linearisation was validated
-        if !(max_abs(&next) <= max_abs(&ek)) {
+        let grown = max_abs(&next);
+        if grown.is_nan() || grown > max_abs(&ek) {
             return Verdict::Continue;
         }
         ek = next;
         residual = steady_residual(veh, t0_s, &with_deviation(&p.eq, &ek));
-        if !(residual > PREDICTION_MARGIN * STEADY_TOLERANCE) {
+        if residual.is_nan() || residual <= PREDICTION_MARGIN * STEADY_TOLERANCE {
             return Verdict::Continue;
         }
     }
