@@ -35,6 +35,7 @@ pub fn four_seconds(method: Method) -> RunConfig {
         method,
         output_dt_s: 1e-3,
         stop_below_speed_m_s: None,
+        max_rhs_calls: None,
     }
 }
 

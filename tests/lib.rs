@@ -65,6 +65,7 @@ pub fn config(t0: f64, t1: f64, method: Method) -> RunConfig {
         method,
         output_dt_s: 1e-3,
         stop_below_speed_m_s: None,
+        max_rhs_calls: None,
     }
 }
 

@@ -130,6 +130,7 @@ fn a_from_the_slowly_increasing_steer_equals_the_trim_crossing() {
         method: Method::Rk4 { dt_s: 1e-3 },
         output_dt_s: 1e-3,
         stop_below_speed_m_s: None,
+        max_rhs_calls: None,
     };
     let mut c = Collect::default();
     simulate(&veh, &x0, &cfg_run, &mut c).unwrap();
@@ -486,6 +487,7 @@ fn track<T: evdyn_core::TireModel>(veh: &Vehicle<T>, x0: &State, t1: f64, method
         method,
         output_dt_s: 1e-3,
         stop_below_speed_m_s: None,
+        max_rhs_calls: None,
     };
     let mut c = Collect::default();
     simulate(veh, x0, &cfg, &mut c).unwrap();

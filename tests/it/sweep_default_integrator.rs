@@ -129,3 +129,53 @@ fn default_metrics_stay_within_1e6_of_rk4_on_every_bundled_scenario() {
     kept.sort_unstable();
     assert_eq!(kept, ["acceleration", "braking", "braking_split_mu"]);
 }
+
+/// Where the model is discontinuous along the run (a driver at its steering-rate limit, to
+/// and fro, after a brake fault sends the car off the ISO 3888-2 course), RK45 at `auto`'s
+/// tolerance would take microsecond steps; the run reaches the work limit of its RK4
+/// fallback (the RK4 run's right-hand sides) and is run again with RK4: its metrics are
+/// then RK4's, bit for bit, and the rows that do not reach it keep RK45's.
+#[test]
+fn auto_falls_back_to_rk4_where_rk45_would_crawl() {
+    let sweep = |choice: IntegratorChoice| {
+        let mut base = Scenario::bundled("driver/straight_100").unwrap();
+        choice.apply(&mut base, None);
+        let mut axes = sweep::AxisTexts::default();
+        axes.set("path", "straight,iso3888_2").unwrap();
+        let dir = std::env::temp_dir().join(format!("evdyn-fallback-{}-{choice:?}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let study = sweep::Study {
+            base,
+            axes,
+            sampling: Sampling::Grid,
+            shard: None,
+            exec: ExecOptions {
+                out_dir: dir.clone(),
+                jobs: Some(2),
+                record: RecordMode::Summary,
+                format: SeriesFormat::Mcap,
+                encoding: evdyn_scenario::mcap_out::Encoding::Cdr,
+                summary: SummaryFormat::Csv,
+            },
+        };
+        let mut sink = ColumnSink::new(&dir);
+        study
+            .run(false, &[], &AtomicBool::new(false), &mut [&mut sink], &mut |_, _| {})
+            .unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let t = sink.table.unwrap();
+        let col = t.names.iter().position(|n| n == "lat_dev_max_m").unwrap();
+        numbers(&t.columns[col]).unwrap()
+    };
+    let (auto, rk4) = (sweep(IntegratorChoice::Auto), sweep(IntegratorChoice::Scenario));
+    // rows: straight twin, straight brake RL, iso3888_2 twin, iso3888_2 brake RL (off course)
+    assert_eq!(auto.len(), 4);
+    assert!(auto[3] > 5.0, "{auto:?}");
+    assert_eq!(
+        auto[3].to_bits(),
+        rk4[3].to_bits(),
+        "the off-course row fell back to RK4"
+    );
+    assert_ne!(auto[1].to_bits(), rk4[1].to_bits(), "the straight row stayed RK45");
+    assert!((auto[1] - rk4[1]).abs() <= 1e-6 * rk4[1].abs().max(0.1));
+}

@@ -108,4 +108,13 @@ pub enum SimError {
         /// What was tried last.
         method: &'static str,
     },
+    /// RK45 spent more right-hand sides than [`crate::RunConfig::max_rhs_calls`] allows (its
+    /// caller may run the span again with RK4).
+    #[error("RK45 reached its work limit of {rhs_calls} right-hand sides at t = {t_s} s")]
+    WorkLimit {
+        /// Model time reached \[s\].
+        t_s: f64,
+        /// Right-hand sides spent.
+        rhs_calls: u64,
+    },
 }

@@ -31,7 +31,7 @@
 //! use evdyn_core::{simulate, steady, Hsri, Maneuver, Method, RunConfig, SlipParams, Vehicle, VehicleParams};
 //! let veh = Vehicle::new(VehicleParams::default(), SlipParams::default(), Hsri::default(), Maneuver::default(), None)?;
 //! let x0 = steady::initial_state(&veh, -1.0, steady::Initial::Trim)?.x;
-//! let cfg = RunConfig { t0_s: -1.0, t1_s: 3.0, method: Method::Rk4 { dt_s: 1e-3 }, output_dt_s: 1e-3, stop_below_speed_m_s: None };
+//! let cfg = RunConfig { t0_s: -1.0, t1_s: 3.0, method: Method::Rk4 { dt_s: 1e-3 }, output_dt_s: 1e-3, stop_below_speed_m_s: None, max_rhs_calls: None };
 //! let stats = simulate(&veh, &x0, &cfg, &mut ())?;
 //! assert!((stats.x_end[evdyn_core::state::R].to_degrees() - 21.333397).abs() < 1e-4);
 //! # Ok::<(), evdyn_core::SimError>(())

@@ -64,6 +64,9 @@ pub struct RunConfig {
     pub output_dt_s: f64,
     /// End the run at the first grid point where hypot(v_x, v_y) falls below this [m/s].
     pub stop_below_speed_m_s: Option<f64>,
+    /// RK45 only: fail with [`SimError::WorkLimit`] once a run (or, resumed from a split, its
+    /// part after the split) has spent more right-hand sides than this (`None`: no limit).
+    pub max_rhs_calls: Option<u64>,
 }
 
 /// What a finished run reports besides its records.
@@ -828,6 +831,12 @@ fn run_rk45<T: TireModel, O: Observer>(
                     state: x,
                 })?;
             IntegrateError::check_finite(t, &x)?;
+            if cfg.max_rhs_calls.is_some_and(|m| rk.stats.rhs_calls > m) {
+                return Err(SimError::WorkLimit {
+                    t_s: t,
+                    rhs_calls: rk.stats.rhs_calls,
+                });
+            }
             while next <= n_out && grid(next) < t - eps {
                 let tg = grid(next);
                 let xg = rk.dense_output(tg);

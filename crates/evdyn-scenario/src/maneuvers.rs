@@ -197,6 +197,7 @@ fn run_recorded<T: TireModel>(
         method: cfg.method,
         output_dt_s: METRIC_DT_S,
         stop_below_speed_m_s: None,
+        max_rhs_calls: None,
     };
     match every {
         None => {

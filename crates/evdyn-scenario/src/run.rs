@@ -152,6 +152,13 @@ pub fn config(spec: &RunSpec) -> RunConfig {
         method: spec.method,
         output_dt_s: METRIC_DT_S,
         stop_below_speed_m_s: spec.stop_below_speed_m_s,
+        max_rhs_calls: match (spec.method, spec.fallback) {
+            // the right-hand sides of the RK4 run of the whole span (docs/model.md §11.5)
+            (Method::Rk45 { .. }, Some(Method::Rk4 { dt_s })) => {
+                Some(4 * evdyn_core::math::round((spec.t1_s - spec.t0_s) / dt_s) as u64)
+            }
+            _ => None,
+        },
     }
 }
 
@@ -262,6 +269,65 @@ pub fn run_twin(
     share_onset: bool,
     series: Option<SeriesSink<'_>>,
 ) -> Result<(RunOutput, TwinTrack), RunError> {
+    with_fallback(spec, series, |spec, series| {
+        run_twin_once(spec, x0, init.clone(), share_onset, series)
+    })
+}
+
+/// Runs `run(spec, series)`; if RK45 reaches the work limit of the spec's RK4 fallback
+/// (docs/model.md §11.5), runs it again with that RK4. `series` then gets the fallback's
+/// records after the last one it had (so a streamed file stays one time series, the
+/// first attempt's records up to where it stopped, then the fallback's).
+fn with_fallback<R>(
+    spec: &RunSpec,
+    series: Option<SeriesSink<'_>>,
+    mut run: impl FnMut(&RunSpec, Option<SeriesSink<'_>>) -> Result<R, RunError>,
+) -> Result<R, RunError> {
+    let Some(fallback) = spec.fallback else {
+        return run(spec, series);
+    };
+    let reached = |r: &Result<R, RunError>| matches!(r, Err(RunError::Simulation(e)) if matches!(**e, evdyn_core::SimError::WorkLimit { .. }));
+    let mut rk4 = spec.clone();
+    rk4.method = fallback;
+    rk4.fallback = None;
+    match series {
+        None => {
+            let first = run(spec, None);
+            if reached(&first) {
+                run(&rk4, None)
+            } else {
+                first
+            }
+        }
+        Some(sink) => {
+            let mut last = f64::NEG_INFINITY;
+            let first = {
+                let mut seen = |r: &Record| {
+                    last = r.t_s;
+                    sink(r);
+                };
+                run(spec, Some(&mut seen))
+            };
+            if !reached(&first) {
+                return first;
+            }
+            let mut rest = |r: &Record| {
+                if r.t_s > last {
+                    sink(r);
+                }
+            };
+            run(&rk4, Some(&mut rest))
+        }
+    }
+}
+
+fn run_twin_once(
+    spec: &RunSpec,
+    x0: &State,
+    init: InitInfo,
+    share_onset: bool,
+    series: Option<SeriesSink<'_>>,
+) -> Result<(RunOutput, TwinTrack), RunError> {
     let start = Instant::now();
     let veh = vehicle(spec)?.without_fault();
     let mut track = TwinTrack::default();
@@ -334,6 +400,18 @@ pub fn run_twin(
 /// # Errors
 /// A failed run.
 pub fn run_against(
+    spec: &RunSpec,
+    x0: &State,
+    init: InitInfo,
+    twin: Option<&TwinTrack>,
+    series: Option<SeriesSink<'_>>,
+) -> Result<RunOutput, RunError> {
+    with_fallback(spec, series, |spec, series| {
+        run_against_once(spec, x0, init.clone(), twin, series)
+    })
+}
+
+fn run_against_once(
     spec: &RunSpec,
     x0: &State,
     init: InitInfo,

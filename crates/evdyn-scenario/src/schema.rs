@@ -658,6 +658,27 @@ pub struct IntegratorSpec {
     pub rtol: f64,
     /// RK45 absolute tolerance (default 1e-9).
     pub atol: f64,
+    /// RK45 only: `rk4` runs a run again with RK4 at `dt` once RK45 has spent the right-hand
+    /// sides that RK4 run needs (docs/model.md §11.5); `none` (the default) never.
+    #[serde(skip_serializing_if = "Fallback::is_none")]
+    pub fallback: Fallback,
+}
+
+/// What an RK45 run does when it reaches its work limit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fallback {
+    /// No limit.
+    #[default]
+    None,
+    /// Run again with RK4 at `integrator.dt`.
+    Rk4,
+}
+
+impl Fallback {
+    fn is_none(&self) -> bool {
+        *self == Fallback::None
+    }
 }
 
 impl Default for IntegratorSpec {
@@ -667,6 +688,7 @@ impl Default for IntegratorSpec {
             dt: 1e-3,
             rtol: 1e-6,
             atol: 1e-9,
+            fallback: Fallback::None,
         }
     }
 }
@@ -765,6 +787,9 @@ pub struct RunSpec {
     pub t1_s: f64,
     /// Integrator.
     pub method: Method,
+    /// RK45 only: the RK4 a run is run again with once RK45 has spent that RK4 run's
+    /// right-hand sides (docs/model.md §11.5; `None`: no limit).
+    pub fallback: Option<Method>,
     /// Initial state method.
     pub initial: Initial,
     /// Stop condition [m/s].
@@ -812,7 +837,7 @@ fn check_rk4_grid(
 /// The RK4 grid rule of [`check_rk4_grid`] on a resolved spec (a sweep's row, built from
 /// its group's twin without a second resolution).
 pub(crate) fn check_rk4_spec(spec: &RunSpec) -> Result<(), ScenarioError> {
-    match spec.method {
+    match spec.fallback.unwrap_or(spec.method) {
         Method::Rk4 { dt_s } => check_rk4_grid(
             &spec.maneuver,
             spec.fault.as_ref(),
@@ -1106,22 +1131,27 @@ impl Scenario {
             ));
         }
         let i = &self.integrator;
-        let method = match i.method {
-            MethodName::Rk4 => {
-                check_rk4_dt("integrator.dt", i.dt)?;
-                // the run's records are its step points, and the metrics read them on the
-                // 1 ms grid: a coarser RK4 step would put "t_f + 1 s" at the wrong record
-                if i.dt > METRIC_DT_S * (1.0 + 1e-9) {
-                    return Err(ScenarioError::new(
-                        "integrator.dt",
-                        format!(
-                            "{} s is coarser than the 1 ms metric grid; RK4 steps must divide 1 ms (use rk45 for coarse steps)",
-                            i.dt
-                        ),
-                    ));
-                }
-                Method::Rk4 { dt_s: i.dt }
+        let rk4 = || {
+            check_rk4_dt("integrator.dt", i.dt)?;
+            // the run's records are its step points, and the metrics read them on the
+            // 1 ms grid: a coarser RK4 step would put "t_f + 1 s" at the wrong record
+            if i.dt > METRIC_DT_S * (1.0 + 1e-9) {
+                return Err(ScenarioError::new(
+                    "integrator.dt",
+                    format!(
+                        "{} s is coarser than the 1 ms metric grid; RK4 steps must divide 1 ms (use rk45 for coarse steps)",
+                        i.dt
+                    ),
+                ));
             }
+            Ok(Method::Rk4 { dt_s: i.dt })
+        };
+        let fallback = match (i.method, i.fallback) {
+            (MethodName::Rk45, Fallback::Rk4) => Some(rk4()?),
+            _ => None,
+        };
+        let method = match i.method {
+            MethodName::Rk4 => rk4()?,
             MethodName::Rk45 => {
                 for (f, v) in [("integrator.rtol", i.rtol), ("integrator.atol", i.atol)] {
                     if !(v.is_finite() && v > 0.0 && v < 1.0) {
@@ -1157,7 +1187,8 @@ impl Scenario {
             None => (None, Vec::new()),
         };
         let mitigation = self.mitigation.as_ref().map(|m| m.resolve()).transpose()?;
-        if let Method::Rk4 { dt_s } = method {
+        // RK4, or the RK4 an RK45 run falls back to: its switch times on its grid
+        if let Some(Method::Rk4 { dt_s }) = fallback.or(Some(method)) {
             check_rk4_grid(
                 &maneuver,
                 fault.as_ref(),
@@ -1231,6 +1262,7 @@ impl Scenario {
             t0_s: t0,
             t1_s: t1,
             method,
+            fallback,
             initial,
             stop_below_speed_m_s: m.stop_below_speed_m_s,
             record_every: every.round() as u64,

@@ -25,7 +25,7 @@
 //! RK45 at rtol 1e-8 needs 12 million right-hand sides against 600,000 for RK4), or RK45 at
 //! the scenario's own tolerances.
 
-use crate::schema::{MethodName, Scenario};
+use crate::schema::{Fallback, MethodName, Scenario};
 
 /// RK45 relative tolerance of [`IntegratorChoice::Auto`] (docs/model.md §11.2).
 pub const SWEEP_RTOL: f64 = 1e-9;
@@ -76,6 +76,7 @@ impl IntegratorChoice {
         base.integrator.method = MethodName::Rk45;
         base.integrator.rtol = rtol.unwrap_or(SWEEP_RTOL);
         base.integrator.atol = SWEEP_ATOL;
+        base.integrator.fallback = Fallback::Rk4;
         true
     }
 }
