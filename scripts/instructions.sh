@@ -8,7 +8,8 @@
 # Workloads: one right-hand side evaluation, one 4 s RK4 run (1 ms), one 4 s RK45 run
 # (rtol 1e-6), the trim (the paper's brake-RL cornering case; benches/instructions.rs, only
 # its guarded_* function counted), a 200-row summary-only sweep and a 20-run `--record all`
-# sweep through the release CLI with --jobs 1 (whole process counted). Counts depend on the
+# sweep through the release CLI with --jobs 1 and the scenario's RK4 (whole process counted; the
+# default integrator auto runs the rk45 code counted above). Counts depend on the
 # toolchain and the machine's CPU features, so a baseline belongs to one kind of machine;
 # EVDYN_INSTRUCTIONS_LIMIT_PCT overrides the 3 % limit.
 set -euo pipefail
@@ -62,9 +63,9 @@ for c in rhs rk4 rk45 trim; do
   count "$c" --toggle-collect='*guarded_*' -- "$BIN/evdyn-instructions" "$c"
 done
 count sweep_200_summary -- "$BIN/evdyn" sweep --fault brake --wheels RL,RR,FL,FR \
-  --mu 0.7..1.0/10 --speed 10..14/4 --record summary --jobs 1 --out "$TMP/s200"
+  --mu 0.7..1.0/10 --speed 10..14/4 --record summary --integrator scenario --jobs 1 --out "$TMP/s200"
 count sweep_20_record_all -- "$BIN/evdyn" sweep --fault brake --wheels RL,RR,FL,FR \
-  --mu 0.6..1.0/4 --record all --rate 100 --jobs 1 --out "$TMP/s20"
+  --mu 0.6..1.0/4 --record all --rate 100 --integrator scenario --jobs 1 --out "$TMP/s20"
 rows=$(($(wc -l <"$TMP/s200/summary.csv") - 1)); files=$(ls "$TMP/s20/runs" | wc -l)
 if [ "$rows" != 200 ] || [ "$files" != 20 ]; then
   echo "instructions.sh: expected 200 summary rows and 20 run files, got $rows and $files" >&2

@@ -428,10 +428,11 @@ impl IntegratorOverride {
 /// [`sweep::integrator::IntegratorChoice`] or an override of the scenario's method.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum SweepIntegratorArg {
-    /// RK45 at rtol 1e-9, atol 1e-10 (docs/model.md §11.2) where the scenario asks for RK4 at
-    /// 1 ms (metrics within 1e-6, a row about 2x cheaper); the scenario's own otherwise.
+    /// The default: RK45 at rtol 1e-9, atol 1e-10 (docs/model.md §11.2) with an RK4 fallback
+    /// where the scenario asks for RK4 at 1 ms (metrics within 1e-6, a row about 2x cheaper);
+    /// the scenario's own otherwise.
     Auto,
-    /// The scenario's own integrator (the default).
+    /// The scenario's own integrator.
     Scenario,
     /// Fixed-step classic RK4 (the scenario's step unless --dt).
     Rk4,
@@ -442,7 +443,7 @@ pub enum SweepIntegratorArg {
 /// `--integrator`, `--dt`, `--rtol` of a sweep.
 #[derive(clap::Args, Debug)]
 pub struct SweepIntegrator {
-    /// The runs' integrator (default: the scenario's own).
+    /// The runs' integrator (default: auto; with only --dt, the scenario's with that step).
     #[arg(long = "integrator", value_enum)]
     pub method: Option<SweepIntegratorArg>,
     /// Override the RK4 step (s).
@@ -467,11 +468,15 @@ impl SweepIntegrator {
         }
     }
 
-    /// Applies the overrides, then with `auto` its rule; returns the line that says what
-    /// `auto` chose (nothing without it).
+    /// Applies the overrides, then with `auto` (the default) its rule; returns the line that
+    /// says what `auto` chose (nothing without it).
     fn apply(&self, sc: &mut Scenario) -> Option<String> {
         self.overrides().apply(sc);
-        let auto = matches!(self.method, Some(SweepIntegratorArg::Auto));
+        // the default, unless an RK4 step is asked for
+        let auto = match self.method {
+            None => self.dt.is_none(),
+            Some(m) => matches!(m, SweepIntegratorArg::Auto),
+        };
         let replaced = auto && IntegratorChoice::Auto.apply(sc, self.rtol);
         auto.then(|| sweep::integrator::describe(sc, replaced))
     }

@@ -98,7 +98,12 @@ const PINS: &[(&str, &[&str])] = &[
 fn summaries_are_byte_identical_to_before_the_redesign() {
     let dir = tempfile::tempdir().unwrap();
     for (name, args) in PINS {
-        let got = sweep(&dir.path().join(name), args);
+        // the scenario's RK4, as when they were pinned (the default `auto` is held within
+        // 1e-6 of it in sweep.rs and tests/it/sweep_default_integrator.rs)
+        let got = sweep(
+            &dir.path().join(name),
+            &[args, &["--integrator", "scenario"][..]].concat(),
+        );
         let mut want = std::fs::read_to_string(Path::new(PINNED).join(format!("{name}.csv"))).unwrap();
         if *name == "d" {
             // an intended change: no steady state is `infeasible`, not `failed`
@@ -208,6 +213,9 @@ fn parameter_axes_equal_single_runs_of_the_changed_scenario() {
             "vehicle.cg_height_m=0.5",
             "--record",
             "summary",
+            // the single runs' RK4
+            "--integrator",
+            "scenario",
         ],
     );
     let header = s.lines().next().unwrap();

@@ -99,9 +99,20 @@ fn small_sweep_end_to_end_with_mcap_read_back() {
 fn summary_rows_equal_single_runs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("res");
+    // with the scenario's integrator, as `evdyn run` (the default `auto` is held within 1e-6
+    // of it in integrator_auto_says_what_it_chose_and_stays_within_1e6_of_rk4)
     evdyn()
         .args([
-            "sweep", "--fault", "brake", "--wheels", "RL,RR", "--record", "summary", "--out",
+            "sweep",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL,RR",
+            "--record",
+            "summary",
+            "--integrator",
+            "scenario",
+            "--out",
         ])
         .arg(&out)
         .assert()
@@ -428,8 +439,9 @@ fn sweep_file_latin_hypercube_and_csv_format() {
     assert_eq!(csvs, 12);
 }
 
-/// `--integrator auto` (docs/model.md §11.5) says what it chose and stays within 1e-6 of the
-/// default (the scenario's RK4 at 1 ms); `--integrator scenario` is the default, byte for byte.
+/// The default integrator `auto` (docs/model.md §11.5) says what it chose and stays within
+/// 1e-6 of the scenario's RK4 at 1 ms (`--integrator scenario`); `--integrator auto` is the
+/// default, byte for byte.
 #[test]
 fn integrator_auto_says_what_it_chose_and_stays_within_1e6_of_rk4() {
     let dir = tempfile::tempdir().unwrap();
@@ -447,18 +459,18 @@ fn integrator_auto_says_what_it_chose_and_stays_within_1e6_of_rk4() {
         let stderr = String::from_utf8(a.get_output().stderr.clone()).unwrap();
         (std::fs::read_to_string(out.join("summary.csv")).unwrap(), stderr)
     };
-    let (default, quiet) = sweep("default", &[]);
-    let (scenario, _) = sweep("scenario", &["--integrator", "scenario"]);
-    let (auto, said) = sweep("auto", &["--integrator", "auto"]);
-    assert_eq!(default, scenario);
+    let (default, said) = sweep("default", &[]);
+    let (scenario, quiet) = sweep("scenario", &["--integrator", "scenario"]);
+    let (auto, _) = sweep("auto", &["--integrator", "auto"]);
+    assert_eq!(default, auto);
     assert!(!quiet.contains("integrator"), "{quiet}");
     assert!(
         said.contains("integrator: RK45, rtol 1e-9, atol 1e-10 (auto: in place of the scenario's RK4 at 1 ms)"),
         "{said}"
     );
-    assert_ne!(default, auto);
+    assert_ne!(scenario, auto);
     let (d, a) = (
-        common::rows(&dir.path().join("default/summary.csv")),
+        common::rows(&dir.path().join("scenario/summary.csv")),
         common::rows(&dir.path().join("auto/summary.csv")),
     );
     assert_eq!(d.len(), 6);
@@ -470,7 +482,7 @@ fn integrator_auto_says_what_it_chose_and_stays_within_1e6_of_rk4() {
         }
     }
     // a scenario with its own step keeps it, and says so
-    let (_, kept) = sweep("braking", &["braking", "--integrator", "auto"]);
+    let (_, kept) = sweep("braking", &["braking"]);
     assert!(
         kept.contains("integrator: RK4, dt 0.2 ms (auto: the scenario's own)"),
         "{kept}"

@@ -254,7 +254,7 @@ pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s:
     }
 }
 
-/// The `method` of a `NoSteadyState` decided by [`Predictor`] (see the module docs).
+/// The `method` of a `NoSteadyState` decided by the early prediction (module docs, "Early verdict").
 pub const PREDICTED_METHOD: &str = "pre-roll predicted to 120 s";
 
 /// Factor by which every predicted checkpoint residual must exceed [`STEADY_TOLERANCE`] for an

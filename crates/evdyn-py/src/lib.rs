@@ -211,7 +211,7 @@ fn interruptible<T: Send + 'static>(
 /// as JSON. The GIL is released while Rust works; Ctrl-C (KeyboardInterrupt) stops it
 /// within ~50 ms, keeping finished rows (resume with `resume=True`).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, axes, *, out_dir, zip = Vec::new(), samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", summary_format = "csv", resume = false, population = None, integrator = "scenario"))]
+#[pyo3(signature = (scenario_json, axes, *, out_dir, zip = Vec::new(), samples = None, seed = 0, shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", summary_format = "csv", resume = false, population = None, integrator = "auto"))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -297,7 +297,7 @@ fn sweep<'py>(
 /// entry per combination under `boundaries` (the columns of boundary.csv; empty cells as
 /// null, numbers as numbers).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, axes, *, find, until, out_dir, tol = None, check = false, zip = Vec::new(), shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false, integrator = "scenario"))]
+#[pyo3(signature = (scenario_json, axes, *, find, until, out_dir, tol = None, check = false, zip = Vec::new(), shard = None, jobs = None, record = "summary", format = "mcap", encoding = "cdr", resume = false, integrator = "auto"))]
 #[allow(clippy::too_many_arguments)]
 fn find_boundary(
     py: Python<'_>,

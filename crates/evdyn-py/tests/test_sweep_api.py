@@ -45,12 +45,12 @@ def test_integrator_auto_equals_the_cli_and_unknown_choices_are_refused(tmp_path
     cli = evdyn.read_sweep(tmp_path / "cli")
     auto = evdyn.sweep("paper/cornering", AXES, integrator="auto")
     pd.testing.assert_frame_equal(auto, cli, check_exact=True)
-    rk4 = evdyn.sweep("paper/cornering", AXES)
-    pd.testing.assert_frame_equal(rk4, evdyn.sweep("paper/cornering", AXES, integrator="scenario"), check_exact=True)
+    pd.testing.assert_frame_equal(auto, evdyn.sweep("paper/cornering", AXES), check_exact=True)
+    rk4 = evdyn.sweep("paper/cornering", AXES, integrator="scenario")
     # against RK4's dt -> 0 limit (RK4 at 1 ms is itself 1.5e-6 off on an a_y peak here)
     fine = evdyn.Scenario.bundled("paper/cornering")
     fine.set("integrator.dt", 0.00025)
-    fine = evdyn.sweep(fine, AXES)
+    fine = evdyn.sweep(fine, AXES, integrator="scenario")
     for col in ["yaw_rate_1s_deg_s", "ay_peak_m_s2", "lat_dev_max_m"]:
         diff = (auto[col] - fine[col]).abs() / fine[col].abs().clip(lower=1.0)
         assert diff.max() <= 1e-6, col

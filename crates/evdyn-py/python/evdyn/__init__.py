@@ -395,7 +395,7 @@ def sweep(
     zip: Optional[list] = None,
     summary_format: str = "csv",
     population: Optional[int] = None,
-    integrator: str = "scenario",
+    integrator: str = "auto",
 ):
     """Runs a sweep (the CLI's engine and grammar) and returns its summary as a DataFrame.
 
@@ -418,11 +418,10 @@ def sweep(
     per-case shares, Clopper-Pearson intervals and classes are in ``df.attrs["population"]``
     (see ``evdyn.population``).
 
-    ``integrator="scenario"`` (the default) runs the scenario's own integrator block;
-    ``"auto"`` (the CLI's ``--integrator auto``) integrates a scenario that asks for RK4 at
-    1 ms with RK45 at rtol 1e-9, atol 1e-10 (docs/model.md §11.2: metrics within 1e-6 of RK4,
-    a row about 2x cheaper; slow where the model is discontinuous along the run, e.g. a
-    driver at its steering-rate limit).
+    ``integrator="auto"`` (the default, as the CLI's) integrates a scenario that asks for RK4
+    at 1 ms with RK45 at rtol 1e-9, atol 1e-10 (docs/model.md §11.2, 11.5: metrics within 1e-6
+    of RK4, a row about 2x cheaper), falling back to RK4 for a run where RK45 would need more
+    work than RK4; ``"scenario"`` runs the scenario's own integrator block.
     """
     sc = _as_scenario(scenario)
     _text("integrator", integrator)
@@ -466,7 +465,7 @@ def find_boundary(
     encoding: str = "cdr",
     resume: bool = False,
     zip: Optional[list] = None,
-    integrator: str = "scenario",
+    integrator: str = "auto",
 ):
     """Boundary search (``evdyn sweep --find FIND --until UNTIL``, docs/boundary.md): for every
     combination of ``axes``, bisects the axis of ``find`` (``"mu=0.2..1.0"``,

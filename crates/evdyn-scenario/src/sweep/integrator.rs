@@ -1,29 +1,23 @@
 //! Which integrator a sweep's runs use (docs/model.md §11.5, "The integrator of a sweep").
 //!
 //! A scenario's own `integrator` block is the integrator of a single run (`evdyn run`, the
-//! calibration of §12), and by default ([`IntegratorChoice::Scenario`]) of a sweep's runs too.
-//! [`IntegratorChoice::Auto`] (`--integrator auto`) integrates a base scenario that asks for
-//! the reference RK4 at 1 ms (§11.1, the cornering and lane-change class) with RK45 at the
-//! tolerances of §11.2 instead: rtol [`SWEEP_RTOL`], atol [`SWEEP_ATOL`], where §11.2
-//! requires agreement with RK4 at 1 ms within 1e-7 relative. On the paper's brake fault the
-//! step is limited by the stability of the wheel-spin mode, not by the tolerance (3235
-//! right-hand sides at rtol 1e-6, 3475 at 1e-9, against 12,000 for RK4), so the tight
-//! tolerance costs 7 % and a sweep row is about 2.2x cheaper than with RK4.
-//! `tests/it/sweep_default_integrator.rs` holds every bundled scenario's metrics within 1e-6
-//! relative of the reference.
-//!
-//! Why it is not the default yet: where the right-hand side is discontinuous along the
-//! trajectory (a driver at its steering-rate limit, back and forth, after a brake fault sends
-//! the car off the ISO 3888-2 course; the motor's torque cut at n_max), RK45 at a tight
-//! tolerance takes steps of microseconds at every crossing: the two rows of `evdyn sweep
-//! driver/straight_100 --fault brake --wheels RL --path iso3888_2` take 81 s against 0.17 s
-//! with RK4 (0.19 s at rtol 1e-6, 8.6 s at 1e-8). A default needs a work bound (e.g. an RK4
-//! fallback once RK45 has spent the RK4 run's right-hand sides).
+//! calibration of §12). A sweep's default, [`IntegratorChoice::Auto`], integrates a base
+//! scenario that asks for the reference RK4 at 1 ms (§11.1, the cornering and lane-change
+//! class) with RK45 at the tolerances of §11.2 instead (rtol [`SWEEP_RTOL`], atol
+//! [`SWEEP_ATOL`]) and an RK4 fallback at the same step ([`Fallback::Rk4`]): a run whose RK45
+//! has spent the right-hand sides of the RK4 run is run again with RK4 (`run::run_twin`,
+//! `run::run_against`). On the paper's brake fault the step is limited by the stability of
+//! the wheel-spin mode, not by the tolerance (3235 right-hand sides at rtol 1e-6, 3475 at
+//! 1e-9, against 12,000 for RK4), so the tight tolerance costs 7 % and a sweep row is about
+//! 2.2x cheaper than with RK4. `tests/it/sweep_default_integrator.rs` holds every bundled
+//! scenario's metrics within 1e-6 relative of the reference, and shows the fallback where the
+//! model is discontinuous along the run (a driver at its steering-rate limit, to and fro:
+//! RK45 at rtol 1e-9 would take 81 s for two rows that RK4 runs in 0.17 s).
 //!
 //! Any block other than RK4 at 1 ms is kept: RK4 at another step (braking and acceleration
 //! at 0.2 ms, §11.1; on the bundled acceleration, where the wheels slide along the n_max cut,
 //! RK45 at rtol 1e-8 needs 12 million right-hand sides against 600,000 for RK4), or RK45 at
-//! the scenario's own tolerances.
+//! the scenario's own tolerances. [`IntegratorChoice::Scenario`] keeps every block.
 
 use crate::schema::{Fallback, MethodName, Scenario};
 
@@ -39,11 +33,11 @@ pub const REFERENCE_DT_S: f64 = 1e-3;
 /// How a sweep picks its integrator.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum IntegratorChoice {
-    /// RK45 at [`SWEEP_RTOL`] / [`SWEEP_ATOL`] where the base asks for RK4 at 1 ms; the
-    /// base's own integrator otherwise.
-    Auto,
-    /// The base scenario's own integrator block, as given (with any overrides; the default).
+    /// RK45 at [`SWEEP_RTOL`] / [`SWEEP_ATOL`] with an RK4 fallback where the base asks for
+    /// RK4 at 1 ms; the base's own integrator otherwise (the default).
     #[default]
+    Auto,
+    /// The base scenario's own integrator block, as given (with any overrides).
     Scenario,
 }
 
