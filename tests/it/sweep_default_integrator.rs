@@ -133,8 +133,9 @@ fn default_metrics_stay_within_1e6_of_rk4_on_every_bundled_scenario() {
 /// Where the model is discontinuous along the run (a driver at its steering-rate limit, to
 /// and fro, after a brake fault sends the car off the ISO 3888-2 course), RK45 at `auto`'s
 /// tolerance would take microsecond steps; the run reaches the work limit of its RK4
-/// fallback (the RK4 run's right-hand sides) and is run again with RK4: its metrics are
-/// then RK4's, bit for bit, and the rows that do not reach it keep RK45's.
+/// fallback (the RK4 run's right-hand sides) and is run again with RK4 (against its group's
+/// twin, which stays RK45 here: its `lat_dev_max_m` equals the all-RK4 row's to the bit), and
+/// the rows that do not reach it keep RK45's.
 #[test]
 fn auto_falls_back_to_rk4_where_rk45_would_crawl() {
     let sweep = |choice: IntegratorChoice| {

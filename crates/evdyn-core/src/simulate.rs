@@ -64,8 +64,9 @@ pub struct RunConfig {
     pub output_dt_s: f64,
     /// End the run at the first grid point where hypot(v_x, v_y) falls below this [m/s].
     pub stop_below_speed_m_s: Option<f64>,
-    /// RK45 only: fail with [`SimError::WorkLimit`] once a run (or, resumed from a split, its
-    /// part after the split) has spent more right-hand sides than this (`None`: no limit).
+    /// RK45 only: fail with [`SimError::WorkLimit`] once a run has spent more right-hand sides
+    /// than this, counted from t0 (a run resumed from a split adds those spent before it;
+    /// `None`: no limit).
     pub max_rhs_calls: Option<u64>,
 }
 
@@ -718,6 +719,12 @@ fn run_rk45<T: TireModel, O: Observer>(
         x_end: x,
         records,
     };
+    // the work limit counts the whole run: a part resumed from a split adds the calls spent
+    // before it (the same count as a run from t0, which it equals bit for bit)
+    let rhs_before = match &start {
+        Start::Fresh(_) => 0,
+        Start::Resume(s, _) => s.stats.steps.rhs_calls,
+    };
     let (mut rk, mut t, mut x, mut next, j0, prologue0, mut phase) = match start {
         Start::Fresh(x0) => {
             // an open-loop run leaves the driver state out of the error norm (it is 0)
@@ -831,10 +838,10 @@ fn run_rk45<T: TireModel, O: Observer>(
                     state: x,
                 })?;
             IntegrateError::check_finite(t, &x)?;
-            if cfg.max_rhs_calls.is_some_and(|m| rk.stats.rhs_calls > m) {
+            if cfg.max_rhs_calls.is_some_and(|m| rhs_before + rk.stats.rhs_calls > m) {
                 return Err(SimError::WorkLimit {
                     t_s: t,
-                    rhs_calls: rk.stats.rhs_calls,
+                    rhs_calls: rhs_before + rk.stats.rhs_calls,
                 });
             }
             while next <= n_out && grid(next) < t - eps {

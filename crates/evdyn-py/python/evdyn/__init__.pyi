@@ -66,6 +66,7 @@ def sweep(
     zip: list[list[str]] | None = None,
     summary_format: str = "csv",
     population: int | None = None,
+    integrator: str = "auto",
 ) -> Any:
     """Runs a sweep (CLI grammar, rows and determinism); returns the summary DataFrame."""
 
@@ -85,6 +86,7 @@ def find_boundary(
     encoding: str = "cdr",
     resume: bool = False,
     zip: list[list[str]] | None = None,
+    integrator: str = "auto",
 ) -> Any:
     """Boundary search (docs/boundary.md); returns the boundary table as a DataFrame."""
 

@@ -36,6 +36,7 @@ def sweep(
     summary_format: str = "csv",
     resume: bool = False,
     population: Optional[int] = None,
+    integrator: str = "auto",
 ) -> Tuple[str, List[str], List[Any]]: ...
 def find_boundary(
     scenario_json: str,
@@ -53,6 +54,7 @@ def find_boundary(
     format: str = "mcap",
     encoding: str = "cdr",
     resume: bool = False,
+    integrator: str = "auto",
 ) -> str: ...
 def axes() -> List[Tuple[str, List[str], str, str, str]]: ...
 def read_run_mcap(path: str) -> Tuple[List[str], List[npt.NDArray[np.float64]], str, List[Tuple[str, float]], str, str]: ...
