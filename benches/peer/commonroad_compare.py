@@ -10,8 +10,8 @@ Both sides are timed in this one run, best of several repeats, interleaved, so t
 drift hits them alike. evdyn is timed through its Python API (the scenario's trim, a 4 s RK4
 run at 1 ms, metrics and a 100 Hz time series as a DataFrame), i.e. what a Python user pays,
 and per row of a summary-only sweep through the CLI (issue 8's 402-row brake-RL torque sweep,
-`--jobs 1`, the sweep's own wall time) with the default integrator (the scenario's RK4 at
-1 ms) and with `--integrator auto` (RK45 at rtol 1e-9, atol 1e-10). The CLI is `target/release/evdyn` unless EVDYN_BIN says:
+`--jobs 1`, the sweep's own wall time) with the default integrator (`auto`: RK45 at rtol 1e-9,
+atol 1e-10 with an RK4 fallback) and with the scenario's RK4 at 1 ms (`--integrator scenario`). The CLI is `target/release/evdyn` unless EVDYN_BIN says:
 
     cargo build --release -p evdyn-cli && .venv/bin/python benches/peer/commonroad_compare.py [--sweep-only]
 """
@@ -78,10 +78,11 @@ def sweep_rows():
     cr, _ = commonroad_mb()
     for i in range(3):
         t_cr, _ = best_of(3, cr)
-        t_rk4 = sweep_row_s(None)
-        t_auto = sweep_row_s("auto")
-        print(f"round {i + 1}: CommonRoad MB {t_cr * 1e3:6.1f} ms per run | sweep row, default (RK4) "
-              f"{t_rk4 * 1e3:.3f} ms ({t_cr / t_rk4:.0f}x) | --integrator auto {t_auto * 1e3:.3f} ms ({t_cr / t_auto:.0f}x)")
+        t_auto = sweep_row_s(None)
+        t_rk4 = sweep_row_s("scenario")
+        print(f"round {i + 1}: CommonRoad MB {t_cr * 1e3:6.1f} ms per run | sweep row, default (auto) "
+              f"{t_auto * 1e3:.3f} ms ({t_cr / t_auto:.0f}x) | --integrator scenario (RK4) {t_rk4 * 1e3:.3f} ms "
+              f"({t_cr / t_rk4:.0f}x)")
 
 
 def main():
