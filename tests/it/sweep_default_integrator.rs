@@ -20,16 +20,21 @@ use evdyn_scenario::{bundled, Scenario};
 /// The summary table of a sweep of `base` alone (no axes: its twin and, with a fault, its
 /// faulty row).
 fn table(base: Scenario, tag: &str) -> Table {
+    table_of(base, sweep::AxisTexts::default(), 1, tag)
+}
+
+/// The summary table of a summary-only sweep of `base` over `axes` on `jobs` threads.
+fn table_of(base: Scenario, axes: sweep::AxisTexts, jobs: usize, tag: &str) -> Table {
     let dir = std::env::temp_dir().join(format!("evdyn-default-integrator-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let study = sweep::Study {
         base,
-        axes: sweep::AxisTexts::default(),
+        axes,
         sampling: Sampling::Grid,
         shard: None,
         exec: ExecOptions {
             out_dir: dir.clone(),
-            jobs: Some(1),
+            jobs: Some(jobs),
             record: RecordMode::Summary,
             format: SeriesFormat::Mcap,
             encoding: evdyn_scenario::mcap_out::Encoding::Cdr,
@@ -143,28 +148,7 @@ fn auto_falls_back_to_rk4_where_rk45_would_crawl() {
         choice.apply(&mut base, None);
         let mut axes = sweep::AxisTexts::default();
         axes.set("path", "straight,iso3888_2").unwrap();
-        let dir = std::env::temp_dir().join(format!("evdyn-fallback-{}-{choice:?}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let study = sweep::Study {
-            base,
-            axes,
-            sampling: Sampling::Grid,
-            shard: None,
-            exec: ExecOptions {
-                out_dir: dir.clone(),
-                jobs: Some(2),
-                record: RecordMode::Summary,
-                format: SeriesFormat::Mcap,
-                encoding: evdyn_scenario::mcap_out::Encoding::Cdr,
-                summary: SummaryFormat::Csv,
-            },
-        };
-        let mut sink = ColumnSink::new(&dir);
-        study
-            .run(false, &[], &AtomicBool::new(false), &mut [&mut sink], &mut |_, _| {})
-            .unwrap();
-        let _ = std::fs::remove_dir_all(&dir);
-        let t = sink.table.unwrap();
+        let t = table_of(base, axes, 2, &format!("fallback-{choice:?}"));
         let col = t.names.iter().position(|n| n == "lat_dev_max_m").unwrap();
         numbers(&t.columns[col]).unwrap()
     };
