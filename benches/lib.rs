@@ -1,9 +1,52 @@
 //! Shared setup of the benches: the paper's brake-fault cornering, trimmed.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use evdyn_core::{
-    steady, Fault, FaultKind, Hsri, Maneuver, Method, RunConfig, SlipParams, State, Tolerances, Vehicle, VehicleParams,
-    Wheel, WheelSet,
+    lanes::Lanes, math, steady, Axle, Fault, FaultKind, Hsri, Maneuver, Method, PerWheel, RunConfig, SlipParams, State,
+    Steering, TireForces, TireInput, TireModel, Tolerances, Vehicle, VehicleParams, Wheel, WheelSet,
 };
+
+/// Right-hand sides counted by [`CountingTire`] (one front-axle tire call per right-hand side).
+pub static RHS_CALLS: AtomicU64 = AtomicU64::new(0);
+
+/// The HSRI tire, counting right-hand sides into [`RHS_CALLS`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct CountingTire(pub Hsri);
+
+impl TireModel for CountingTire {
+    fn forces(&self, axle: Axle, input: &TireInput) -> TireForces {
+        self.0.forces(axle, input)
+    }
+    fn cornering_stiffness_n_rad(&self, axle: Axle) -> f64 {
+        self.0.cornering_stiffness_n_rad(axle)
+    }
+    fn forces_lanes<L: Lanes>(&self, axle: Axle, input: &TireInput<L>) -> TireForces<L> {
+        if axle == Axle::Front {
+            RHS_CALLS.fetch_add(1, Ordering::Relaxed);
+        }
+        self.0.forces_lanes(axle, input)
+    }
+}
+
+/// Right-hand sides counted since the last call (resets the counter).
+pub fn take_rhs_calls() -> u64 {
+    RHS_CALLS.swap(0, Ordering::Relaxed)
+}
+
+/// The default vehicle without a fault at road friction `mu`, speed `v_m_s` \[m/s\] and a
+/// constant steering-wheel angle `deg` \[deg\], with `tire`.
+pub fn constant_steer<T: TireModel>(tire: T, mu: f64, v_m_s: f64, deg: f64) -> Vehicle<T> {
+    let m = Maneuver {
+        speed_ref_m_s: v_m_s,
+        steering: Steering::Constant {
+            angle_rad: math::deg_to_rad(deg),
+        },
+        road_friction: PerWheel::splat(mu),
+        ..Maneuver::default()
+    };
+    Vehicle::new(VehicleParams::default(), SlipParams::default(), tire, m, None).unwrap()
+}
 
 /// The paper's brake fault on RL during steady cornering.
 pub fn paper_brake_rl() -> Vehicle<Hsri> {

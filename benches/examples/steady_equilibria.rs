@@ -4,7 +4,7 @@
 //! eigenvalues of the 14-state Jacobian at that equilibrium (negative: a stable steady state
 //! the 120 s pre-roll does not reach to 1e-9; positive: unstable, the pre-roll stays on an
 //! oscillation). `steady_equilibria [MU [V [DEG]]]`; defaults: mu 0.2..1.0, v 8..30, 74 deg.
-use evdyn_core::{math, steady, Hsri, Maneuver, PerWheel, Phase, SlipParams, State, Steering, Vehicle, VehicleParams};
+use evdyn_core::{steady, Hsri, Phase, State};
 use nalgebra::SMatrix;
 fn main() {
     let a: Vec<f64> = std::env::args().skip(1).map(|s| s.parse().unwrap()).collect();
@@ -23,22 +23,7 @@ fn main() {
     for &deg in &degs {
         for &mu in &mus {
             for &v in &vs {
-                let m = Maneuver {
-                    speed_ref_m_s: v,
-                    steering: Steering::Constant {
-                        angle_rad: math::deg_to_rad(deg),
-                    },
-                    road_friction: PerWheel::splat(mu),
-                    ..Maneuver::default()
-                };
-                let veh = Vehicle::new(
-                    VehicleParams::default(),
-                    SlipParams::default(),
-                    Hsri::default(),
-                    m,
-                    None,
-                )
-                .unwrap();
+                let veh = evdyn_benches::constant_steer(Hsri::default(), mu, v, deg);
                 let tr = steady::trim(&veh, t0);
                 let full = tr.is_ok() || steady::preroll(&veh, t0, 20.0, 1e-3).is_ok();
                 if full {

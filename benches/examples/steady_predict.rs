@@ -4,51 +4,15 @@
 //! at 20 s (Newton from x(20), validated at 40 s) and at 40 s, and what `initial_state` decides
 //! with how many RHS calls. `steady_predict [MU V DEG]`; default: the 22 infeasible points of
 //! the issue-8 sweep (mu 0.3..1.0 x v 10..24 at 74 deg).
-use evdyn_core::{
-    lanes::Lanes, math, state, steady, Axle, Hsri, Maneuver, PerWheel, SlipParams, State, Steering, TireForces,
-    TireInput, TireModel, Vehicle, VehicleParams,
-};
-use std::sync::atomic::{AtomicU64, Ordering};
-
-static CALLS: AtomicU64 = AtomicU64::new(0);
-#[derive(Clone, Debug, PartialEq)]
-struct Counting(Hsri);
-impl TireModel for Counting {
-    fn forces(&self, axle: Axle, input: &TireInput) -> TireForces {
-        self.0.forces(axle, input)
-    }
-    fn cornering_stiffness_n_rad(&self, axle: Axle) -> f64 {
-        self.0.cornering_stiffness_n_rad(axle)
-    }
-    fn forces_lanes<L: Lanes>(&self, axle: Axle, input: &TireInput<L>) -> TireForces<L> {
-        if axle == Axle::Front {
-            CALLS.fetch_add(1, Ordering::Relaxed);
-        }
-        self.0.forces_lanes(axle, input)
-    }
-}
+use evdyn_benches::{constant_steer, take_rhs_calls, CountingTire};
+use evdyn_core::{state, steady, Hsri, State};
 
 fn point(mu: f64, v: f64, deg: f64) {
-    let m = Maneuver {
-        speed_ref_m_s: v,
-        steering: Steering::Constant {
-            angle_rad: math::deg_to_rad(deg),
-        },
-        road_friction: PerWheel::splat(mu),
-        ..Maneuver::default()
-    };
-    let veh = Vehicle::new(
-        VehicleParams::default(),
-        SlipParams::default(),
-        Counting(Hsri::default()),
-        m,
-        None,
-    )
-    .unwrap();
+    let veh = constant_steer(CountingTire(Hsri::default()), mu, v, deg);
     let t0 = -1.0;
-    CALLS.store(0, Ordering::Relaxed);
+    take_rhs_calls();
     let got = steady::initial_state(&veh, t0, steady::Initial::Trim);
-    let n = CALLS.load(Ordering::Relaxed);
+    let n = take_rhs_calls();
     let verdict = match &got {
         Ok(s) => format!("feasible {:?}", s.method),
         Err(e) => format!("{e}"),

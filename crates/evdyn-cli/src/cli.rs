@@ -383,12 +383,9 @@ pub enum IntegratorArg {
     Rk45,
 }
 
-/// `--integrator`, `--dt`, `--rtol`: override the scenario's integrator (for a whole sweep).
-#[derive(clap::Args, Debug)]
-pub struct IntegratorOverride {
-    /// Override the scenario's integrator.
-    #[arg(long = "integrator", value_enum)]
-    pub method: Option<IntegratorArg>,
+/// `--dt`, `--rtol`: override the scenario's RK4 step and RK45 tolerance.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct StepOverrides {
     /// Override the RK4 step (s).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
@@ -397,7 +394,7 @@ pub struct IntegratorOverride {
     pub rtol: Option<f64>,
 }
 
-impl IntegratorOverride {
+impl StepOverrides {
     /// Which overrides were given (for the warnings about those a method does not use).
     fn given(&self) -> warning::Given {
         warning::Given {
@@ -407,13 +404,10 @@ impl IntegratorOverride {
         }
     }
 
-    /// Applies the overrides given.
-    fn apply(&self, sc: &mut Scenario) {
-        if let Some(m) = self.method {
-            sc.integrator.method = match m {
-                IntegratorArg::Rk4 => MethodName::Rk4,
-                IntegratorArg::Rk45 => MethodName::Rk45,
-            };
+    /// Applies `method` (if given) and the overrides given.
+    fn apply(&self, method: Option<MethodName>, sc: &mut Scenario) {
+        if let Some(m) = method {
+            sc.integrator.method = m;
         }
         if let Some(dt) = self.dt {
             sc.integrator.dt = dt;
@@ -421,6 +415,33 @@ impl IntegratorOverride {
         if let Some(r) = self.rtol {
             sc.integrator.rtol = r;
         }
+    }
+}
+
+/// `--integrator`, `--dt`, `--rtol` of a single run: override the scenario's integrator.
+#[derive(clap::Args, Debug)]
+pub struct IntegratorOverride {
+    /// Override the scenario's integrator.
+    #[arg(long = "integrator", value_enum)]
+    pub method: Option<IntegratorArg>,
+    /// Step and tolerance overrides.
+    #[command(flatten)]
+    pub steps: StepOverrides,
+}
+
+impl IntegratorOverride {
+    /// Which overrides were given.
+    fn given(&self) -> warning::Given {
+        self.steps.given()
+    }
+
+    /// Applies the overrides given.
+    fn apply(&self, sc: &mut Scenario) {
+        let method = self.method.map(|m| match m {
+            IntegratorArg::Rk4 => MethodName::Rk4,
+            IntegratorArg::Rk45 => MethodName::Rk45,
+        });
+        self.steps.apply(method, sc);
     }
 }
 
@@ -446,38 +467,27 @@ pub struct SweepIntegrator {
     /// The runs' integrator (default: auto; with only --dt, the scenario's with that step).
     #[arg(long = "integrator", value_enum)]
     pub method: Option<SweepIntegratorArg>,
-    /// Override the RK4 step (s).
-    #[arg(long, allow_negative_numbers = true)]
-    pub dt: Option<f64>,
-    /// Override the RK45 relative tolerance.
-    #[arg(long, allow_negative_numbers = true)]
-    pub rtol: Option<f64>,
+    /// Step and tolerance overrides.
+    #[command(flatten)]
+    pub steps: StepOverrides,
 }
 
 impl SweepIntegrator {
-    /// The overrides of the scenario's block (no method for auto and scenario).
-    fn overrides(&self) -> IntegratorOverride {
-        IntegratorOverride {
-            method: match self.method {
-                Some(SweepIntegratorArg::Rk4) => Some(IntegratorArg::Rk4),
-                Some(SweepIntegratorArg::Rk45) => Some(IntegratorArg::Rk45),
-                _ => None,
-            },
-            dt: self.dt,
-            rtol: self.rtol,
-        }
-    }
-
     /// Applies the overrides, then with `auto` (the default) its rule; returns the line that
     /// says what `auto` chose (nothing without it).
     fn apply(&self, sc: &mut Scenario) -> Option<String> {
-        self.overrides().apply(sc);
+        let method = match self.method {
+            Some(SweepIntegratorArg::Rk4) => Some(MethodName::Rk4),
+            Some(SweepIntegratorArg::Rk45) => Some(MethodName::Rk45),
+            _ => None,
+        };
+        self.steps.apply(method, sc);
         // the default, unless an RK4 step is asked for
         let auto = match self.method {
-            None => self.dt.is_none(),
+            None => self.steps.dt.is_none(),
             Some(m) => matches!(m, SweepIntegratorArg::Auto),
         };
-        let replaced = auto && IntegratorChoice::Auto.apply(sc, self.rtol);
+        let replaced = auto && IntegratorChoice::Auto.apply(sc, self.steps.rtol);
         auto.then(|| sweep::integrator::describe(sc, replaced))
     }
 }
@@ -786,7 +796,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         &study,
         warning::Given {
             encoding: a.encoding.is_some(),
-            ..a.integrator.overrides().given()
+            ..a.integrator.steps.given()
         },
     ));
     let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));

@@ -278,6 +278,15 @@ struct Predictor {
     next: Option<State>,
 }
 
+/// What [`Predictor::check`] finds at a checkpoint.
+struct Check {
+    e: Vec14,
+    e_norm: f64,
+    state_err: f64,
+    f_norm: f64,
+    f_err: f64,
+}
+
 enum Verdict {
     Infeasible { residual: f64 },
     Continue,
@@ -343,6 +352,21 @@ impl Predictor {
         })
     }
 
+    /// A checkpoint `x` against its prediction `pred`: `x`'s deviation from the equilibrium and
+    /// its size, the prediction's state error, `x`'s residual vector size and the prediction's
+    /// error in it (max norms, SI).
+    fn check<T: TireModel>(&self, veh: &Vehicle<T>, t0_s: f64, pred: &State, x: &State) -> Check {
+        let e = deviation(x, &self.eq);
+        let f = residual_vector(veh, t0_s, x);
+        Check {
+            e_norm: max_abs(&e),
+            e,
+            state_err: max_abs(&deviation(x, pred)),
+            f_norm: f.amax(),
+            f_err: (residual_vector(veh, t0_s, pred) - f).amax(),
+        }
+    }
+
     fn predict_from(&mut self, x: &State) {
         let e = self.chunk_map * deviation(x, &self.eq);
         self.next = Some(with_deviation(&self.eq, &e));
@@ -380,17 +404,14 @@ fn early_verdict<T: TireModel>(
         return Verdict::Continue;
     };
     // validation: the state and the residual vector predicted one chunk ago against the pre-roll
-    let e = deviation(x, &p.eq);
-    let e_norm = max_abs(&e);
-    let state_err = max_abs(&deviation(x, pred));
-    let f = residual_vector(veh, t0_s, x);
-    let f_err = (residual_vector(veh, t0_s, pred) - f).amax();
-    let valid =
-        e_norm.is_finite() && state_err <= PREDICTION_VALIDATION * e_norm && f_err <= PREDICTION_VALIDATION * f.amax();
+    let c = p.check(veh, t0_s, pred, x);
+    let valid = c.e_norm.is_finite()
+        && c.state_err <= PREDICTION_VALIDATION * c.e_norm
+        && c.f_err <= PREDICTION_VALIDATION * c.f_norm;
     if !valid {
         return Verdict::Continue;
     }
-    let mut ek = e;
+    let mut ek = c.e;
     let mut residual = f64::INFINITY;
     for _ in 0..remaining {
         let next = p.chunk_map * ek;
@@ -540,14 +561,11 @@ pub fn prediction_diagnostics<T: TireModel>(
     let mut p = Predictor::at(veh, t0_s, x_prev, chunk, dt_s)?;
     p.predict_from(x_prev);
     let pred = p.next?;
-    let e = deviation(x, &p.eq);
-    let f = residual_vector(veh, t0_s, x);
-    let state_err = max_abs(&deviation(x, &pred)) / max_abs(&e);
-    let f_err = (residual_vector(veh, t0_s, &pred) - f).amax() / f.amax();
-    let mut ek = e;
+    let c = p.check(veh, t0_s, &pred, x);
+    let mut ek = c.e;
     for o in out.iter_mut() {
         ek = p.chunk_map * ek;
         *o = steady_residual(veh, t0_s, &with_deviation(&p.eq, &ek));
     }
-    Some((state_err, f_err))
+    Some((c.state_err / c.e_norm, c.f_err / c.f_norm))
 }

@@ -287,14 +287,17 @@ fn with_fallback<R>(
         return run(spec, series);
     };
     let reached = |r: &Result<R, RunError>| matches!(r, Err(RunError::Simulation(e)) if matches!(**e, evdyn_core::SimError::WorkLimit { .. }));
-    let mut rk4 = spec.clone();
-    rk4.method = fallback;
-    rk4.fallback = None;
+    // built only when it is needed (a spec clone per run would sit in a sweep's hot path)
+    let rk4 = || RunSpec {
+        method: fallback,
+        fallback: None,
+        ..spec.clone()
+    };
     match series {
         None => {
             let first = run(spec, None);
             if reached(&first) {
-                run(&rk4, None)
+                run(&rk4(), None)
             } else {
                 first
             }
@@ -316,7 +319,7 @@ fn with_fallback<R>(
                     sink(r);
                 }
             };
-            run(&rk4, Some(&mut rest))
+            run(&rk4(), Some(&mut rest))
         }
     }
 }
