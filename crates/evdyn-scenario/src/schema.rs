@@ -1147,7 +1147,14 @@ impl Scenario {
             Ok(Method::Rk4 { dt_s: i.dt })
         };
         let fallback = match (i.method, i.fallback) {
-            (MethodName::Rk45, Fallback::Rk4) => Some(rk4()?),
+            // the step of the RK4 an RK45 run falls back to: its own rules, said as such
+            (MethodName::Rk45, Fallback::Rk4) => Some(rk4().map_err(|mut e| {
+                e.reason = format!(
+                    "{} (the RK4 step of fallback: rk4)",
+                    e.reason.replace(" (use rk45 for coarse steps)", "")
+                );
+                e
+            })?),
             _ => None,
         };
         let method = match i.method {

@@ -124,6 +124,23 @@ mod tests {
     }
 
     #[test]
+    fn a_fallback_step_is_checked_as_an_rk4_step_and_says_so() {
+        let mut sc = Scenario::bundled("paper/brake_rl").unwrap();
+        sc.integrator.method = MethodName::Rk45;
+        sc.integrator.fallback = Fallback::Rk4;
+        sc.integrator.dt = 2e-3;
+        let e = sc.resolve().unwrap_err();
+        assert_eq!(e.field, "integrator.dt");
+        assert!(
+            e.reason.contains("fallback: rk4") && !e.reason.contains("use rk45"),
+            "{}",
+            e.reason
+        );
+        sc.integrator.fallback = Fallback::None;
+        sc.resolve().unwrap();
+    }
+
+    #[test]
     fn names_parse_and_unknown_ones_are_listed() {
         assert_eq!(IntegratorChoice::parse("auto"), Ok(IntegratorChoice::Auto));
         assert_eq!(IntegratorChoice::parse("scenario"), Ok(IntegratorChoice::Scenario));
