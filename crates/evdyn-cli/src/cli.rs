@@ -97,7 +97,8 @@ optionally `samples:` and `seed:`. Flags override the file; a flag not given cha
 
 Rows: status ok, infeasible (no steady state: the operating point does not exist) or failed
 (non-finite state, step underflow). Exit status: 0 completed (infeasible rows included), 1 some
-row failed (--strict: some row not ok), 2 bad input or I/O error, 130 interrupted.";
+row failed (--strict: some row not ok), also among the rows a resumed sweep found done, 2 bad
+input or I/O error, 130 interrupted.";
 
 fn sweep_help() -> String {
     format!("{SWEEP_HELP}\n\n{}", find::FIND_HELP)
@@ -843,14 +844,20 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         return Ok(130);
     }
     let mut w = std::io::stdout().lock();
+    let (failed, infeasible) = (
+        report.failed + report.before.failed,
+        report.infeasible + report.before.infeasible,
+    );
+    // the exit status is the whole sweep's, also when earlier invocations ran some of it
+    let not_ok = failed + if a.strict { infeasible } else { 0 };
     if report.resumed == report.total && report.finished == 0 {
         writeln!(
             w,
-            "nothing to do: {} already holds this complete sweep ({} rows)",
+            "nothing to do: {} already holds this complete sweep ({} rows: {failed} failed, {infeasible} infeasible)",
             a.out.display(),
             report.total
         )?;
-        return Ok(0);
+        return Ok(u8::from(not_ok > 0));
     }
     table.print(&mut w)?;
     crate::population::print(&mut w, &a.out)?;
@@ -861,7 +868,10 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         report.failed,
         report.infeasible,
         if report.resumed > 0 {
-            format!("; {} done before", report.resumed)
+            format!(
+                "; {} done before: {} failed, {} infeasible",
+                report.resumed, report.before.failed, report.before.infeasible
+            )
         } else {
             String::new()
         },
@@ -870,7 +880,6 @@ fn sweep(a: SweepArgs) -> Result<u8> {
             .unwrap_or_else(|| a.out.join(sweep::sink::SUMMARY))
             .display()
     )?;
-    let not_ok = report.failed + if a.strict { report.infeasible } else { 0 };
     Ok(u8::from(not_ok > 0))
 }
 
@@ -981,10 +990,14 @@ fn dry_run(plan: &Plan, record: RecordMode, format: SeriesFormat, encoding: Enco
 }
 
 /// A progress bar with rate and ETA on a terminal; plain lines every few seconds otherwise.
+/// The rate counts this process's rows only: the rows a resumed sweep found done (the first
+/// update's count) are not part of it.
 struct Progress {
     bar: Option<indicatif::ProgressBar>,
     last: std::time::Instant,
     start: std::time::Instant,
+    /// Rows done when the first update came (a resume's finished rows).
+    before: Option<usize>,
 }
 
 impl Progress {
@@ -1002,19 +1015,28 @@ impl Progress {
             bar,
             last: std::time::Instant::now(),
             start: std::time::Instant::now(),
+            before: None,
         }
     }
 
     fn update(&mut self, done: usize, total: usize) {
+        let first = self.before.is_none();
+        let before = *self.before.get_or_insert(done);
         match &self.bar {
-            Some(b) => b.set_position(done as u64),
+            Some(b) => {
+                b.set_position(done as u64);
+                if first {
+                    // rate and ETA from here on, not from the resumed rows
+                    b.reset_eta();
+                }
+            }
             None => {
                 // the last rate is the summary line's (one rows/s figure at the end)
                 if self.last.elapsed().as_secs_f64() >= 2.0 && done < total {
                     let el = self.start.elapsed().as_secs_f64();
                     eprintln!(
                         "evdyn sweep: {done}/{total} rows, {:.0} rows/s, {el:.1} s",
-                        done as f64 / el.max(1e-9)
+                        done.saturating_sub(before) as f64 / el.max(1e-9)
                     );
                     self.last = std::time::Instant::now();
                 }

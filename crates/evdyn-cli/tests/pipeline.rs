@@ -187,6 +187,76 @@ fn infeasible_rows_exit_0_and_strict_exits_1() {
         .code(1);
 }
 
+/// A resumed sweep's exit status and summary line are the whole sweep's: rows an earlier
+/// invocation finished count too (here the two infeasible rows of mu 0.2 under --strict).
+#[test]
+fn a_resumed_sweep_exits_and_reports_by_all_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "--fault", "brake", "--wheels", "RL", "--mu", "0.2,1.0", "--speed", "18", "--record", "summary", "--strict",
+    ];
+    let full = dir.path().join("full");
+    evdyn().arg("sweep").args(args).arg("--out").arg(&full).assert().code(1);
+    let text = std::fs::read_to_string(full.join("summary.csv")).unwrap();
+    assert_eq!(text.lines().count(), 1 + 4);
+    assert!(
+        text.lines()
+            .skip(1)
+            .take(2)
+            .all(|l| l.split(',').nth(1) == Some("infeasible")),
+        "{text}"
+    );
+    // interrupted after the two infeasible rows
+    let cut = dir.path().join("cut");
+    std::fs::create_dir_all(&cut).unwrap();
+    std::fs::copy(full.join("manifest.yaml"), cut.join("manifest.yaml")).unwrap();
+    let prefix: String = text.lines().take(1 + 2).map(|l| format!("{l}\n")).collect();
+    std::fs::write(cut.join("summary.csv.partial"), prefix).unwrap();
+    let run = |extra: &[&str], code: i32| {
+        let o = evdyn()
+            .arg("sweep")
+            .args(args)
+            .args(extra)
+            .arg("--out")
+            .arg(&cut)
+            .assert()
+            .code(code);
+        let o = o.get_output();
+        String::from_utf8([o.stdout.clone(), o.stderr.clone()].concat()).unwrap()
+    };
+    let out = run(&["--resume"], 1);
+    assert!(
+        out.contains("2 rows (0 failed, 0 infeasible; 2 done before: 0 failed, 2 infeasible)"),
+        "{out}"
+    );
+    assert!(std::fs::read_to_string(cut.join("summary.csv")).unwrap() == text);
+    // complete: --resume has nothing to do and still exits by the rows
+    let out = run(&["--resume"], 1);
+    assert!(
+        out.contains("nothing to do") && out.contains("(4 rows: 0 failed, 2 infeasible)"),
+        "{out}"
+    );
+    // without --resume: complete, so nothing to finish
+    let out = run(&[], 2);
+    assert!(
+        out.contains("already holds this sweep, complete") && !out.contains("to finish it"),
+        "{out}"
+    );
+    // --resume into a directory that does not exist refuses without creating it
+    let none = dir.path().join("none");
+    let o = evdyn()
+        .arg("sweep")
+        .args(args)
+        .arg("--resume")
+        .arg("--out")
+        .arg(&none)
+        .assert()
+        .code(2);
+    let e = String::from_utf8(o.get_output().stderr.clone()).unwrap();
+    assert!(e.contains("holds no sweep to resume"), "{e}");
+    assert!(!none.exists());
+}
+
 fn cell<'a>(summary: &'a str, row: usize, col: &str) -> &'a str {
     let mut lines = summary.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -541,7 +611,7 @@ fn resume_redoes_rows_whose_run_files_are_missing_or_torn() {
     // redone from the torn 4th row: 12 - 3 rows run now
     assert!(String::from_utf8(o)
         .unwrap()
-        .contains("9 rows (0 failed, 0 infeasible; 3 done before)"));
+        .contains("9 rows (0 failed, 0 infeasible; 3 done before: 0 failed, 0 infeasible)"));
     assert!(std::fs::read_to_string(cut.join("summary.csv")).unwrap() == want);
     for l in &lines[1..] {
         let id = l.split(',').next().unwrap();

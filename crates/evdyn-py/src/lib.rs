@@ -279,6 +279,8 @@ fn sweep<'py>(
         "finished": report.finished,
         "failed": report.failed,
         "infeasible": report.infeasible,
+        "failed_before": report.before.failed,
+        "infeasible_before": report.before.infeasible,
         "interrupted": report.interrupted,
     })
     .to_string();

@@ -131,6 +131,9 @@ pub struct SweepReport {
     pub failed: usize,
     /// Infeasible rows (no steady state) among those finished now.
     pub infeasible: usize,
+    /// Failed and infeasible rows among the `resumed` ones (an exit status or a summary line
+    /// of the whole sweep adds them).
+    pub before: super::sink::StatusCounts,
     /// True if cancelled before the end.
     pub interrupted: bool,
 }
@@ -471,6 +474,7 @@ pub fn execute(
     let mut report = SweepReport {
         total,
         resumed,
+        before: super::sink::StatusCounts::of_rows(&opts.out_dir, resumed)?,
         ..SweepReport::default()
     };
     let jobs = opts.jobs.unwrap_or_else(rayon::current_num_threads).max(1);

@@ -606,7 +606,7 @@ pub fn run(
     let (p0, searched, cells, pred) = plan(study, spec, cancel)?;
     let def = definition(study, spec);
     let dir = &study.exec.out_dir;
-    let _lock = manifest::lock(dir)?;
+    let _lock = manifest::lock(dir, resume)?;
     manifest::prepare(dir, &def, 0, resume, command_line)?;
     if study.exec.record != RecordMode::Summary {
         fs::create_dir_all(dir.join("runs"))?;

@@ -119,13 +119,19 @@ pub enum OutDirError {
         /// What differs, in words ([`differences`]).
         differs: String,
     },
-    /// It holds this sweep, but `--resume` was not given.
-    #[error("{dir} already holds this sweep ({state}); pass --resume to finish it, or choose another --out")]
+    /// It holds this sweep, interrupted, but `--resume` was not given.
+    #[error("{dir} already holds this sweep (interrupted); pass --resume to finish it, or choose another --out")]
     NeedsResume {
         /// The directory.
         dir: String,
-        /// `complete` or `interrupted`.
-        state: &'static str,
+    },
+    /// It holds this sweep, complete (and `--resume` was not given).
+    #[error(
+        "{dir} already holds this sweep, complete (nothing is left to run; --resume only says so); choose another --out to run it again"
+    )]
+    Complete {
+        /// The directory.
+        dir: String,
     },
     /// Not empty and not a sweep.
     #[error("{dir} is not empty and holds no evdyn sweep (no manifest.yaml); choose another --out")]
@@ -196,12 +202,11 @@ pub fn prepare(
             });
         }
         if !resume {
-            let state = if super::sink::final_summary(dir).is_some() {
-                "complete"
+            return Err(if super::sink::final_summary(dir).is_some() {
+                OutDirError::Complete { dir: d }
             } else {
-                "interrupted"
-            };
-            return Err(OutDirError::NeedsResume { dir: d, state });
+                OutDirError::NeedsResume { dir: d }
+            });
         }
     } else if resume {
         return Err(OutDirError::NothingToResume { dir: d });
@@ -282,18 +287,22 @@ pub struct DirLock {
     _file: fs::File,
 }
 
-/// Locks `dir` for one sweep (creating it), refusing a foreign non-empty directory first (no
-/// file is added to it) and a directory another process is sweeping into. Temporary files
-/// of an earlier, killed process (`*.tmp-PID`) are removed once the lock is held.
+/// Locks `dir` for one sweep (creating it), refusing first, without adding a file: a foreign
+/// non-empty directory, and with `resume` a directory that holds no sweep; then a directory
+/// another process is sweeping into. Temporary files of an earlier, killed process
+/// (`*.tmp-PID`) are removed once the lock is held.
 ///
 /// # Errors
 /// See [`OutDirError`].
-pub fn lock(dir: &Path) -> Result<DirLock, OutDirError> {
+pub fn lock(dir: &Path, resume: bool) -> Result<DirLock, OutDirError> {
     let d = dir.display().to_string();
     let io = |e: std::io::Error| OutDirError::Io {
         dir: d.clone(),
         reason: e.to_string(),
     };
+    if resume && !dir.join("manifest.yaml").exists() {
+        return Err(OutDirError::NothingToResume { dir: d });
+    }
     let ours = dir.join("manifest.yaml").exists() || dir.join(LOCK).exists();
     if !ours && dir.exists() && holds_anything_but_the_lock(dir).map_err(io)? {
         return Err(OutDirError::Foreign { dir: d });

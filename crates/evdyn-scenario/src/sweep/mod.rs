@@ -153,7 +153,7 @@ impl Study {
     ) -> Result<(Plan, SweepReport), StudyError> {
         let def = self.definition();
         let dir = &self.exec.out_dir;
-        let _lock = manifest::lock(dir)?;
+        let _lock = manifest::lock(dir, resume)?;
         let complete = manifest::read_manifest(dir).is_ok_and(|m| m.complete && m.sweep_id == def.id());
         if resume && complete && sink::final_summary(dir).is_some() {
             // nothing to do: hand the finished rows to the sinks that want them
@@ -163,6 +163,7 @@ impl Study {
             let report = SweepReport {
                 total: plan.len(),
                 resumed: plan.len(),
+                before: sink::StatusCounts::of_rows(dir, plan.len())?,
                 ..SweepReport::default()
             };
             return Ok((plan, report));

@@ -122,6 +122,69 @@ impl CsvJournal {
     }
 }
 
+/// Failed and infeasible rows among rows that an earlier invocation finished.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StatusCounts {
+    /// Rows with status `failed`.
+    pub failed: usize,
+    /// Rows with status `infeasible`.
+    pub infeasible: usize,
+}
+
+impl StatusCounts {
+    fn add(&mut self, status: &str) {
+        match super::row::Status::parse(status) {
+            Some(super::row::Status::Failed) => self.failed += 1,
+            Some(super::row::Status::Infeasible) => self.infeasible += 1,
+            _ => {}
+        }
+    }
+
+    /// The counts of the first `n` rows of `dir`'s summary: its journal while the sweep is
+    /// unfinished, else its complete summary (CSV or Parquet).
+    ///
+    /// # Errors
+    /// I/O, or a summary whose first columns are not `run_id,status`.
+    pub fn of_rows(dir: &Path, n: usize) -> io::Result<StatusCounts> {
+        let mut c = StatusCounts::default();
+        if n == 0 {
+            return Ok(c);
+        }
+        let partial = dir.join(PARTIAL);
+        let csv = if partial.exists() {
+            Some(partial)
+        } else {
+            final_summary(dir).filter(|p| p.ends_with(SUMMARY))
+        };
+        if let Some(path) = csv {
+            let text = complete_lines(&path, false)?;
+            let mut lines = BufReader::new(&text[..]).lines();
+            let lead = format!("{},{},", summary::LEAD_COLUMNS[0], summary::LEAD_COLUMNS[1]);
+            if !lines.next().transpose()?.is_some_and(|h| h.starts_with(&lead)) {
+                return Err(io::Error::other(format!(
+                    "{} does not start with {lead}",
+                    path.display()
+                )));
+            }
+            // the run id is never quoted (letters, digits, '-' and '+'), so the status is the
+            // second field whatever the later cells hold
+            for line in lines.take(n) {
+                c.add(line?.split(',').nth(1).unwrap_or(""));
+            }
+        } else if let Some(path) = final_summary(dir) {
+            let (names, rows) = super::parquet_out::read_cells(&path)?;
+            let k = names
+                .iter()
+                .position(|n| n == "status")
+                .ok_or_else(|| io::Error::other(format!("{} has no status column", path.display())))?;
+            for row in rows.iter().take(n) {
+                c.add(&row[k]);
+            }
+        }
+        Ok(c)
+    }
+}
+
 /// The complete summary of `dir` (CSV preferred, then Parquet), if there is one.
 pub fn final_summary(dir: &Path) -> Option<PathBuf> {
     [SUMMARY, super::parquet_out::PARQUET]
