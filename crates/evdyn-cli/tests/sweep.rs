@@ -487,4 +487,20 @@ fn integrator_auto_says_what_it_chose_and_stays_within_1e6_of_rk4() {
         kept.contains("integrator: RK4, dt 0.2 ms (auto: the scenario's own)"),
         "{kept}"
     );
+    // a directory made with the scenario's RK4 (the default before auto) is another sweep
+    // under auto, and the refusal says how to resume it
+    let refused = evdyn()
+        .args([
+            "sweep", "--fault", "brake", "--wheels", "RL,RR", "--mu", "0.5,1.0", "--record", "summary", "--resume",
+        ])
+        .arg("--out")
+        .arg(dir.path().join("scenario"))
+        .assert()
+        .code(2);
+    let e = String::from_utf8(refused.get_output().stderr.clone()).unwrap();
+    assert!(
+        e.contains("base.integrator.method: rk4 there, rk45 here")
+            && e.contains("resume it with --integrator scenario"),
+        "{e}"
+    );
 }

@@ -107,9 +107,12 @@ pub struct Manifest {
 pub enum OutDirError {
     /// It holds another sweep.
     #[error(
-        "{dir} holds a different sweep ({differs}; sweep_id {found}, this one is {expected}); choose another --out"
+        "{dir} holds a different sweep ({differs}; sweep_id {found}, this one is {expected}); choose another --out{hint}"
     )]
     Different {
+        /// A way to resume it after all, when one is known (with its leading separator), else
+        /// empty.
+        hint: &'static str,
         /// The directory.
         dir: String,
         /// The id found.
@@ -194,9 +197,18 @@ pub fn prepare(
     if dir.join("manifest.yaml").exists() {
         let m = read_manifest(dir).map_err(|reason| OutDirError::Io { dir: d.clone(), reason })?;
         if m.sweep_id != id {
+            let differs = differences(&m.sweep, def);
+            // a sweep made with its scenario's RK4 (the default before `auto`, docs/model.md §11.5)
+            let hint = if differs.contains("base.integrator.method: rk4 there, rk45 here") {
+                "; if it was made with the scenario's own integrator (the sweep default before `auto`), \
+                 resume it with --integrator scenario"
+            } else {
+                ""
+            };
             return Err(OutDirError::Different {
                 dir: d,
-                differs: differences(&m.sweep, def),
+                hint,
+                differs,
                 found: m.sweep_id,
                 expected: id,
             });
