@@ -29,8 +29,8 @@ use crate::fault::FaultKind;
 use crate::integrate::{rk4_step_index, Rk4, Rk45, StepStats, Tolerances};
 use crate::maneuver::{check_rk4_grid, Breakpoints, Phase, MAX_BREAKPOINTS};
 use crate::math;
-use crate::record::{Observer, Record, RecordDetail};
-use crate::state::{self, State, N_OPEN_LOOP_STATES, N_STATES};
+use crate::record::{Observer, Record, RecordDetail, WheelRecord};
+use crate::state::{self, PerWheel, State, N_OPEN_LOOP_STATES, N_STATES};
 use crate::tire::TireModel;
 use crate::vehicle::{PhasedVehicle, Vehicle};
 
@@ -711,7 +711,12 @@ fn run_rk45<T: TireModel, O: Observer>(
     let eps = 1e-7 * h_out;
     let stop = cfg.stop_below_speed_m_s;
     let wants = obs.wants_records();
-    let mut rec = Record::default();
+    // body records only (full ones come from `emit`): the wheel fields a body record leaves
+    // NaN are set once here
+    let mut rec = Record {
+        wheels: PerWheel::splat(WheelRecord::NAN),
+        ..Record::default()
+    };
     let mut records = 0;
     let done = |rk: &Rk45<N_STATES>, t: f64, x: State, records: u64| RunStats {
         steps: rk.stats,
@@ -748,7 +753,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                 }
                 let flow = match p.dv_dt {
                     Some(dv) if wants && obs.next_record() == RecordDetail::Body => {
-                        veh.body_record_into(p.t_s, &p.x, dv, &phase, drv, &mut rec);
+                        veh.body_fields_into(p.t_s, &p.x, dv, &phase, drv, &mut rec);
                         records += 1;
                         if obs.on_record(&rec) == ControlFlow::Break(()) || below(&p.x, stop) {
                             Flow::Stop
@@ -870,7 +875,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                 let flow = match dv {
                     Some(dv) if body => {
                         // docs/model.md §10.3: a_y (and a_x) from the dense-output derivative
-                        veh.body_record_into(tg, &xg, dv, &phase, drv, &mut rec);
+                        veh.body_fields_into(tg, &xg, dv, &phase, drv, &mut rec);
                         records += 1;
                         if obs.on_record(&rec) == ControlFlow::Break(()) || below(&xg, stop) {
                             Flow::Stop

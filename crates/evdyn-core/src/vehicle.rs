@@ -637,6 +637,23 @@ impl<T: TireModel> Vehicle<T> {
         drv: Option<&DriverRun<'_>>,
         rec: &mut Record,
     ) {
+        rec.wheels = PerWheel::splat(WheelRecord::NAN);
+        self.body_fields_into(t_s, x, dv_dt, phase, drv, rec);
+    }
+
+    /// [`Vehicle::body_record_into`] without writing the wheel fields it leaves NaN: a run
+    /// loop that keeps one record for body records only sets them once (52 stores per grid
+    /// point fewer).
+    #[inline]
+    pub(crate) fn body_fields_into(
+        &self,
+        t_s: f64,
+        x: &State,
+        dv_dt: [f64; 3],
+        phase: &Phase,
+        drv: Option<&DriverRun<'_>>,
+        rec: &mut Record,
+    ) {
         let (vx, vy, r) = (x[state::VX], x[state::VY], x[state::R]);
         let (delta_h, delta, _, _) = self.steering(t_s, x, phase, drv);
         let steer_rate = if self.driving(phase, drv).is_some() {
@@ -665,11 +682,8 @@ impl<T: TireModel> Vehicle<T> {
             },
         );
         for (i, w) in rec.wheels.0.iter_mut().enumerate() {
-            *w = WheelRecord {
-                alpha_relaxed_rad: x[state::ALPHA0 + i],
-                omega_rad_s: x[state::OMEGA0 + i],
-                ..WheelRecord::NAN
-            };
+            w.alpha_relaxed_rad = x[state::ALPHA0 + i];
+            w.omega_rad_s = x[state::OMEGA0 + i];
         }
     }
 }

@@ -506,6 +506,9 @@ pub struct MetricObserver<'a, 'b> {
     driver: Option<crate::driver_metrics::DriverAcc>,
     /// The §15.6 metrics of a standard maneuver input.
     maneuver: Option<crate::maneuver_metrics::ManeuverAcc>,
+    /// Whether the whole-run records of §10.4 ([`Extras`]) are wanted (a sweep's rows have
+    /// none); the metrics do not depend on it.
+    extras: bool,
 }
 
 impl<'a, 'b> MetricObserver<'a, 'b> {
@@ -549,7 +552,17 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
             end: [f64::NAN; 5],
             driver: None,
             maneuver: None,
+            extras: true,
         }
+    }
+
+    /// Declares whether the whole-run records of §10.4 ([`Extras`]) are wanted (default
+    /// yes). Without them `finish` returns them as their defaults, apart from the snapshot
+    /// at t_fault and a_x at 1 s; the metrics are the same either way.
+    #[must_use]
+    pub fn with_extras(mut self, yes: bool) -> Self {
+        self.extras = yes;
+        self
     }
 
     /// Also computes the driver metrics of docs/model.md §15.6 with `acc`.
@@ -586,10 +599,12 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
         }
         let m = &mut self.m;
         m.unstable = m.beta_peak_deg > math::rad_to_deg(self.beta_limit_rad);
-        self.x.yaw_rate_drift_deg_s = math::rad_to_deg(self.r_max - self.r_min);
-        self.x.v_drift_m_s = self.v_max - self.v_min;
-        self.x.lat_dev_end_m = self.last_dlat;
-        if self.k > 0 {
+        if self.extras {
+            self.x.yaw_rate_drift_deg_s = math::rad_to_deg(self.r_max - self.r_min);
+            self.x.v_drift_m_s = self.v_max - self.v_min;
+            self.x.lat_dev_end_m = self.last_dlat;
+        }
+        if self.k > 0 && self.extras {
             let [t, x, y, psi, v] = self.end;
             self.x.t_end_s = t;
             self.x.x_end_m = x;
@@ -694,23 +709,26 @@ impl Observer for MetricObserver<'_, '_> {
                     Some(grid_interval_s(self.t0, self.dt, k, self.t_fault).unwrap_or(rec.t_s - self.t_fault));
             }
         }
-        // 10.4 records over the whole run
+        // 10.4 records over the whole run (the two snapshots also when they are not wanted:
+        // `next_record` asks for full records until they are taken)
         let x = &mut self.x;
         if x.at_fault.is_none() && after_fault {
             x.at_fault = Some(Snapshot::of(rec));
         }
-        self.r_min = self.r_min.min(rec.yaw_rate_rad_s);
-        self.r_max = self.r_max.max(rec.yaw_rate_rad_s);
-        self.v_min = self.v_min.min(rec.v_m_s);
-        self.v_max = self.v_max.max(rec.v_m_s);
-        x.ay_abs_max_m_s2 = x.ay_abs_max_m_s2.max(rec.ay_m_s2.abs());
-        x.yaw_rate_abs_max_deg_s = x.yaw_rate_abs_max_deg_s.max(deg(rec.yaw_rate_rad_s).abs());
-        x.beta_abs_max_deg = x.beta_abs_max_deg.max(deg(rec.beta_rad).abs());
         if (rec.t_s - 1.0).abs() <= 0.5 * self.dt && x.ax_1s_m_s2.is_none() {
             x.ax_1s_m_s2 = Some(rec.ax_m_s2);
         }
-        if x.t_100kmh_s.is_none() && rec.v_m_s >= 100.0 / 3.6 {
-            x.t_100kmh_s = Some(rec.t_s);
+        if self.extras {
+            self.r_min = self.r_min.min(rec.yaw_rate_rad_s);
+            self.r_max = self.r_max.max(rec.yaw_rate_rad_s);
+            self.v_min = self.v_min.min(rec.v_m_s);
+            self.v_max = self.v_max.max(rec.v_m_s);
+            x.ay_abs_max_m_s2 = x.ay_abs_max_m_s2.max(rec.ay_m_s2.abs());
+            x.yaw_rate_abs_max_deg_s = x.yaw_rate_abs_max_deg_s.max(deg(rec.yaw_rate_rad_s).abs());
+            x.beta_abs_max_deg = x.beta_abs_max_deg.max(deg(rec.beta_rad).abs());
+            if x.t_100kmh_s.is_none() && rec.v_m_s >= 100.0 / 3.6 {
+                x.t_100kmh_s = Some(rec.t_s);
+            }
         }
         if let Some(acc) = self.maneuver.as_mut() {
             acc.add(rec);
@@ -727,7 +745,9 @@ impl Observer for MetricObserver<'_, '_> {
                 self.unforwarded = Some(*rec);
             }
         }
-        self.end = [rec.t_s, rec.x_m, rec.y_m, rec.psi_rad, rec.v_m_s];
+        if self.extras {
+            self.end = [rec.t_s, rec.x_m, rec.y_m, rec.psi_rad, rec.v_m_s];
+        }
         ControlFlow::Continue(())
     }
 }

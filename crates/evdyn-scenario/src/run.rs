@@ -477,6 +477,7 @@ fn metric_observer<'a, 'b>(
         series.map(|s| (s, spec.record_every.max(1))),
     )
     .may_end_early(spec.stop_below_speed_m_s.is_some())
+    .with_extras(spec.extras)
     .with_maneuver(crate::maneuver_metrics::ManeuverAcc::new(
         spec.maneuver.steering,
         spec.t0_s,

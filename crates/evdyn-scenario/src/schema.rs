@@ -796,6 +796,9 @@ pub struct RunSpec {
     pub stop_below_speed_m_s: Option<f64>,
     /// Write every n-th metric grid point to the time series.
     pub record_every: u64,
+    /// Compute the whole-run records of docs/model.md §10.4 (`evdyn run` prints them; a
+    /// sweep's rows have none and turn them off). The metrics do not depend on it.
+    pub extras: bool,
     /// Lane half-width \[m\].
     pub lane_half_width_m: f64,
     /// Side-slip limit \[rad\].
@@ -1273,6 +1276,7 @@ impl Scenario {
             initial,
             stop_below_speed_m_s: m.stop_below_speed_m_s,
             record_every: every.round() as u64,
+            extras: true,
             lane_half_width_m,
             beta_limit_rad: math::deg_to_rad(mt.beta_limit_deg),
             driver,

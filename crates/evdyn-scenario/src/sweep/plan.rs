@@ -911,6 +911,8 @@ impl Plan {
             }
         }
         spec.fault = None;
+        // a row holds metrics only (its faulty specs are built from this one)
+        spec.extras = false;
         Ok(spec)
     }
 
@@ -1239,12 +1241,16 @@ mod tests {
             let t = p.task(p.group_start(g));
             let mut expect = p.row_scenario(&t).unwrap().resolve().unwrap();
             expect.name.clone_from(&twin.name);
+            // a row computes metrics only, not the whole-run records of `evdyn run`
+            assert!(!twin.extras);
+            expect.extras = false;
             assert_eq!(twin, expect, "group {g}");
             for (j, f) in p.groups[g].faults.iter().enumerate() {
                 let spec = p.fault_spec(&twin, g, f).unwrap();
                 let t = p.task(p.group_start(g) + 1 + j);
                 let mut expect = p.row_scenario(&t).unwrap().resolve().unwrap();
                 expect.name.clone_from(&spec.name);
+                expect.extras = false;
                 assert_eq!(spec, expect, "group {g} fault {j}");
             }
         }

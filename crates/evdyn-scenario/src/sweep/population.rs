@@ -654,9 +654,12 @@ mod tests {
             let mut expect = sc.resolve().unwrap();
             let spec = p.fault_spec(&twin, g, f).unwrap();
             expect.name.clone_from(&spec.name);
+            // the run alone also computes the whole-run records (`evdyn run`); the row's
+            // metrics do not depend on them
+            let alone = crate::run::run(&expect, None, None).unwrap().metrics;
+            expect.extras = false;
             assert_eq!(spec, expect);
             let shared = super::super::group::fault_row(&p, g, j, &prepared, None).unwrap();
-            let alone = crate::run::run(&expect, None, None).unwrap().metrics;
             assert_eq!(shared, alone, "fault {j}");
         }
     }
