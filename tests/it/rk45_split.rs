@@ -167,3 +167,39 @@ fn an_rk45_twin_row_equals_its_faultless_run() {
         assert_eq!(twin.steps, alone.steps, "{name}");
     }
 }
+
+/// The faulty runs of a group after the first restore the metric collector's state before
+/// the onset (`TwinTrack::prefix`) instead of making those records again: each equals the
+/// same run integrated whole from t0, bit for bit, with RK4 and RK45, with and without the
+/// whole-run records.
+#[test]
+fn later_faulty_runs_restore_the_first_ones_prefix_bit_for_bit() {
+    for method in [None, Some(rk45(1e-9, 1e-10, 0.0))] {
+        for extras in [true, false] {
+            let mut s = spec("paper/brake_rl");
+            if let Some(m) = method {
+                s.method = m;
+            }
+            s.extras = extras;
+            let (x0, init) = initial_state(&s).unwrap();
+            let (_, track) = run_twin(&s, &x0, init.clone(), true, None).unwrap();
+            let (_, whole) = run_twin(&s, &x0, init.clone(), false, None).unwrap();
+            assert!(track.pre_fault.is_some() && track.prefix.get().is_none());
+            for torque in [100.0, 255.0, 400.0] {
+                let kind = FaultKind::brake_at_wheel(torque, s.vehicle.gear_ratio, s.vehicle.gear_efficiency);
+                let f = with_kind(s.clone(), kind);
+                let name = format!("{method:?} extras {extras} torque {torque}");
+                let shared = run_against(&f, &x0, init.clone(), Some(&track), None).unwrap();
+                assert!(
+                    track.prefix.get().is_some(),
+                    "{name}: the first faulty run keeps its prefix"
+                );
+                let alone = run_against(&f, &x0, init.clone(), Some(&whole), None).unwrap();
+                assert!(whole.prefix.get().is_none());
+                assert_eq!(bits(&shared.metrics), bits(&alone.metrics), "{name}");
+                assert_eq!(bits(&shared.extras), bits(&alone.extras), "{name}");
+                assert!(shared.metrics.lat_dev_max_m.abs() > 0.01, "{name}");
+            }
+        }
+    }
+}

@@ -256,6 +256,26 @@ pub struct ManeuverAcc {
 }
 
 impl ManeuverAcc {
+    /// Whether `other` was set up as this one (input, grid and options), whatever records
+    /// either holds.
+    pub fn same_setup(&self, other: &ManeuverAcc) -> bool {
+        (
+            self.steering,
+            self.t0,
+            self.t1,
+            self.dt,
+            self.a_ref_deg,
+            self.stop_at_ay,
+        ) == (
+            other.steering,
+            other.t0,
+            other.t1,
+            other.dt,
+            other.a_ref_deg,
+            other.stop_at_ay,
+        )
+    }
+
     /// An accumulator for a run steered by `steering` from `t0` to `t1` on grid `dt` \[s\];
     /// `None` for inputs without maneuver metrics.
     pub fn new(steering: Steering, t0: f64, t1: f64, dt: f64) -> Option<ManeuverAcc> {

@@ -37,6 +37,63 @@ pub struct TwinTrack {
     pub pre_fault: Option<PreFault>,
     /// 1 / |B - A|^2 of each segment (0 for a zero-length one, which is skipped).
     inv_len2: Vec<f64>,
+    /// The metric collector's state after the records before the onset, taken by the first
+    /// faulty run that made them and restored by the others ([`MetricObserver::restore`]).
+    pub prefix: PrefixCell,
+}
+
+/// A [`PrefixState`] computed once, shared by the faulty runs of a group (a cache: it is no
+/// part of a track's value, so clones start empty and every two cells compare equal).
+#[derive(Default)]
+pub struct PrefixCell(std::sync::OnceLock<PrefixState>);
+
+impl PrefixCell {
+    /// The state, once one run has set it.
+    pub fn get(&self) -> Option<&PrefixState> {
+        self.0.get()
+    }
+    /// Sets the state (a later set, of the same deterministic value, is ignored).
+    pub fn set(&self, p: PrefixState) {
+        let _ = self.0.set(p);
+    }
+}
+
+impl Clone for PrefixCell {
+    fn clone(&self) -> Self {
+        PrefixCell::default()
+    }
+}
+
+impl PartialEq for PrefixCell {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl core::fmt::Debug for PrefixCell {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(if self.0.get().is_some() {
+            "PrefixCell(set)"
+        } else {
+            "PrefixCell(empty)"
+        })
+    }
+}
+
+/// What a [`MetricObserver`] has accumulated after its first records, and the set-up it
+/// accumulated them with ([`MetricObserver::prefix`]).
+#[derive(Clone, Debug)]
+pub struct PrefixState {
+    /// t0, dt, t_fault, lane half-width, beta limit (bits), k_e, k_2, k_last, flags.
+    setup: ([u64; 5], Option<usize>, Option<usize>, usize, [bool; 2]),
+    k: usize,
+    hint: usize,
+    m: Metrics,
+    x: Extras,
+    r_v: [f64; 4],
+    last_dlat: f64,
+    end: [f64; 5],
+    maneuver: Option<crate::maneuver_metrics::ManeuverAcc>,
 }
 
 /// The shared, faultless part of a run, up to the fault onset.
@@ -586,6 +643,68 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
     pub fn may_end_early(mut self, yes: bool) -> Self {
         self.may_end_early = yes;
         self
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn setup(&self) -> ([u64; 5], Option<usize>, Option<usize>, usize, [bool; 2]) {
+        (
+            [
+                self.t0,
+                self.dt,
+                self.t_fault,
+                self.lane_half_width_m,
+                self.beta_limit_rad,
+            ]
+            .map(f64::to_bits),
+            self.k_e,
+            self.k_2,
+            self.k_last,
+            [self.may_end_early, self.extras],
+        )
+    }
+
+    /// What this collector has accumulated so far, to restore into another one of the same
+    /// set-up whose run makes the same first records ([`MetricObserver::restore`]): the
+    /// faulty runs of a group before their common onset. `None` with a sink or a driver
+    /// accumulator (they hold per-run data).
+    pub fn prefix(&self) -> Option<PrefixState> {
+        if self.sink.is_some() || self.driver.is_some() || self.unforwarded.is_some() {
+            return None;
+        }
+        Some(PrefixState {
+            setup: self.setup(),
+            k: self.k,
+            hint: self.hint,
+            m: self.m.clone(),
+            x: self.x.clone(),
+            r_v: [self.r_min, self.r_max, self.v_min, self.v_max],
+            last_dlat: self.last_dlat,
+            end: self.end,
+            maneuver: self.maneuver.clone(),
+        })
+    }
+
+    /// Continues from `p` as if this collector had received the records `p` was taken
+    /// after. Returns false, changing nothing, when this one has records already, a sink or
+    /// a driver accumulator, or another set-up than `p`'s.
+    pub fn restore(&mut self, p: &PrefixState) -> bool {
+        let same_maneuver = match (&self.maneuver, &p.maneuver) {
+            (None, None) => true,
+            (Some(a), Some(b)) => a.same_setup(b),
+            _ => false,
+        };
+        if self.k > 0 || self.sink.is_some() || self.driver.is_some() || !same_maneuver || self.setup() != p.setup {
+            return false;
+        }
+        self.k = p.k;
+        self.hint = p.hint;
+        self.m = p.m.clone();
+        self.x = p.x.clone();
+        [self.r_min, self.r_max, self.v_min, self.v_max] = p.r_v;
+        self.last_dlat = p.last_dlat;
+        self.end = p.end;
+        self.maneuver.clone_from(&p.maneuver);
+        true
     }
 
     /// The metrics and extras (after the run).

@@ -427,25 +427,44 @@ fn run_against_once(
     let drv = drv.as_ref();
     let mut obs = metric_observer(spec, twin, series, drv);
     let cfg = config(spec);
-    let shared = twin.and_then(|t| t.pre_fault.as_ref());
+    let shared = twin.and_then(|t| t.pre_fault.as_ref().map(|p| (p, &t.prefix)));
     let stats = match shared {
-        // the run equals its twin up to the onset: replay the twin's records, start there
-        Some(PreFault::Rk4 {
-            k_fault,
-            x_fault,
-            records,
-        }) if Some(*k_fault) == split_step(spec) => {
-            for rec in records {
-                let _ = evdyn_core::Observer::on_record(&mut obs, rec);
+        // the run equals its twin up to the onset: replay the twin's records (or restore
+        // what the group's first faulty run collected from them), start there
+        Some((
+            PreFault::Rk4 {
+                k_fault,
+                x_fault,
+                records,
+            },
+            prefix,
+        )) if Some(*k_fault) == split_step(spec) => {
+            if !prefix.get().is_some_and(|p| obs.restore(p)) {
+                for rec in records {
+                    let _ = evdyn_core::Observer::on_record(&mut obs, rec);
+                }
+                if let Some(p) = obs.prefix() {
+                    prefix.set(p);
+                }
             }
             simulate_rk4_range(&veh, x_fault, *k_fault, None, &cfg, drv, &mut obs)?
         }
-        // RK45: make the records before the split from the twin's grid points, continue
-        // from its integrator state (bit-identical to a run from t0, tested)
-        Some(PreFault::Rk45 { split, tape })
+        // RK45: make the records before the split from the twin's grid points (or restore
+        // them as above), continue from its integrator state (bit-identical to a run from
+        // t0, tested)
+        Some((PreFault::Rk45 { split, tape }, prefix))
             if rk45_split_time(spec) == Some(split.split_s()) && split.fits(&veh, &cfg) =>
         {
-            simulate_rk45_from(&veh, split, tape, &cfg, drv, &mut obs)?
+            if prefix.get().is_some_and(|p| obs.restore(p)) {
+                simulate_rk45_from(&veh, split, &[], &cfg, drv, &mut obs)?
+            } else {
+                let mut taking = TakePrefix {
+                    obs: &mut obs,
+                    left: tape.len(),
+                    cell: prefix,
+                };
+                simulate_rk45_from(&veh, split, tape, &cfg, drv, &mut taking)?
+            }
         }
         _ => simulate_driven(&veh, x0, &cfg, drv, &mut obs)?,
     };
@@ -513,6 +532,36 @@ fn rk45_split_time(spec: &RunSpec) -> Option<f64> {
     let Method::Rk45 { .. } = spec.method else { return None };
     let onset = spec.fault_time_s;
     (spec.stop_below_speed_m_s.is_none() && onset > spec.t0_s && onset < spec.t1_s).then_some(onset)
+}
+
+/// Passes records on to a metric collector and, after the first `left` of them (the
+/// replayed records before a split), keeps its state in `cell` for the group's other
+/// faulty runs.
+struct TakePrefix<'o, 'a, 'b> {
+    obs: &'o mut MetricObserver<'a, 'b>,
+    left: usize,
+    cell: &'o crate::metrics::PrefixCell,
+}
+
+impl evdyn_core::Observer for TakePrefix<'_, '_, '_> {
+    fn wants_records(&self) -> bool {
+        self.obs.wants_records()
+    }
+    fn next_record(&self) -> RecordDetail {
+        self.obs.next_record()
+    }
+    fn on_record(&mut self, rec: &Record) -> core::ops::ControlFlow<()> {
+        let flow = self.obs.on_record(rec);
+        if self.left > 0 {
+            self.left -= 1;
+            if self.left == 0 {
+                if let Some(p) = self.obs.prefix() {
+                    self.cell.set(p);
+                }
+            }
+        }
+        flow
+    }
 }
 
 /// Hands every record to two observers (the first one's `Break` wins).
