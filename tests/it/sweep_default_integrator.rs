@@ -4,10 +4,11 @@
 //!
 //! "Relative" is to `max(|reference|, floor)`, the floor a small value of the column's unit
 //! (1 deg/s, 1 m/s^2, 0.1 deg, 0.1 m, 1 %, ...), so that a metric that is zero in a scenario
-//! (the yaw rate of a straight braking) is held to an absolute 1e-6 of that unit. The
-//! reference is RK4 at the scenario's step; where that is itself further than a tenth of the
-//! tolerance from RK4 at a quarter of the step (its dt -> 0 limit), the finer RK4 is the
-//! reference, as in `rk45_metrics.rs`.
+//! (the yaw rate of a straight braking) is held to an absolute 1e-6 of that unit. A cell
+//! passes when it is that close to RK4 at the scenario's step or to RK4 at a quarter of the
+//! step (its dt -> 0 limit): RK45 may be nearer the limit than RK4 at 1 ms is (on the brake
+//! RL+RR row at 10 m/s, RK4 at 1 ms is 1.5e-6 off it in `ay_peak_m_s2`), and a row that
+//! falls back is RK4 at 1 ms (on violent spins, 1e-5 off the limit).
 
 use std::sync::atomic::AtomicBool;
 
@@ -73,8 +74,8 @@ fn numbers(c: &Column) -> Option<Vec<f64>> {
     }
 }
 
-/// Worst `|got - reference| / max(|reference|, floor)` over the numeric cells, with its
-/// column; texts and booleans must be equal.
+/// Worst `min(|got - rk4|, |got - fine|) / max(|rk4|, floor)` over the numeric cells, with
+/// its column; texts and booleans must be equal.
 fn worst(got: &Table, rk4: &Table, fine: &Table, name: &str) -> (f64, String) {
     assert_eq!(got.names, rk4.names, "{name}");
     let mut w = (0.0, String::new());
@@ -93,8 +94,7 @@ fn worst(got: &Table, rk4: &Table, fine: &Table, name: &str) -> (f64, String) {
             }
             assert!(g.is_finite() && r.is_finite(), "{name} {col}: {g} vs {r}");
             let scale = r.abs().max(floor(col));
-            let reference = if (r - f).abs() <= 0.1 * 1e-6 * scale { r } else { f };
-            let d = (g - reference).abs() / scale;
+            let d = (g - r).abs().min((g - f).abs()) / scale;
             if d > w.0 {
                 w = (d, col.clone());
             }
@@ -163,4 +163,35 @@ fn auto_falls_back_to_rk4_where_rk45_would_crawl() {
     );
     assert_ne!(auto[1].to_bits(), rk4[1].to_bits(), "the straight row stayed RK45");
     assert!((auto[1] - rk4[1]).abs() <= 1e-6 * rk4[1].abs().max(0.1));
+}
+
+/// Not only at the bundled scenarios' own points: over a grid of mu, speed and faulty wheel
+/// around the paper's brake fault (feasible and infeasible corners, rows near the `unstable`
+/// and lane-exit thresholds), `auto` stays within 1e-6 of RK4 and every status, error text,
+/// `unstable` flag and empty cell is the same.
+#[test]
+fn default_metrics_stay_within_1e6_of_rk4_over_a_swept_grid() {
+    let sweep = |dt_div: f64, choice: IntegratorChoice, tag: &str| {
+        let mut base = Scenario::bundled("paper/brake_rl").unwrap();
+        base.integrator.dt /= dt_div;
+        choice.apply(&mut base, None);
+        let mut axes = sweep::AxisTexts::default();
+        axes.set("wheels", "RL,RR").unwrap();
+        axes.set("mu", "0.3..1.0:0.1").unwrap();
+        axes.set("speed", "10..22:4").unwrap();
+        table_of(base, axes, 2, tag)
+    };
+    let got = sweep(1.0, IntegratorChoice::Auto, "grid-auto");
+    let rk4 = sweep(1.0, IntegratorChoice::Scenario, "grid-rk4");
+    let fine = sweep(4.0, IntegratorChoice::Scenario, "grid-fine");
+    let status = got.names.iter().position(|n| n == "status").unwrap();
+    let Column::Text(s) = &got.columns[status] else {
+        panic!("status is text")
+    };
+    let ok = s.iter().filter(|s| *s == "ok").count();
+    assert_eq!(s.len(), 8 * 4 * 3);
+    assert!(ok > 30 && ok < s.len(), "{ok} of {} rows ok", s.len());
+    let (w, col) = worst(&got, &rk4, &fine, "grid");
+    println!("grid: {ok} of {} rows ok, worst {w:.2e} ({col})", s.len());
+    assert!(w <= 1e-6, "grid: {col} differs by {w:e} relative");
 }
