@@ -1,14 +1,16 @@
 //! docs/model.md §8.0 / 10.3: the verdict of [`steady::initial_state`] (feasible or `no steady
-//! state`) against the full normative procedure, computed independently here: the Newton
-//! trim from the guess of 8.0 step 1, else the RK4 pre-roll at 1 ms checked every 20 s up to
-//! 120 s. Any shortcut in `initial_state` (a certificate that decides infeasibility early)
-//! must keep every verdict; a feasible point must also keep its state bit for bit.
+//! state`) against the normative procedure, computed independently here: the Newton trim from
+//! the guess of 8.0 step 1, else the RK4 pre-roll at 1 ms checked every 20 s up to 120 s.
+//! Where that procedure settles, `initial_state` keeps its state bit for bit. Where it does
+//! not, `initial_state` may take the equilibrium that Newton finds from the pre-roll and that
+//! the pre-roll is shown to approach (a stable steady state it reaches only after 120 s); that
+//! state must then be the one a long pre-roll (up to 3000 s) settles to, within 1e-9
+//! relative. Every other point stays `no steady state`.
 //!
-//! Also pins a finding on the rows the issue-8 sweep reports as infeasible: at 74 deg and
-//! 20 m/s, mu 0.3 and 0.5, a *stable* steady state exists (the pre-roll settles to it after
-//! about 300 s and 150 s, beyond the 120 s cap, and Newton from a 20 s pre-roll state finds
-//! it), so no physical bound can prove those points infeasible; their verdict is a property
-//! of the 120 s cap and of the trim's starting guess.
+//! Also pins the finding behind it: at 74 deg and 20 m/s, mu 0.3 and 0.5 (rows the issue-8
+//! sweep reported as infeasible), a *stable* steady state exists (the pre-roll settles to it
+//! after about 300 s and 150 s, and Newton from a 20 s pre-roll state finds it), so "no steady
+//! state: the operating point does not exist" was a property of the 120 s cap.
 
 use evdyn_core::{math, state, steady, Maneuver, PerWheel, SimError, State, Steering, Vehicle};
 use evdyn_tests::{rel, vehicle};
@@ -47,11 +49,30 @@ fn full_procedure(veh: &Vehicle) -> Option<State> {
     None
 }
 
-/// Compares verdicts (and feasible states bit for bit) on every point; returns
-/// (points, feasible, disagreements). Also prints how many infeasible points the early
-/// (predicted) verdict decided.
-fn compare(points: &[(f64, f64, f64)]) -> (usize, usize, usize) {
-    let (mut feasible, mut bad, mut predicted) = (0, 0, 0);
+/// The largest relative difference (floor 1 in each state's unit) between `x` and the state a
+/// long pre-roll from the guess of 8.0 step 1 settles to (residual below 1e-11, or 3000 s).
+fn long_preroll_difference(veh: &Vehicle, x: &State) -> f64 {
+    let mut p = steady::initial_guess(veh, T0);
+    for _ in 0..150 {
+        p = steady::preroll_from(veh, T0, p, 20_000, 1e-3).unwrap();
+        p[state::X] = 0.0;
+        p[state::Y] = 0.0;
+        p[state::PSI] = 0.0;
+        if steady::steady_residual(veh, T0, &p) < 1e-11 {
+            break;
+        }
+    }
+    (state::VX..state::N_STATES)
+        .map(|i| rel(p[i], x[i], 1.0))
+        .fold(0.0, f64::max)
+}
+
+/// Compares verdicts on every point: a point the procedure settles keeps its state bit for
+/// bit; a point it does not settle is `no steady state`, or the equilibrium the pre-roll
+/// approaches, which a long pre-roll must confirm to 1e-9. Returns (points, feasible by the
+/// procedure, feasible by the equilibrium, disagreements).
+fn compare(points: &[(f64, f64, f64)]) -> (usize, usize, usize, usize) {
+    let (mut feasible, mut by_equilibrium, mut bad) = (0, 0, 0);
     for &(mu, v, deg) in points {
         let veh = point(mu, v, deg);
         let want = full_procedure(&veh);
@@ -59,26 +80,28 @@ fn compare(points: &[(f64, f64, f64)]) -> (usize, usize, usize) {
         let agree = match (&want, &got) {
             (Some(w), Ok(g)) => w.iter().zip(g.x.iter()).all(|(a, b)| a.to_bits() == b.to_bits()),
             (None, Err(SimError::NoSteadyState { .. })) => true,
+            (None, Ok(g)) if matches!(g.method, steady::SteadyMethod::PreRollThenTrim { .. }) => {
+                by_equilibrium += 1;
+                let d = long_preroll_difference(&veh, &g.x);
+                println!("mu {mu} v {v} deg {deg}: {:?}, long pre-roll within {d:.1e}", g.method);
+                d <= 1e-9
+            }
             _ => false,
         };
         feasible += usize::from(want.is_some());
-        predicted += usize::from(matches!(
-            got,
-            Err(SimError::NoSteadyState {
-                method: steady::PREDICTED_METHOD,
-                ..
-            })
-        ));
         if !agree {
             bad += 1;
-            println!("disagree: mu {mu} v {v} deg {deg}: full {} vs {got:?}", want.is_some());
+            println!(
+                "disagree: mu {mu} v {v} deg {deg}: procedure {} vs {got:?}",
+                want.is_some()
+            );
         }
     }
     println!(
-        "{} points, {feasible} feasible, {bad} disagreements, {predicted} infeasible by prediction",
+        "{} points, {feasible} feasible by the procedure, {by_equilibrium} by the equilibrium, {bad} disagreements",
         points.len()
     );
-    (points.len(), feasible, bad)
+    (points.len(), feasible, by_equilibrium, bad)
 }
 
 #[test]
@@ -93,8 +116,8 @@ fn verdicts_equal_the_full_procedure_on_a_ci_subset() {
         (0.8, 24.0, 74.0),
         (1.0, 28.0, 74.0),
     ];
-    let (n, feasible, bad) = compare(&pts);
-    assert_eq!((n, feasible, bad), (6, 3, 0));
+    let (n, feasible, by_equilibrium, bad) = compare(&pts);
+    assert_eq!((n, feasible, by_equilibrium, bad), (6, 3, 1, 0));
 }
 
 #[test]
@@ -108,7 +131,7 @@ fn verdicts_equal_the_full_procedure_on_the_grid() {
             }
         }
     }
-    let (n, _, bad) = compare(&pts);
+    let (n, _, _, bad) = compare(&pts);
     assert_eq!((n, bad), (1080, 0));
 }
 
@@ -120,15 +143,15 @@ fn the_mu_0_3_paper_cornering_stays_feasible() {
 }
 
 /// An issue-8 "infeasible" row (mu 0.5, 20 m/s, 74 deg) has a stable steady state: the
-/// normative procedure says `no steady state` (residual ~3e-7 after 120 s), yet the pre-roll
-/// settles below 1e-11 by 180 s, onto the state Newton finds from the 20 s pre-roll state.
+/// normative procedure leaves a residual of ~3e-7 after 120 s, yet the pre-roll settles below
+/// 1e-11 by 180 s, onto the state Newton finds from the 20 s pre-roll state; that state is
+/// the point's x(t0).
 #[test]
 fn r8_an_infeasible_row_has_a_steady_state_beyond_the_120_s_cap() {
     let veh = point(0.5, 20.0, 74.0);
-    assert!(matches!(
-        steady::initial_state(&veh, T0, steady::Initial::Trim),
-        Err(SimError::NoSteadyState { .. })
-    ));
+    assert!(full_procedure(&veh).is_none());
+    let s = steady::initial_state(&veh, T0, steady::Initial::Trim).unwrap();
+    assert_eq!(s.method, steady::SteadyMethod::PreRollThenTrim { steps: 120_000 });
     let x20 = steady::preroll_from(&veh, T0, steady::initial_guess(&veh, T0), 20_000, 1e-3).unwrap();
     let eq = steady::trim_from(&veh, T0, x20).expect("Newton from the 20 s pre-roll state");
     let x180 = steady::preroll_from(&veh, T0, x20, 160_000, 1e-3).unwrap();
@@ -136,64 +159,68 @@ fn r8_an_infeasible_row_has_a_steady_state_beyond_the_120_s_cap() {
     assert!(residual < 1e-10, "settled by 180 s: {residual:e}");
     for i in state::VX..state::N_STATES {
         assert!(rel(x180[i], eq.x[i], 1.0) < 1e-8, "{}", state::STATE_NAMES[i]);
+        assert!(rel(x180[i], s.x[i], 1.0) < 1e-8, "{}", state::STATE_NAMES[i]);
     }
 }
 
-/// The 22 operating points the issue-8 sweep (74 deg, mu 0.3..1.0, 10..24 m/s) reports as
-/// infeasible, and whether the early (predicted) verdict decides them.
-const ISSUE_8_INFEASIBLE: [(f64, f64, bool); 22] = [
-    (0.3, 18.0, true),
-    (0.3, 20.0, true),
-    (0.3, 22.0, true),
-    (0.3, 24.0, true),
-    (0.4, 18.0, false), // residual 1.0e-7 at 120 s: inside the 1000x margin
-    (0.4, 20.0, true),
-    (0.4, 22.0, true),
-    (0.4, 24.0, true),
-    (0.5, 20.0, false), // residual 2.7e-7 at 120 s: inside the margin
-    (0.5, 22.0, true),
-    (0.5, 24.0, true),
-    (0.6, 22.0, true),
-    (0.6, 24.0, true),
-    (0.7, 22.0, true),
-    (0.7, 24.0, false), // oscillating: the prediction does not contract
-    (0.8, 22.0, true),
-    (0.8, 24.0, false), // unstable equilibrium
-    (0.9, 22.0, false),
-    (0.9, 24.0, false),
-    (1.0, 20.0, true),
-    (1.0, 22.0, false),
-    (1.0, 24.0, false), // no equilibrium Newton finds
+/// The 22 operating points the issue-8 sweep (74 deg, mu 0.3..1.0, 10..24 m/s) reported as
+/// infeasible: the pre-roll steps after which the equilibrium is taken, or `None` where the
+/// point has no steady state the pre-roll approaches.
+const ISSUE_8_INFEASIBLE: [(f64, f64, Option<u64>); 22] = [
+    (0.3, 18.0, Some(60_000)),
+    (0.3, 20.0, Some(80_000)),
+    (0.3, 22.0, Some(80_000)),
+    (0.3, 24.0, Some(60_000)),
+    (0.4, 18.0, Some(120_000)), // residual 1.0e-7 at 120 s: decided at the last checkpoint
+    (0.4, 20.0, Some(40_000)),
+    (0.4, 22.0, Some(40_000)),
+    (0.4, 24.0, Some(80_000)),
+    (0.5, 20.0, Some(120_000)), // residual 2.7e-7 at 120 s
+    (0.5, 22.0, Some(40_000)),
+    (0.5, 24.0, Some(60_000)),
+    (0.6, 22.0, Some(40_000)),
+    (0.6, 24.0, Some(40_000)),
+    (0.7, 22.0, Some(40_000)),
+    (0.7, 24.0, None), // oscillating: the prediction does not contract
+    (0.8, 22.0, Some(40_000)),
+    (0.8, 24.0, None), // unstable equilibrium
+    (0.9, 22.0, None),
+    (0.9, 24.0, None),
+    (1.0, 20.0, Some(100_000)), // the slowest: decay rate 0.026 1/s, ~800 s to settle
+    (1.0, 22.0, None),
+    (1.0, 24.0, None), // no equilibrium Newton finds
 ];
 
-/// The early verdict fires on the issue-8 rows it is meant for, each of them infeasible by the
-/// full procedure too, and its predicted residual at 120 s is within a factor 4 of the
-/// residual the 120 s pre-roll leaves (the margin is 1000x).
+/// 16 of the 22 rows the issue-8 sweep reported as infeasible start from the stable steady
+/// state their pre-roll approaches; a long pre-roll confirms it (to 1e-9) on three of them
+/// (the quickest decision, the slowest decay, one decided at 120 s; all 16 on the grid). The
+/// other six stay `no steady state`.
 #[test]
-fn the_early_verdict_decides_14_of_the_22_issue_8_rows() {
-    for (mu, v, early) in ISSUE_8_INFEASIBLE {
+fn sixteen_of_the_22_issue_8_rows_start_from_the_steady_state_the_pre_roll_approaches() {
+    for (mu, v, decided) in ISSUE_8_INFEASIBLE {
         let veh = point(mu, v, 74.0);
         assert!(full_procedure(&veh).is_none(), "mu {mu} v {v}");
-        let Err(SimError::NoSteadyState { residual, method }) = steady::initial_state(&veh, T0, steady::Initial::Trim)
-        else {
-            panic!("mu {mu} v {v}: feasible");
-        };
-        assert_eq!(method == steady::PREDICTED_METHOD, early, "mu {mu} v {v}: {method}");
-        if early {
-            let mut x = steady::initial_guess(&veh, T0);
-            x = steady::preroll_from(&veh, T0, x, 120_000, 1e-3).unwrap();
-            let actual = steady::steady_residual(&veh, T0, &x);
-            let ratio = residual / actual;
-            assert!(
-                (0.25..4.0).contains(&ratio),
-                "mu {mu} v {v}: predicted {residual:e} vs {actual:e}"
-            );
+        match (steady::initial_state(&veh, T0, steady::Initial::Trim), decided) {
+            (Ok(s), Some(steps)) => {
+                assert_eq!(
+                    s.method,
+                    steady::SteadyMethod::PreRollThenTrim { steps },
+                    "mu {mu} v {v}"
+                );
+                assert!(s.residual < steady::STEADY_TOLERANCE);
+                if [(0.4, 22.0), (0.4, 18.0), (1.0, 20.0)].contains(&(mu, v)) {
+                    let d = long_preroll_difference(&veh, &s.x);
+                    assert!(d <= 1e-9, "mu {mu} v {v}: {d:e}");
+                }
+            }
+            (Err(SimError::NoSteadyState { method, .. }), None) => assert_eq!(method, "pre-roll", "mu {mu} v {v}"),
+            (got, _) => panic!("mu {mu} v {v}: {got:?}"),
         }
     }
 }
 
 /// Points the full procedure finds feasible only late in the pre-roll (after 40 s or more) are
-/// never cut short, and keep their state bit for bit: the late-settling point of the CI
+/// never cut short by the equilibrium, and keep their state bit for bit: the late-settling point of the CI
 /// subset (100 s) and points near the friction limit.
 #[test]
 fn the_early_verdict_never_fires_on_a_late_settling_point() {
@@ -203,7 +230,7 @@ fn the_early_verdict_never_fires_on_a_late_settling_point() {
         (0.4, 16.0, 74.0),
         (0.5, 18.0, 74.0),
     ];
-    let (n, feasible, bad) = compare(&pts);
+    let (n, feasible, _, bad) = compare(&pts);
     assert_eq!((n, bad), (4, 0));
     assert!(feasible >= 1);
 }

@@ -113,33 +113,28 @@ fn summaries_are_byte_identical_to_before_the_redesign() {
         // an intended change: `lane_exit_s` counts grid steps of 1 ms (1.683, not
         // 1.6830000000000003); every other cell is unchanged
         want = lane_exit_on_grid(&want);
-        let got = if *name == "d" {
-            // an intended change (issue 8): these points' `no steady state` is predicted from
-            // 60-100 s of pre-roll (docs/model.md §8.0), so the residual is the prediction's at
-            // 120 s and the text says so; verdicts and every other cell are unchanged
-            assert_eq!(got.matches("after pre-roll predicted to 120 s)").count(), 12);
-            want = without_residual(&want);
-            without_residual(&got.replace("after pre-roll predicted to 120 s)", "after pre-roll)"))
-        } else {
-            got
-        };
+        if *name == "d" {
+            // an intended change (issue 8): these operating points have a stable steady state
+            // that the pre-roll approaches but reaches only after 120 s; it is now x(t0)
+            // (docs/model.md §8.0), so their rows are `ok` where the pin says `infeasible`
+            // (one row per run id; rows that stay infeasible keep every cell)
+            let (got_rows, want_rows): (Vec<&str>, Vec<&str>) = (got.lines().collect(), want.lines().collect());
+            assert_eq!(got_rows.len(), want_rows.len());
+            let mut now_ok = 0;
+            for (g, w) in got_rows.iter().zip(&want_rows) {
+                let (gc, wc): (Vec<&str>, Vec<&str>) = (g.split(',').collect(), w.split(',').collect());
+                assert_eq!(gc[0], wc[0], "run id");
+                if wc[1] == "infeasible" && gc[1] == "ok" {
+                    now_ok += 1;
+                } else {
+                    assert_eq!(g, w, "pinned sweep d");
+                }
+            }
+            assert_eq!(now_ok, 12, "pinned sweep d: rows that now start from the equilibrium");
+            continue;
+        }
         assert!(got == want, "pinned sweep {name} differs");
     }
-}
-
-/// A summary with the residual of every `no steady state (residual R after ...)` replaced by `R`.
-fn without_residual(csv: &str) -> String {
-    let mut out = String::new();
-    let mut rest = csv;
-    while let Some(i) = rest.find("(residual ") {
-        out.push_str(&rest[..i + "(residual ".len()]);
-        rest = &rest[i + "(residual ".len()..];
-        let end = rest.find(' ').unwrap_or(rest.len());
-        out.push('R');
-        rest = &rest[end..];
-    }
-    out.push_str(rest);
-    out
 }
 
 /// A pinned summary with each `lane_exit_s` cell rounded to the 1 ms metric grid.
@@ -188,12 +183,24 @@ fn infeasible_rows_exit_0_and_strict_exits_1() {
 }
 
 /// A resumed sweep's exit status and summary line are the whole sweep's: rows an earlier
-/// invocation finished count too (here the two infeasible rows of mu 0.2 under --strict).
+/// invocation finished count too (here the two infeasible rows of 200 deg under --strict).
 #[test]
 fn a_resumed_sweep_exits_and_reports_by_all_its_rows() {
     let dir = tempfile::tempdir().unwrap();
     let args = [
-        "--fault", "brake", "--wheels", "RL", "--mu", "0.2,1.0", "--speed", "18", "--record", "summary", "--strict",
+        "--fault",
+        "brake",
+        "--wheels",
+        "RL",
+        "--mu",
+        "1.0",
+        "--speed",
+        "14",
+        "--steer-deg",
+        "200,74",
+        "--record",
+        "summary",
+        "--strict",
     ];
     let full = dir.path().join("full");
     evdyn().arg("sweep").args(args).arg("--out").arg(&full).assert().code(1);

@@ -35,7 +35,7 @@ def test_parameter_and_zipped_axes_equal_the_cli(tmp_path):
 
 
 def test_infeasible_points_are_rows_not_errors():
-    df = evdyn.sweep("paper/cornering", {"fault": "brake", "wheels": "RL", "mu": [0.2, 1.0], "speed": 24})
+    df = evdyn.sweep("paper/cornering", {"fault": "brake", "wheels": "RL", "mu": [0.9, 1.0], "speed": 24})
     assert set(df["status"]) == {"infeasible"}
     assert df["error"].str.startswith("no steady state").all()
     assert df["yaw_rate_1s_deg_s"].isna().all()

@@ -172,6 +172,7 @@ pub fn initial_state(spec: &RunSpec) -> Result<(State, InitInfo), RunError> {
     let (method, iterations) = match ss.method {
         steady::SteadyMethod::Trim { iterations } => ("trim", u64::from(iterations)),
         steady::SteadyMethod::PreRoll { steps } => ("preroll", steps),
+        steady::SteadyMethod::PreRollThenTrim { steps } => ("preroll+trim", steps),
     };
     Ok((
         ss.x,
