@@ -1,8 +1,8 @@
 //! `evdyn`: the command line over evdyn-scenario. Exit codes: 0 success (for a sweep: it
 //! completed, operating points without a steady state included, as `infeasible` rows), 1 a
 //! run failed (`evdyn run`: also no steady state; `evdyn sweep`: some row `failed`, or with
-//! `--strict` some row not `ok`; the rest still written), 2 usage or I/O error, 130
-//! interrupted.
+//! `--strict` some row not `ok`, counting the rows earlier invocations of a resumed sweep
+//! finished; the rest still written), 2 usage or I/O error, 130 interrupted.
 
 mod bench;
 mod cli;

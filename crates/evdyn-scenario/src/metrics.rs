@@ -667,7 +667,7 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
     /// set-up whose run makes the same first records ([`MetricObserver::restore`]): the
     /// faulty runs of a group before their common onset. `None` with a sink or a driver
     /// accumulator (they hold per-run data).
-    pub fn prefix(&self) -> Option<PrefixState> {
+    pub(crate) fn prefix(&self) -> Option<PrefixState> {
         if self.sink.is_some() || self.driver.is_some() || self.unforwarded.is_some() {
             return None;
         }
@@ -687,7 +687,7 @@ impl<'a, 'b> MetricObserver<'a, 'b> {
     /// Continues from `p` as if this collector had received the records `p` was taken
     /// after. Returns false, changing nothing, when this one has records already, a sink or
     /// a driver accumulator, or another set-up than `p`'s.
-    pub fn restore(&mut self, p: &PrefixState) -> bool {
+    pub(crate) fn restore(&mut self, p: &PrefixState) -> bool {
         let same_maneuver = match (&self.maneuver, &p.maneuver) {
             (None, None) => true,
             (Some(a), Some(b)) => a.same_setup(b),
@@ -874,6 +874,39 @@ impl Observer for MetricObserver<'_, '_> {
 #[cfg(test)]
 mod tests {
     use super::grid_interval_s;
+
+    /// `restore` takes another collector's state only into a fresh one of the same set-up,
+    /// which then continues exactly as the other (the whole-run records included).
+    #[test]
+    fn a_prefix_restores_only_into_the_same_set_up_and_continues_alike() {
+        use evdyn_core::{Observer, Record};
+        let new = |lane: f64| super::MetricObserver::new(None, -1.0, 3.0, 1e-3, 0.0, lane, 0.17, None);
+        let rec = |k: usize| Record {
+            t_s: -1.0 + k as f64 * 1e-3,
+            yaw_rate_rad_s: 0.3 + 1e-3 * (k as f64).sin(),
+            v_m_s: 13.9 - 1e-4 * k as f64,
+            vx_m_s: 13.9,
+            ay_m_s2: 4.0 + (k as f64 * 0.01).cos(),
+            beta_rad: -0.01 * (k as f64 * 0.003).sin(),
+            ..Record::default()
+        };
+        let mut a = new(0.5);
+        for k in 0..1000 {
+            let _ = a.on_record(&rec(k));
+        }
+        let p = a.prefix().expect("no sink, no driver");
+        let mut b = new(0.5);
+        assert!(b.restore(&p));
+        assert!(!new(0.6).restore(&p), "another lane width");
+        let mut c = new(0.5);
+        let _ = c.on_record(&rec(0));
+        assert!(!c.restore(&p), "a collector with records of its own");
+        for k in 1000..=4000 {
+            let _ = a.on_record(&rec(k));
+            let _ = b.on_record(&rec(k));
+        }
+        assert_eq!(format!("{:?}", a.finish()), format!("{:?}", b.finish()));
+    }
 
     /// Grid times since the onset print as the grid says: 1683 steps of 1 ms from an onset
     /// at 0 s on a grid from -1 s are 1.683, not -1 + 2683 * 0.001 - 0.

@@ -422,6 +422,11 @@ def sweep(
     at 1 ms with RK45 at rtol 1e-9, atol 1e-10 (docs/model.md §11.2, 11.5: metrics within 1e-6
     of RK4, a row about 2x cheaper), falling back to RK4 for a run where RK45 would need more
     work than RK4; ``"scenario"`` runs the scenario's own integrator block.
+
+    ``df.attrs["report"]`` holds the counts of this call: ``total`` rows, ``resumed`` (done by
+    an earlier call, with ``resume=True``), ``finished``, and among those finished now
+    ``failed`` and ``infeasible``; ``failed_before`` and ``infeasible_before`` count the
+    resumed rows.
     """
     sc = _as_scenario(scenario)
     _text("integrator", integrator)

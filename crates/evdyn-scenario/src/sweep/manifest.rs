@@ -13,7 +13,7 @@ use super::exec::{RecordMode, SeriesFormat};
 use super::plan::Sampling;
 use super::sink::SUMMARY;
 use crate::mcap_out::Encoding;
-use crate::schema::Scenario;
+use crate::schema::{MethodName, Scenario};
 use crate::timeseries::AtomicFile;
 
 /// Everything that determines a sweep's outputs.
@@ -130,7 +130,7 @@ pub enum OutDirError {
     },
     /// It holds this sweep, complete (and `--resume` was not given).
     #[error(
-        "{dir} already holds this sweep, complete (nothing is left to run; --resume only says so); choose another --out to run it again"
+        "{dir} already holds this sweep, complete (--resume has nothing left to run); choose another --out to run it again"
     )]
     Complete {
         /// The directory.
@@ -199,9 +199,10 @@ pub fn prepare(
         if m.sweep_id != id {
             let differs = differences(&m.sweep, def);
             // a sweep made with its scenario's RK4 (the default before `auto`, docs/model.md §11.5)
-            let hint = if differs.contains("base.integrator.method: rk4 there, rk45 here") {
+            let method = |d: &SweepDef| d.base.integrator.method;
+            let hint = if method(&m.sweep) == MethodName::Rk4 && method(def) == MethodName::Rk45 {
                 "; if it was made with the scenario's own integrator (the sweep default before `auto`), \
-                 resume it with --integrator scenario"
+                 resume it with --integrator scenario (Python: integrator=\"scenario\")"
             } else {
                 ""
             };

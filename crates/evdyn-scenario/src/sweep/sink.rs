@@ -132,12 +132,19 @@ pub struct StatusCounts {
 }
 
 impl StatusCounts {
-    fn add(&mut self, status: &str) {
+    /// Counts one row's status; an unknown one is an error (an exit status must not pass it).
+    fn add(&mut self, status: &str) -> io::Result<()> {
         match super::row::Status::parse(status) {
             Some(super::row::Status::Failed) => self.failed += 1,
             Some(super::row::Status::Infeasible) => self.infeasible += 1,
-            _ => {}
+            Some(super::row::Status::Ok) => {}
+            None => {
+                return Err(io::Error::other(format!(
+                    "a summary row has the unknown status {status:?}"
+                )))
+            }
         }
+        Ok(())
     }
 
     /// The counts of the first `n` rows of `dir`'s summary: its journal while the sweep is
@@ -169,7 +176,7 @@ impl StatusCounts {
             // the run id is never quoted (letters, digits, '-' and '+'), so the status is the
             // second field whatever the later cells hold
             for line in lines.take(n) {
-                c.add(line?.split(',').nth(1).unwrap_or(""));
+                c.add(line?.split(',').nth(1).unwrap_or(""))?;
             }
         } else if let Some(path) = final_summary(dir) {
             let (names, rows) = super::parquet_out::read_cells(&path)?;
@@ -178,7 +185,7 @@ impl StatusCounts {
                 .position(|n| n == "status")
                 .ok_or_else(|| io::Error::other(format!("{} has no status column", path.display())))?;
             for row in rows.iter().take(n) {
-                c.add(&row[k]);
+                c.add(&row[k])?;
             }
         }
         Ok(c)
