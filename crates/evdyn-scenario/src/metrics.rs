@@ -38,7 +38,7 @@ pub struct TwinTrack {
     /// 1 / |B - A|^2 of each segment (0 for a zero-length one, which is skipped).
     inv_len2: Vec<f64>,
     /// The metric collector's state after the records before the onset, taken by the first
-    /// faulty run that made them and restored by the others ([`MetricObserver::restore`]).
+    /// faulty run that made them and restored by the others (`MetricObserver::restore`).
     pub prefix: PrefixCell,
 }
 
@@ -81,7 +81,7 @@ impl core::fmt::Debug for PrefixCell {
 }
 
 /// What a [`MetricObserver`] has accumulated after its first records, and the set-up it
-/// accumulated them with ([`MetricObserver::prefix`]).
+/// accumulated them with (`MetricObserver::prefix`).
 #[derive(Clone, Debug)]
 pub struct PrefixState {
     /// t0, dt, t_fault, lane half-width, beta limit (bits), k_e, k_2, k_last, flags.
