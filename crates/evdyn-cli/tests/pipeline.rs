@@ -182,6 +182,16 @@ fn infeasible_rows_exit_0_and_strict_exits_1() {
         .code(1);
 }
 
+/// `to` as a sweep in `from` (whose summary is `summary`) interrupted after its first `rows`
+/// rows: its manifest and a journal of those rows.
+fn interrupted_copy(from: &Path, summary: &str, rows: usize, to: &Path) -> std::path::PathBuf {
+    std::fs::create_dir_all(to).unwrap();
+    std::fs::copy(from.join("manifest.yaml"), to.join("manifest.yaml")).unwrap();
+    let prefix: String = summary.lines().take(1 + rows).map(|l| format!("{l}\n")).collect();
+    std::fs::write(to.join("summary.csv.partial"), prefix).unwrap();
+    to.to_path_buf()
+}
+
 /// A resumed sweep's exit status and summary line are the whole sweep's: rows an earlier
 /// invocation finished count too (here the two infeasible rows of 200 deg under --strict).
 #[test]
@@ -214,11 +224,7 @@ fn a_resumed_sweep_exits_and_reports_by_all_its_rows() {
         "{text}"
     );
     // interrupted after the two infeasible rows
-    let cut = dir.path().join("cut");
-    std::fs::create_dir_all(&cut).unwrap();
-    std::fs::copy(full.join("manifest.yaml"), cut.join("manifest.yaml")).unwrap();
-    let prefix: String = text.lines().take(1 + 2).map(|l| format!("{l}\n")).collect();
-    std::fs::write(cut.join("summary.csv.partial"), prefix).unwrap();
+    let cut = interrupted_copy(&full, &text, 2, &dir.path().join("cut"));
     let run = |extra: &[&str], code: i32| {
         let o = evdyn()
             .arg("sweep")
@@ -443,11 +449,7 @@ fn one_large_group_cut_across_workers_is_deterministic_and_resumes_mid_group() {
     assert_eq!(one.lines().count(), 1 + 1 + 101);
     assert!(one == two, "jobs 1 and 2 differ");
     // an interrupted sweep: the journal holds a prefix that ends inside the group
-    let cut = dir.path().join("cut");
-    std::fs::create_dir_all(&cut).unwrap();
-    std::fs::copy(dir.path().join("two/manifest.yaml"), cut.join("manifest.yaml")).unwrap();
-    let prefix: String = two.lines().take(1 + 37).map(|l| format!("{l}\n")).collect();
-    std::fs::write(cut.join("summary.csv.partial"), prefix).unwrap();
+    let cut = interrupted_copy(&dir.path().join("two"), &two, 37, &dir.path().join("cut"));
     evdyn()
         .arg("sweep")
         .args(args)
