@@ -181,7 +181,8 @@ const ISSUE_8_INFEASIBLE: [(f64, f64, Option<u64>); 22] = [
     (0.6, 22.0, Some(40_000)),
     (0.6, 24.0, Some(40_000)),
     (0.7, 22.0, Some(40_000)),
-    (0.7, 24.0, None), // oscillating: the prediction does not contract
+    (0.7, 24.0, None), // a stable equilibrium circled slowly: its predictions do not
+    // shrink monotonically, and at 120 s the residual vector's misses the 50 % by 1 %
     (0.8, 22.0, Some(40_000)),
     (0.8, 24.0, None), // unstable equilibrium
     (0.9, 22.0, None),
@@ -213,10 +214,50 @@ fn sixteen_of_the_22_issue_8_rows_start_from_the_steady_state_the_pre_roll_appro
                     assert!(d <= 1e-9, "mu {mu} v {v}: {d:e}");
                 }
             }
-            (Err(SimError::NoSteadyState { method, .. }), None) => assert_eq!(method, "pre-roll", "mu {mu} v {v}"),
+            (Err(SimError::NoSteadyState { method, .. }), None) => {
+                // the scout decides all but the slowly decaying oscillation of mu 0.7, 24 m/s
+                let want = if (mu, v) == (0.7, 24.0) {
+                    "pre-roll"
+                } else {
+                    steady::SCOUT_METHOD
+                };
+                assert_eq!(method, want, "mu {mu} v {v}");
+            }
             (got, _) => panic!("mu {mu} v {v}: {got:?}"),
         }
     }
+}
+
+/// The scout (module docs of `steady`, "The scout") answers `no steady state` only where the
+/// normative pre-roll does: on points the normative pre-roll settles (at 20 s, at 100 s, near
+/// the friction limit), on points it takes the equilibrium for, and on points without a
+/// steady state, where it decides most of them after a 120 s RK4 run at 4 ms (2 ms at 8 m/s)
+/// instead of 1 ms.
+#[test]
+fn the_scout_says_no_steady_state_only_where_the_normative_pre_roll_does() {
+    let pts = [
+        (0.5, 12.0, 180.0),
+        (0.3, 16.0, 74.0),
+        (1.0, 20.0, 60.0),
+        (0.4, 22.0, 74.0),
+        (1.0, 20.0, 74.0),
+        (0.1, 20.0, 80.0),
+        (1.0, 24.0, 74.0),
+        (0.9, 22.0, 74.0),
+        (0.1, 8.0, 180.0),
+    ];
+    let (n, _, _, bad) = compare(&pts);
+    assert_eq!((n, bad), (9, 0));
+    let scouted = pts
+        .iter()
+        .filter(|&&(mu, v, deg)| {
+            matches!(
+                steady::initial_state(&point(mu, v, deg), T0, steady::Initial::Trim),
+                Err(SimError::NoSteadyState { method, .. }) if method == steady::SCOUT_METHOD
+            )
+        })
+        .count();
+    assert_eq!(scouted, 4);
 }
 
 /// Points the full procedure finds feasible only late in the pre-roll (after 40 s or more) are

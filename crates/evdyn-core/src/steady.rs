@@ -51,7 +51,44 @@
 //! the pre-roll never leaves x*'s basin; the 1,080-point grid of `tests/it/steady_verdict.rs`
 //! confirms every such point with a long pre-roll. The other six points (four unstable
 //! equilibria and an oscillation that does not contract, at mu 0.7-1.0 and 22-24 m/s, and one
-//! where Newton finds none, mu 1.0 at 24 m/s) run the full 120 s and stay `NoSteadyState`.
+//! where Newton finds none, mu 1.0 at 24 m/s) stay `NoSteadyState`.
+//!
+//! # The scout: `no steady state` without the 120 s pre-roll at 1 ms (issue 8)
+//!
+//! A point without a steady state ran the whole normative pre-roll, 120,000 RK4 steps: an
+//! infeasible 9-row group of the issue-8 sweep cost 7.5-8.5x a feasible one. Before the
+//! normative pre-roll, the scout runs the same pre-roll from the same guess with RK4 at a
+//! coarser step h (4 or 2 ms, below), checked at the same checkpoints (every 20 s
+//! up to 120 s). It answers `NoSteadyState` (method [`SCOUT_METHOD`], the scout's residual at
+//! 120 s) only if at every checkpoint
+//!
+//! 1. the residual is at least 1e-6 (1e3 x [`STEADY_TOLERANCE`]): far from settling, and
+//! 2. before the last one, Newton from the scout's state finds no equilibrium whose
+//!    linearised 20 s chunk map (of the 1 ms steps, as above) contracts, so there is no
+//!    equilibrium the normative pre-roll could be shown to approach.
+//!
+//! Otherwise, or if the scout's state becomes non-finite, the normative pre-roll decides as
+//! before: the scout never makes a point feasible and never changes a feasible point's state,
+//! and where it answers, its residual stands in the error text for the normative one.
+//!
+//! h is the largest of 4 and 2 ms with `h * lambda <= 2.5`, lambda the fastest decay rate on
+//! the diagonal of the Jacobian at the guess (the wheel-spin mode, about 5500/v 1/s at zero
+//! slip; the guess's kinematic load transfer makes it larger); RK4 is stable on the negative
+//! real axis up to 2.785. At 8 ms the scout goes unstable at 12-14 m/s into a bounded
+//! oscillation whose residual stays at 150-340: that is why the step is capped at 4 ms. Below
+//! about 5 m/s even 2 ms exceeds the bound and the scout is skipped.
+//!
+//! That the scout and the normative pre-roll agree is a check, not a proof: without a steady
+//! state the pre-roll is often chaotic (wheels at the motor speed limit, a sliding mode of the
+//! torque cut-off) and the two trajectories part, but neither settles. On the 1,080 grid points
+//! of `tests/it/steady_verdict.rs` and the 64 points of the issue-8 sweep (74 deg, mu
+//! 0.3..1.0, 10..24 m/s) every verdict and every state equals the normative procedure's; at
+//! 4 ms everywhere (without the bound on h) the grid agrees too. The scout decides 363 of the grid's 397 points without
+//! a steady state and 5 of the issue sweep's 6. It leaves mu 0.7 at 24 m/s to the normative
+//! pre-roll: a stable equilibrium circled slowly, whose last prediction misses the 50 %
+//! validation by 1 %. Cost (callgrind, one 9-row group with the default integrator): feasible
+//! 70.9 M instructions; infeasible 134-163 M (1.9-2.3x), was 521-635 M; the points that take
+//! the equilibrium pay the scout's first chunk and a Newton solve, +7-10 %.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -212,6 +249,14 @@ pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s:
     let chunk = math::round(duration_s / dt_s).max(1.0) as u64;
     let max_steps = math::round(MAX_PREROLL_S / dt_s) as u64;
     let last = max_steps.max(chunk);
+    if duration_s == PREROLL_DURATION_S && dt_s == PREROLL_DT_S {
+        if let Some(residual) = scout_finds_no_steady_state(veh, t0_s) {
+            return Err(SimError::NoSteadyState {
+                residual,
+                method: SCOUT_METHOD,
+            });
+        }
+    }
     let mut x = initial_guess(veh, t0_s);
     let mut steps = 0;
     let mut predictor: Option<Predictor> = None;
@@ -257,6 +302,74 @@ pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s:
             p.predict_from(&x);
         }
     }
+}
+
+/// What a `NoSteadyState` decided by the scout names as tried last (module docs, "The scout").
+pub const SCOUT_METHOD: &str = "pre-roll scout";
+
+/// Residual \[SI\] below which a scout checkpoint may be close enough to settling that the
+/// normative pre-roll decides: [`PREDICTION_MARGIN`] x [`STEADY_TOLERANCE`] = 1e-6.
+const SCOUT_MARGIN: f64 = PREDICTION_MARGIN * STEADY_TOLERANCE;
+
+/// Checkpoints of the normative pre-roll: every [`PREROLL_DURATION_S`] up to [`MAX_PREROLL_S`].
+const SCOUT_CHECKPOINTS: usize = 6;
+
+/// Largest ratio of the scout's RK4 step to [`PREROLL_DT_S`] (4 ms; module docs, "The scout").
+const SCOUT_MAX_RATIO: u64 = 4;
+
+/// Largest `h * lambda` of the scout's step on the fastest decay rate at the guess: RK4 is
+/// stable on the negative real axis up to 2.785; 2.5 keeps a 10 % margin.
+const SCOUT_STABILITY: f64 = 2.5;
+
+/// The scout's step as a multiple of [`PREROLL_DT_S`]: 4 or 2, the largest with
+/// `h * lambda <=` [`SCOUT_STABILITY`], where lambda is the fastest decay rate on the diagonal
+/// of the Jacobian of v_x, v_y, r, omega_i, alpha'_i at the guess of 8.0 step 1 (the wheel-spin
+/// mode, about 5500/v 1/s at zero slip, where the slip stiffness is largest); `None` if even
+/// 2 ms exceed it (below about 5 m/s).
+fn scout_ratio<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, guess: &State) -> Option<u64> {
+    let ph = Phase::preroll(veh.maneuver(), t0_s);
+    let mut lambda = 0.0f64;
+    for i in state::VX..state::AX_LT {
+        let h = 1e-6 * math::abs(guess[i]).max(1.0);
+        let (mut xp, mut xm) = (*guess, *guess);
+        xp[i] += h;
+        xm[i] -= h;
+        let d = (veh.derivatives(t0_s, &xp, &ph)[i] - veh.derivatives(t0_s, &xm, &ph)[i]) / (2.0 * h);
+        lambda = lambda.max(math::abs(d));
+    }
+    let mut ratio = SCOUT_MAX_RATIO;
+    while ratio >= 2 {
+        if ratio as f64 * PREROLL_DT_S * lambda <= SCOUT_STABILITY {
+            return Some(ratio);
+        }
+        ratio /= 2;
+    }
+    None
+}
+
+/// The scout of the normative pre-roll (module docs, "The scout"): the same pre-roll from the
+/// same guess with RK4 at a 2 or 4 ms step, checked at the same checkpoints (every 20 s up to
+/// 120 s). Returns its residual at 120 s if at every checkpoint the residual is at least
+/// 1e-6 and, at every checkpoint before the last, Newton from its state finds no equilibrium
+/// whose linearised chunk map contracts; `None` (the normative pre-roll decides) otherwise,
+/// or if the scout's state becomes non-finite.
+fn scout_finds_no_steady_state<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> Option<f64> {
+    let mut y = initial_guess(veh, t0_s);
+    let ratio = scout_ratio(veh, t0_s, &y)?;
+    let chunk = math::round(PREROLL_DURATION_S / PREROLL_DT_S) as u64;
+    let dt_s = ratio as f64 * PREROLL_DT_S;
+    let mut residual = f64::NAN;
+    for k in 1..=SCOUT_CHECKPOINTS {
+        y = reset_position(preroll_from(veh, t0_s, y, chunk / ratio, dt_s).ok()?);
+        residual = steady_residual(veh, t0_s, &y);
+        if residual.is_nan() || residual < SCOUT_MARGIN {
+            return None;
+        }
+        if k < SCOUT_CHECKPOINTS && Predictor::at(veh, t0_s, &y, chunk, PREROLL_DT_S).is_some_and(|p| p.contracts()) {
+            return None;
+        }
+    }
+    Some(residual)
 }
 
 /// Factor by which every predicted checkpoint residual up to 120 s must exceed
@@ -383,6 +496,15 @@ impl Predictor {
         }
     }
 
+    /// Whether the chunk map contracts: `|P^32|` (max row sum) at most [`STABILITY_NORM`].
+    fn contracts(&self) -> bool {
+        let powered = matrix_power(self.chunk_map, STABILITY_POWER);
+        let row_sum = (0..N_TRIM)
+            .map(|r| powered.row(r).iter().map(|v| math::abs(*v)).sum::<f64>())
+            .fold(0.0f64, f64::max);
+        row_sum <= STABILITY_NORM
+    }
+
     fn predict_from(&mut self, x: &State) {
         let e = self.chunk_map * deviation(x, &self.eq);
         self.next = Some(with_deviation(&self.eq, &e));
@@ -428,11 +550,7 @@ fn early_verdict<T: TireModel>(
     if !valid {
         return Verdict::Continue;
     }
-    let powered = matrix_power(p.chunk_map, STABILITY_POWER);
-    let row_sum = (0..N_TRIM)
-        .map(|r| powered.row(r).iter().map(|v| math::abs(*v)).sum::<f64>())
-        .fold(0.0f64, f64::max);
-    if row_sum.is_nan() || row_sum > STABILITY_NORM {
+    if !p.contracts() {
         return Verdict::Continue;
     }
     let mut ek = c.e;
@@ -592,4 +710,51 @@ pub fn prediction_diagnostics<T: TireModel>(
         *o = steady_residual(veh, t0_s, &with_deviation(&p.eq, &ek));
     }
     Some((c.state_err / c.e_norm, c.f_err / c.f_norm))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::maneuver::{Maneuver, Steering};
+    use crate::params::VehicleParams;
+    use crate::state::PerWheel;
+    use crate::tire::Hsri;
+    use crate::vehicle::SlipParams;
+
+    fn at(v_m_s: f64) -> Vehicle<Hsri> {
+        let m = Maneuver {
+            speed_ref_m_s: v_m_s,
+            steering: Steering::Constant {
+                angle_rad: math::deg_to_rad(74.0),
+            },
+            road_friction: PerWheel::splat(0.9),
+            ..Maneuver::default()
+        };
+        Vehicle::new(
+            VehicleParams::default(),
+            SlipParams::default(),
+            Hsri::default(),
+            m,
+            None,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_scout_step_shrinks_with_speed_where_the_wheel_spin_mode_stiffens() {
+        let ratio = |v: f64| {
+            let veh = at(v);
+            scout_ratio(&veh, -1.0, &initial_guess(&veh, -1.0))
+        };
+        assert_eq!(ratio(24.0), Some(4));
+        assert_eq!(ratio(8.0), Some(2));
+        assert_eq!(ratio(3.0), None);
+    }
+
+    #[test]
+    fn the_scout_checks_the_normative_checkpoints() {
+        assert_eq!(SCOUT_CHECKPOINTS as f64 * PREROLL_DURATION_S, MAX_PREROLL_S);
+        let chunk = math::round(PREROLL_DURATION_S / PREROLL_DT_S) as u64;
+        assert_eq!(chunk % SCOUT_MAX_RATIO, 0);
+    }
 }
