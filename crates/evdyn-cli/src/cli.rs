@@ -96,9 +96,9 @@ keys and values (`mu: 0.3..1.0`, `wheels: RL,RR`), `vary:` (dotted paths), `zip:
 optionally `samples:` and `seed:`. Flags override the file; a flag not given changes nothing.
 
 Rows: status ok, infeasible (no steady state: the operating point does not exist) or failed
-(non-finite state, step underflow). Exit status: 0 completed (infeasible rows included), 1 some
-row failed (--strict: some row not ok), also among the rows a resumed sweep found done, 2 bad
-input or I/O error, 130 interrupted.";
+(non-finite state, step underflow). Exit status, over all rows (a resumed sweep counts the rows
+it found done too): 0 completed, infeasible rows included; 1 some row failed (with --strict:
+some row not ok); 2 bad input or I/O error; 130 interrupted.";
 
 fn sweep_help() -> String {
     format!("{SWEEP_HELP}\n\n{}", find::FIND_HELP)
@@ -819,15 +819,16 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         }
         plan => plan?,
     };
-    if let Some(line) = &auto_integrator {
-        eprintln!("{line}");
-    }
     if a.dry_run {
+        if let Some(line) = &auto_integrator {
+            eprintln!("{line}");
+        }
         return dry_run(&plan, record, format, encoding, jobs);
     }
     let argv: Vec<String> = std::env::args().collect();
     let start = std::time::Instant::now();
-    let mut progress = Progress::new(plan.len());
+    // the integrator line once the output directory is accepted, not before a refusal
+    let mut progress = Progress::new(plan.len(), auto_integrator);
     let mut table = table::TableSink::default();
     let (_, report) = study.run_planned(plan, a.resume, &argv, &cancel, &mut [&mut table], &mut |done, total| {
         progress.update(done, total)
@@ -998,10 +999,12 @@ struct Progress {
     start: std::time::Instant,
     /// Rows done when the first update came (a resume's finished rows).
     before: Option<usize>,
+    /// A line to print before the first update (or at the end, if none came).
+    note: Option<String>,
 }
 
 impl Progress {
-    fn new(total: usize) -> Self {
+    fn new(total: usize, note: Option<String>) -> Self {
         use std::io::IsTerminal;
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = indicatif::ProgressBar::new(total as u64);
@@ -1016,11 +1019,18 @@ impl Progress {
             last: std::time::Instant::now(),
             start: std::time::Instant::now(),
             before: None,
+            note,
         }
     }
 
     fn update(&mut self, done: usize, total: usize) {
         let first = self.before.is_none();
+        if let Some(n) = self.note.take() {
+            match &self.bar {
+                Some(b) => b.println(n),
+                None => eprintln!("{n}"),
+            }
+        }
         let before = *self.before.get_or_insert(done);
         match &self.bar {
             Some(b) => {
@@ -1044,7 +1054,10 @@ impl Progress {
         }
     }
 
-    fn finish(&self) {
+    fn finish(&mut self) {
+        if let Some(n) = self.note.take() {
+            eprintln!("{n}");
+        }
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }

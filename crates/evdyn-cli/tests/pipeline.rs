@@ -267,6 +267,8 @@ fn a_resumed_sweep_exits_and_reports_by_all_its_rows() {
         .code(2);
     let e = String::from_utf8(o.get_output().stderr.clone()).unwrap();
     assert!(e.contains("holds no sweep to resume"), "{e}");
+    // and says so alone: what integrator it would have used comes only once it runs
+    assert!(!e.contains("integrator:"), "{e}");
     assert!(!none.exists());
 }
 
