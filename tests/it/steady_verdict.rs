@@ -131,8 +131,10 @@ fn verdicts_equal_the_full_procedure_on_the_grid() {
             }
         }
     }
-    let (n, _, _, bad) = compare(&pts);
-    assert_eq!((n, bad), (1080, 0));
+    // the counts too: `compare` cannot tell a point the equilibrium makes feasible from one
+    // wrongly called `no steady state` (the procedure says neither settles)
+    let (n, feasible, by_equilibrium, bad) = compare(&pts);
+    assert_eq!((n, feasible, by_equilibrium, bad), (1080, 428, 255, 0));
 }
 
 #[test]
@@ -246,8 +248,9 @@ fn the_scout_says_no_steady_state_only_where_the_normative_pre_roll_does() {
         (0.9, 22.0, 74.0),
         (0.1, 8.0, 180.0),
     ];
-    let (n, _, _, bad) = compare(&pts);
-    assert_eq!((n, bad), (9, 0));
+    // settled by the pre-roll (100 s, 20 s) or the trim; the equilibrium at 40 s and 100 s
+    let (n, feasible, by_equilibrium, bad) = compare(&pts);
+    assert_eq!((n, feasible, by_equilibrium, bad), (9, 3, 2, 0));
     let scouted = pts
         .iter()
         .filter(|&&(mu, v, deg)| {

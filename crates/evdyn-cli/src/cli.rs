@@ -999,7 +999,7 @@ struct Progress {
     start: std::time::Instant,
     /// Rows done when the first update came (a resume's finished rows).
     before: Option<usize>,
-    /// A line to print before the first update (or at the end, if none came).
+    /// A line to print before the first update (none comes when nothing is left to run).
     note: Option<String>,
 }
 
@@ -1054,10 +1054,7 @@ impl Progress {
         }
     }
 
-    fn finish(&mut self) {
-        if let Some(n) = self.note.take() {
-            eprintln!("{n}");
-        }
+    fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }

@@ -50,13 +50,14 @@
 //! x* to 3.2e-12 relative. The linearisation and its validation are a check, not a proof that
 //! the pre-roll never leaves x*'s basin; the 1,080-point grid of `tests/it/steady_verdict.rs`
 //! confirms every such point with a long pre-roll. The other six points (four unstable
-//! equilibria and an oscillation that does not contract, at mu 0.7-1.0 and 22-24 m/s, and one
-//! where Newton finds none, mu 1.0 at 24 m/s) stay `NoSteadyState`.
+//! equilibria at mu 0.8-1.0 and 22-24 m/s; one where Newton finds none, mu 1.0 at 24 m/s; and
+//! mu 0.7 at 24 m/s, a stable equilibrium the pre-roll circles without a prediction that
+//! validates and shrinks) stay `NoSteadyState`.
 //!
 //! # The scout: `no steady state` without the 120 s pre-roll at 1 ms (issue 8)
 //!
 //! A point without a steady state ran the whole normative pre-roll, 120,000 RK4 steps: an
-//! infeasible 9-row group of the issue-8 sweep cost 7.5-8.5x a feasible one. Before the
+//! infeasible 9-row group of the issue-8 sweep cost 7.3-9.0x a feasible one. Before the
 //! normative pre-roll, the scout runs the same pre-roll from the same guess with RK4 at a
 //! coarser step h (4 or 2 ms, below), checked at the same checkpoints (every 20 s
 //! up to 120 s). It answers `NoSteadyState` (method [`SCOUT_METHOD`], the scout's residual at
@@ -74,9 +75,15 @@
 //! h is the largest of 4 and 2 ms with `h * lambda <= 2.5`, lambda the fastest decay rate on
 //! the diagonal of the Jacobian at the guess (the wheel-spin mode, about 5500/v 1/s at zero
 //! slip; the guess's kinematic load transfer makes it larger); RK4 is stable on the negative
-//! real axis up to 2.785. At 8 ms the scout goes unstable at 12-14 m/s into a bounded
-//! oscillation whose residual stays at 150-340: that is why the step is capped at 4 ms. Below
-//! about 5 m/s even 2 ms exceeds the bound and the scout is skipped.
+//! real axis up to 2.785. Without that bound, at 8 ms everywhere, the scout goes unstable at
+//! 12-14 m/s (h * lambda about 3-4) into a bounded oscillation whose residual stays at 150-340
+//! and would pass for `no steady state`: the failure the bound prevents. The cap of 4 ms is the
+//! largest step checked on the grid (at 4 ms everywhere, bound or not, every verdict agrees).
+//! Below about 5 m/s even 2 ms exceeds the bound and the scout is skipped.
+//!
+//! After a failed trim the scout runs first. A pre-roll asked for by name (`initial: {method:
+//! preroll}`, [`preroll`]) runs it only once its first chunk has not settled, so the points
+//! that settle in 20 s pay nothing for it.
 //!
 //! That the scout and the normative pre-roll agree is a check, not a proof: without a steady
 //! state the pre-roll is often chaotic (wheels at the motor speed limit, a sliding mode of the
@@ -148,7 +155,7 @@ pub enum SteadyMethod {
         steps: u64,
     },
     /// The equilibrium Newton finds from an unsettled pre-roll state, which the pre-roll is
-    /// shown to approach (module docs, "Early verdict"): the state a longer pre-roll settles
+    /// shown to approach (module docs, "A steady state beyond the 120 s cap"): the state a longer pre-roll settles
     /// to.
     PreRollThenTrim {
         /// RK4 steps of the pre-roll before the decision.
@@ -237,9 +244,32 @@ fn reset_position(mut x: State) -> State {
 /// The normative pre-roll (docs/model.md §8.0 steps 1–3) of `duration_s` at `dt_s`, extended in
 /// `duration_s` chunks up to [`MAX_PREROLL_S`] while not steady.
 ///
+/// With the normative 20 s at 1 ms, the scout (module docs, "The scout") runs once the first
+/// chunk has not settled and may answer `NoSteadyState` with its own residual.
+///
 /// # Errors
-/// `NoSteadyState` if 120 s do not settle; a non-finite state.
+/// `NoSteadyState` if 120 s do not settle, or the scout finds none; a non-finite state.
 pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s: f64) -> Result<SteadyState, SimError> {
+    preroll_scouted(veh, t0_s, duration_s, dt_s, ScoutWhen::AfterFirstChunk)
+}
+
+/// When the scout runs in a normative pre-roll.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum ScoutWhen {
+    /// Before the pre-roll: after a failed trim, where the point is a hard one.
+    First,
+    /// Once the first chunk has not settled: a pre-roll asked for by name, which usually
+    /// settles in the first chunk and should not pay for a scout then.
+    AfterFirstChunk,
+}
+
+fn preroll_scouted<T: TireModel>(
+    veh: &Vehicle<T>,
+    t0_s: f64,
+    duration_s: f64,
+    dt_s: f64,
+    when: ScoutWhen,
+) -> Result<SteadyState, SimError> {
     if !(dt_s > 0.0 && duration_s > 0.0 && dt_s.is_finite() && duration_s.is_finite()) {
         return Err(SimError::Config {
             field: "initial",
@@ -249,13 +279,22 @@ pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s:
     let chunk = math::round(duration_s / dt_s).max(1.0) as u64;
     let max_steps = math::round(MAX_PREROLL_S / dt_s) as u64;
     let last = max_steps.max(chunk);
-    if duration_s == PREROLL_DURATION_S && dt_s == PREROLL_DT_S {
-        if let Some(residual) = scout_finds_no_steady_state(veh, t0_s) {
-            return Err(SimError::NoSteadyState {
+    let normative = duration_s == PREROLL_DURATION_S && dt_s == PREROLL_DT_S;
+    // right-hand sides the scout spent, if it ran
+    let mut scout_rhs = 0;
+    let scout = |scout_rhs: &mut u64| -> Result<(), SimError> {
+        let (none, rhs) = scout_finds_no_steady_state(veh, t0_s);
+        *scout_rhs = rhs;
+        match none {
+            Some(residual) => Err(SimError::NoSteadyState {
                 residual,
                 method: SCOUT_METHOD,
-            });
+            }),
+            None => Ok(()),
         }
+    };
+    if normative && when == ScoutWhen::First {
+        scout(&mut scout_rhs)?;
     }
     let mut x = initial_guess(veh, t0_s);
     let mut steps = 0;
@@ -270,8 +309,11 @@ pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s:
                 x,
                 residual,
                 method: SteadyMethod::PreRoll { steps },
-                rhs_calls: 4 * steps + 1,
+                rhs_calls: 4 * steps + 1 + scout_rhs,
             });
+        }
+        if normative && when == ScoutWhen::AfterFirstChunk && steps == chunk {
+            scout(&mut scout_rhs)?;
         }
         // checkpoints still to come: steps + chunk, .., steps + remaining * chunk <= last
         let remaining = if steps + chunk > last {
@@ -286,7 +328,7 @@ pub fn preroll<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, duration_s: f64, dt_s:
                 x: p.eq,
                 residual: steady_residual(veh, t0_s, &p.eq),
                 method: SteadyMethod::PreRollThenTrim { steps },
-                rhs_calls: 4 * steps + 1 + p.rhs_calls,
+                rhs_calls: 4 * steps + 1 + p.rhs_calls + scout_rhs,
             });
         }
         if remaining == 0 {
@@ -323,18 +365,21 @@ const SCOUT_STABILITY: f64 = 2.5;
 
 /// The scout's step as a multiple of [`PREROLL_DT_S`]: 4 or 2, the largest with
 /// `h * lambda <=` [`SCOUT_STABILITY`], where lambda is the fastest decay rate on the diagonal
-/// of the Jacobian of v_x, v_y, r, omega_i, alpha'_i at the guess of 8.0 step 1 (the wheel-spin
-/// mode, about 5500/v 1/s at zero slip, where the slip stiffness is largest); `None` if even
-/// 2 ms exceed it (below about 5 m/s).
+/// of the Jacobian of v_x, v_y, r, omega_i, alpha'_i, a_x,lt, a_y,lt at the guess of 8.0 step
+/// 1 (the wheel-spin mode, about 5500/v 1/s at zero slip, where the slip stiffness is
+/// largest); `None` if even 2 ms exceed it (below about 5 m/s) or a rate is not finite.
 fn scout_ratio<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, guess: &State) -> Option<u64> {
     let ph = Phase::preroll(veh.maneuver(), t0_s);
     let mut lambda = 0.0f64;
-    for i in state::VX..state::AX_LT {
+    for i in state::VX..state::Z {
         let h = 1e-6 * math::abs(guess[i]).max(1.0);
         let (mut xp, mut xm) = (*guess, *guess);
         xp[i] += h;
         xm[i] -= h;
         let d = (veh.derivatives(t0_s, &xp, &ph)[i] - veh.derivatives(t0_s, &xm, &ph)[i]) / (2.0 * h);
+        if !d.is_finite() {
+            return None;
+        }
         lambda = lambda.max(math::abs(d));
     }
     let mut ratio = SCOUT_MAX_RATIO;
@@ -352,29 +397,43 @@ fn scout_ratio<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, guess: &State) -> Opti
 /// 120 s). Returns its residual at 120 s if at every checkpoint the residual is at least
 /// 1e-6 and, at every checkpoint before the last, Newton from its state finds no equilibrium
 /// whose linearised chunk map contracts; `None` (the normative pre-roll decides) otherwise,
-/// or if the scout's state becomes non-finite.
-fn scout_finds_no_steady_state<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> Option<f64> {
+/// or if the scout's state becomes non-finite. Also returns the right-hand sides it spent
+/// (Newton solves that fail not counted, as in the normative pre-roll).
+fn scout_finds_no_steady_state<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> (Option<f64>, u64) {
     let mut y = initial_guess(veh, t0_s);
-    let ratio = scout_ratio(veh, t0_s, &y)?;
+    // the step estimate's central differences
+    let mut rhs = 2 * (state::Z - state::VX) as u64;
+    let Some(ratio) = scout_ratio(veh, t0_s, &y) else {
+        return (None, rhs);
+    };
     let chunk = math::round(PREROLL_DURATION_S / PREROLL_DT_S) as u64;
     let dt_s = ratio as f64 * PREROLL_DT_S;
-    let mut residual = f64::NAN;
     for k in 1..=SCOUT_CHECKPOINTS {
-        y = reset_position(preroll_from(veh, t0_s, y, chunk / ratio, dt_s).ok()?);
-        residual = steady_residual(veh, t0_s, &y);
-        if residual.is_nan() || residual < SCOUT_MARGIN {
-            return None;
+        rhs += 4 * (chunk / ratio) + 1;
+        let Ok(next) = preroll_from(veh, t0_s, y, chunk / ratio, dt_s) else {
+            return (None, rhs);
+        };
+        y = reset_position(next);
+        let residual = steady_residual(veh, t0_s, &y);
+        if !residual.is_finite() || residual < SCOUT_MARGIN {
+            return (None, rhs);
         }
-        if k < SCOUT_CHECKPOINTS && Predictor::at(veh, t0_s, &y, chunk, PREROLL_DT_S).is_some_and(|p| p.contracts()) {
-            return None;
+        if k == SCOUT_CHECKPOINTS {
+            return (Some(residual), rhs);
+        }
+        if let Some(p) = Predictor::at(veh, t0_s, &y, chunk, PREROLL_DT_S) {
+            rhs += p.rhs_calls;
+            if p.contracts() {
+                return (None, rhs);
+            }
         }
     }
-    Some(residual)
+    (None, rhs)
 }
 
 /// Factor by which every predicted checkpoint residual up to 120 s must exceed
 /// [`STEADY_TOLERANCE`] for the equilibrium to be taken before the last checkpoint (module
-/// docs, "Early verdict"): where the pre-roll may still settle by 120 s, it runs, and its
+/// docs, "A steady state beyond the 120 s cap"): where the pre-roll may still settle by 120 s, it runs, and its
 /// own state is x(t0).
 pub const PREDICTION_MARGIN: f64 = 1e3;
 
@@ -384,7 +443,7 @@ const STABILITY_NORM: f64 = 0.5;
 /// See [`STABILITY_NORM`].
 const STABILITY_POWER: u64 = 32;
 
-/// Largest relative error of the validated one-chunk prediction (module docs, "Early verdict").
+/// Largest relative error of the validated one-chunk prediction (module docs, "A steady state beyond the 120 s cap").
 pub const PREDICTION_VALIDATION: f64 = 0.5;
 
 type Mat14 = SMatrix<f64, N_TRIM, N_TRIM>;
@@ -526,7 +585,7 @@ fn matrix_power(mut m: Mat14, mut n: u64) -> Mat14 {
     acc
 }
 
-/// The verdict at a checkpoint `x` that did not settle (module docs, "Early verdict"):
+/// The verdict at a checkpoint `x` that did not settle (module docs, "A steady state beyond the 120 s cap"):
 /// `Equilibrium` only if the prediction made one chunk ago is validated by `x`, the chunk map
 /// contracts, and the prediction from `x` of each of the `remaining` checkpoints (none at the
 /// last one) approaches the equilibrium and keeps the residual above
@@ -672,7 +731,9 @@ pub fn trim_from<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, x0: State) -> Result
 /// `NoSteadyState` when neither trim nor a 120 s pre-roll settles.
 pub fn initial_state<T: TireModel>(veh: &Vehicle<T>, t0_s: f64, method: Initial) -> Result<SteadyState, SimError> {
     let mut ss = match method {
-        Initial::Trim => trim(veh, t0_s).or_else(|_| preroll(veh, t0_s, PREROLL_DURATION_S, PREROLL_DT_S)),
+        Initial::Trim => {
+            trim(veh, t0_s).or_else(|_| preroll_scouted(veh, t0_s, PREROLL_DURATION_S, PREROLL_DT_S, ScoutWhen::First))
+        }
         Initial::PreRoll { duration_s, dt_s } => preroll(veh, t0_s, duration_s, dt_s),
     }?;
     // the driver is inactive in the pre-roll and starts from the steering input it held
