@@ -155,8 +155,8 @@ pub enum SteadyMethod {
         steps: u64,
     },
     /// The equilibrium Newton finds from an unsettled pre-roll state, which the pre-roll is
-    /// shown to approach (module docs, "A steady state beyond the 120 s cap"): the state a longer pre-roll settles
-    /// to.
+    /// shown to approach (module docs, "A steady state beyond the 120 s cap"): the state a
+    /// longer pre-roll settles to.
     PreRollThenTrim {
         /// RK4 steps of the pre-roll before the decision.
         steps: u64,
@@ -282,19 +282,8 @@ fn preroll_scouted<T: TireModel>(
     let normative = duration_s == PREROLL_DURATION_S && dt_s == PREROLL_DT_S;
     // right-hand sides the scout spent, if it ran
     let mut scout_rhs = 0;
-    let scout = |scout_rhs: &mut u64| -> Result<(), SimError> {
-        let (none, rhs) = scout_finds_no_steady_state(veh, t0_s);
-        *scout_rhs = rhs;
-        match none {
-            Some(residual) => Err(SimError::NoSteadyState {
-                residual,
-                method: SCOUT_METHOD,
-            }),
-            None => Ok(()),
-        }
-    };
     if normative && when == ScoutWhen::First {
-        scout(&mut scout_rhs)?;
+        scout_rhs = scout(veh, t0_s)?;
     }
     let mut x = initial_guess(veh, t0_s);
     let mut steps = 0;
@@ -313,7 +302,7 @@ fn preroll_scouted<T: TireModel>(
             });
         }
         if normative && when == ScoutWhen::AfterFirstChunk && steps == chunk {
-            scout(&mut scout_rhs)?;
+            scout_rhs = scout(veh, t0_s)?;
         }
         // checkpoints still to come: steps + chunk, .., steps + remaining * chunk <= last
         let remaining = if steps + chunk > last {
@@ -343,6 +332,18 @@ fn preroll_scouted<T: TireModel>(
         if let Some(p) = predictor.as_mut() {
             p.predict_from(&x);
         }
+    }
+}
+
+/// The scout as a verdict: `NoSteadyState` (method [`SCOUT_METHOD`], the scout's residual at
+/// 120 s) where it finds none, else the right-hand sides it spent.
+fn scout<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> Result<u64, SimError> {
+    match scout_finds_no_steady_state(veh, t0_s) {
+        (Some(residual), _) => Err(SimError::NoSteadyState {
+            residual,
+            method: SCOUT_METHOD,
+        }),
+        (None, rhs) => Ok(rhs),
     }
 }
 
@@ -433,8 +434,8 @@ fn scout_finds_no_steady_state<T: TireModel>(veh: &Vehicle<T>, t0_s: f64) -> (Op
 
 /// Factor by which every predicted checkpoint residual up to 120 s must exceed
 /// [`STEADY_TOLERANCE`] for the equilibrium to be taken before the last checkpoint (module
-/// docs, "A steady state beyond the 120 s cap"): where the pre-roll may still settle by 120 s, it runs, and its
-/// own state is x(t0).
+/// docs, "A steady state beyond the 120 s cap"): where the pre-roll may still settle by 120 s,
+/// it runs, and its own state is x(t0).
 pub const PREDICTION_MARGIN: f64 = 1e3;
 
 /// Bound on `|P^STABILITY_POWER|` (max row sum) that shows the linearised chunk map `P`
@@ -443,7 +444,8 @@ const STABILITY_NORM: f64 = 0.5;
 /// See [`STABILITY_NORM`].
 const STABILITY_POWER: u64 = 32;
 
-/// Largest relative error of the validated one-chunk prediction (module docs, "A steady state beyond the 120 s cap").
+/// Largest relative error of the validated one-chunk prediction (module docs, "A steady state
+/// beyond the 120 s cap").
 pub const PREDICTION_VALIDATION: f64 = 0.5;
 
 type Mat14 = SMatrix<f64, N_TRIM, N_TRIM>;
