@@ -108,7 +108,11 @@ impl Segments {
     }
 }
 
-/// Sends one record (if wanted) and applies the stop rules.
+/// Sends one full record (if wanted) and applies the stop rules. With `dense`, the rates
+/// (dv_x/dt, dv_y/dt, d(delta_H)/dt) of RK45's dense output at an interior grid point, the
+/// record's body fields are those a body record there has (a_x, a_y and the steering rate
+/// from the dense derivative, docs/model.md §10.3): the metrics of a run do not depend on
+/// whether its full records are written.
 #[allow(clippy::too_many_arguments)]
 fn emit<T: TireModel, O: Observer>(
     veh: &Vehicle<T>,
@@ -119,10 +123,14 @@ fn emit<T: TireModel, O: Observer>(
     t: f64,
     x: &State,
     stop_speed: Option<f64>,
+    dense: Option<[f64; 3]>,
 ) -> Flow {
     let mut flow = Flow::Go;
     if obs.wants_records() {
-        let (_, rec) = veh.derivatives_and_record(t, x, phase, drv);
+        let (_, mut rec) = veh.derivatives_and_record(t, x, phase, drv);
+        if let Some(dv) = dense {
+            veh.body_fields_into(t, x, dv, phase, drv, &mut rec);
+        }
         *records += 1;
         if obs.on_record(&rec) == ControlFlow::Break(()) {
             flow = Flow::Stop;
@@ -373,7 +381,7 @@ fn run_rk4<T: TireModel, O: Observer>(
         let stop_here = below(&x, cfg.stop_below_speed_m_s);
         if k == n || stop_here {
             if wants && (due || stop_here) {
-                let _ = emit(veh, drv, &phase, obs, &mut records, t, &x, None);
+                let _ = emit(veh, drv, &phase, obs, &mut records, t, &x, None, None);
             }
             return Ok(RunStats {
                 steps: rk.stats,
@@ -761,7 +769,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                             Flow::Go
                         }
                     }
-                    _ => emit(veh, drv, &phase, obs, &mut records, p.t_s, &p.x, stop),
+                    _ => emit(veh, drv, &phase, obs, &mut records, p.t_s, &p.x, stop, p.dv_dt),
                 };
                 if flow == Flow::Stop {
                     return Ok(End::Done(done(&rk, p.t_run_s, p.x, records)));
@@ -812,7 +820,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                     };
                     h.put(next, p)?;
                 }
-                let flow = emit(veh, drv, &phase, obs, &mut records, grid(next), &x, stop);
+                let flow = emit(veh, drv, &phase, obs, &mut records, grid(next), &x, stop, None);
                 next += 1;
                 if flow == Flow::Stop {
                     return Ok(End::Done(done(&rk, t, x, records)));
@@ -854,7 +862,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                 let xg = rk.dense_output(tg);
                 let body = wants && obs.next_record() == RecordDetail::Body;
                 // (dv_x/dt, dv_y/dt, d(delta_H)/dt); the last is 0 without a driver
-                let dv = (body || head.is_some()).then(|| {
+                let dv = (wants || head.is_some()).then(|| {
                     let steer = if drv.is_some() {
                         rk.dense_rate(tg, state::DELTA_H)
                     } else {
@@ -883,7 +891,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                             Flow::Go
                         }
                     }
-                    _ => emit(veh, drv, &phase, obs, &mut records, tg, &xg, stop),
+                    _ => emit(veh, drv, &phase, obs, &mut records, tg, &xg, stop, dv),
                 };
                 next += 1;
                 if flow == Flow::Stop {
@@ -901,7 +909,7 @@ fn run_rk45<T: TireModel, O: Observer>(
                     };
                     h.put(next, p)?;
                 }
-                let flow = emit(veh, drv, &phase, obs, &mut records, grid(next), &x, stop);
+                let flow = emit(veh, drv, &phase, obs, &mut records, grid(next), &x, stop, None);
                 next += 1;
                 if flow == Flow::Stop {
                     return Ok(End::Done(done(&rk, t, x, records)));
@@ -910,6 +918,6 @@ fn run_rk45<T: TireModel, O: Observer>(
         }
     }
     // the end point t1 (on the grid or not) is always recorded
-    let _ = emit(veh, drv, &phase, obs, &mut records, t1, &x, None);
+    let _ = emit(veh, drv, &phase, obs, &mut records, t1, &x, None, None);
     Ok(End::Done(done(&rk, t1, x, records)))
 }

@@ -897,7 +897,12 @@ pub struct PhasedVehicle<'v, T: TireModel> {
 }
 
 impl<T: TireModel> OdeSystem<N_STATES> for PhasedVehicle<'_, T> {
-    #[inline(always)]
+    /// Out of line on purpose: inlined, the ~13 KB right-hand side was copied into each stage of
+    /// the steppers (RK45's step grew to 92 KB, RK4's to 41 KB), more than the 32 KB L1
+    /// instruction cache. Cachegrind of the 101-row default sweep counted 59.1 M I1 misses in
+    /// 765 M instructions inlined and 3.5 M in 771 M out of line; the sweep row got 5-14 % faster
+    /// in wall time (README, Performance).
+    #[inline(never)]
     fn rhs(&self, t_s: f64, x: &State) -> State {
         self.vehicle
             .derivatives_driven(self.frozen_time_s.unwrap_or(t_s), x, &self.phase, self.driver)
