@@ -59,7 +59,7 @@ fn reference_values_of_15_7() {
     table(sis.fmvss126_A_deg.unwrap(), 17.381943, 6, "A");
     table(st.metrics.step_r_ss_deg_s, 10.995464, 6, "r_ss");
     table(st.metrics.step_response_time_s.unwrap(), 0.182713, 6, "response time");
-    table(st.metrics.step_overshoot_pct, 1.2585, 4, "overshoot");
+    table(st.metrics.step_overshoot_pct.unwrap(), 1.2585, 4, "overshoot");
     // the step's angle is the same crossing of the same run
     assert_eq!(st.step_delta_s_deg, sis.step_delta_s_deg.unwrap());
 }
@@ -271,7 +271,7 @@ fn step_metric_definitions() {
     let t90 = 0.05 + 0.3 * 9.0 / 11.0;
     assert!((m.step_response_time_s.unwrap() - (t90 - 0.05)).abs() < 1e-9, "{m:?}");
     assert_eq!(m.step_peak_response_time_s, Some(0.3));
-    assert!((m.step_overshoot_pct - 10.0).abs() < 1e-9);
+    assert!((m.step_overshoot_pct.unwrap() - 10.0).abs() < 1e-9);
     // no overshoot: empty peak time, 0 %
     let mut acc = ManeuverAcc::new(steer, -1.0, 5.0, 1e-3).unwrap();
     for q in records(5.0, |t| 10.0 * math::clamp((t - 0.05) / 0.3, 0.0, 1.0), |_| 0.0) {
@@ -280,7 +280,30 @@ fn step_metric_definitions() {
     let ManeuverMetrics::Step(m) = acc.finish() else {
         unreachable!()
     };
-    assert_eq!((m.step_peak_response_time_s, m.step_overshoot_pct), (None, 0.0));
+    assert_eq!((m.step_peak_response_time_s, m.step_overshoot_pct), (None, Some(0.0)));
+    // a step the run does not hold whole before its last second (before t0, after the end,
+    // or ending inside the last second) has no response to time; the steady state stays
+    for start_s in [-1.5, 4.0, 5.0] {
+        let steer = Steering::Step {
+            angle_rad: 0.3,
+            start_s,
+            ramp_s: 0.1,
+        };
+        let mut acc = ManeuverAcc::new(steer, -1.0, 5.0, 1e-3).unwrap();
+        for q in records(5.0, |_| 10.0, |_| 0.0) {
+            acc.add(&q);
+        }
+        let ManeuverMetrics::Step(m) = acc.finish() else {
+            unreachable!()
+        };
+        assert!((m.step_r_ss_deg_s - 10.0).abs() < 1e-12, "{start_s}");
+        let timed = (
+            m.step_response_time_s,
+            m.step_peak_response_time_s,
+            m.step_overshoot_pct,
+        );
+        assert_eq!(timed, (None, None, None), "{start_s}");
+    }
 }
 
 /// exp(M) of a small dense matrix by scaling and squaring of its Taylor series (exact to
@@ -646,7 +669,7 @@ fn recording_a_procedure_changes_nothing() {
                 assert_eq!(names, ["sis", "step"]);
                 assert_eq!(metric(1, "step_delta_s_deg"), Some(o.step_delta_s_deg));
                 assert_eq!(metric(1, "step_response_time_s"), o.metrics.step_response_time_s);
-                assert_eq!(metric(1, "step_overshoot_pct"), Some(o.metrics.step_overshoot_pct));
+                assert_eq!(metric(1, "step_overshoot_pct"), o.metrics.step_overshoot_pct);
                 assert_eq!(rec.runs[1].records.len(), 601);
             }
             ProcedureOutput::Iso4138(o) => {

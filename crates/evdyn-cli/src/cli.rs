@@ -111,7 +111,7 @@ pub enum RecordArg {
     Summary,
     /// A time-series file for every run.
     All,
-    /// Files for failed runs only.
+    /// Files for the runs that are not ok only (failed or infeasible: what ran before it stopped).
     Failed,
 }
 
@@ -172,7 +172,7 @@ pub struct SweepArgs {
     /// Side-slip limit for `unstable` (deg).
     #[arg(long = "beta-limit", allow_negative_numbers = true)]
     pub beta_limit: Option<f64>,
-    /// Worker threads (default: all cores).
+    /// Worker threads, at least 1 (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Output directory.
@@ -193,7 +193,7 @@ pub struct SweepArgs {
     /// Summary file format(s).
     #[arg(long, value_enum, default_value = "csv")]
     pub summary: SummaryArg,
-    /// Run only the i-th of n disjoint slices (i/n, 0-based).
+    /// Run only the i-th of n disjoint slices of whole groups (i/n, 0-based; a shard may be empty).
     #[arg(long)]
     pub shard: Option<String>,
     /// Finish an interrupted sweep in --out without redoing finished runs.
@@ -526,11 +526,12 @@ pub fn execute(cli: Cli) -> Result<u8> {
     match cli.command {
         Command::Scenarios => {
             let mut out = std::io::stdout().lock();
+            let width = bundled::BUNDLED.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
             for (name, yaml) in bundled::BUNDLED {
                 let desc = Scenario::from_yaml_str(yaml, None)
                     .map(|s| s.description)
                     .unwrap_or_default();
-                writeln!(out, "{name:<24} {desc}")?;
+                writeln!(out, "{name:<width$}  {desc}")?;
             }
             Ok(0)
         }
@@ -542,10 +543,20 @@ pub fn execute(cli: Cli) -> Result<u8> {
             let dirs: Vec<&Path> = args.dirs.iter().map(PathBuf::as_path).collect();
             let argv: Vec<String> = std::env::args().collect();
             let rows = manifest::merge(&dirs, &args.out, &argv).map_err(anyhow::Error::msg)?;
+            let written: Vec<&str> = [
+                sweep::sink::SUMMARY,
+                sweep::parquet_out::PARQUET,
+                sweep::find::BOUNDARY,
+                sweep::population::POPULATION_CSV,
+            ]
+            .into_iter()
+            .filter(|f| args.out.join(f).exists())
+            .collect();
             eprintln!(
-                "merged {} shards, {rows} rows -> {}",
+                "merged {} shards, {rows} rows -> {} ({})",
                 dirs.len(),
-                args.out.join("summary.csv").display()
+                args.out.display(),
+                written.join(", ")
             );
             Ok(0)
         }
@@ -713,10 +724,12 @@ fn print_driver(w: &mut impl Write, d: &evdyn_scenario::driver_metrics::DriverMe
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize)> {
-    let (i, n) = s
-        .split_once('/')
-        .with_context(|| format!("--shard {s:?}: expected i/n, e.g. 0/4"))?;
-    let (i, n): (usize, usize) = (i.trim().parse()?, n.trim().parse()?);
+    let expected = || format!("--shard {s:?}: expected i/n, e.g. 0/4");
+    let (i, n) = s.split_once('/').with_context(expected)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().with_context(expected)?,
+        n.trim().parse().with_context(expected)?,
+    );
     if n == 0 || i >= n {
         anyhow::bail!("--shard {s:?}: need 0 <= i < n");
     }
@@ -724,13 +737,34 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 }
 
 fn sweep(a: SweepArgs) -> Result<u8> {
+    let input = sweep::file::load(a.scenario.as_deref())?;
+    let origins = input.origins.clone();
+    // an axis of the sweep file whose values are refused when they are expanded (the plan)
+    // is named at its place in the file, not as the flag it did not come from
+    sweep_input(a, input).map_err(|e| {
+        let axis = e
+            .downcast_ref::<sweep::StudyError>()
+            .and_then(|s| match s {
+                sweep::StudyError::Axis(a) => Some(a),
+                _ => None,
+            })
+            .or_else(|| e.downcast_ref::<sweep::axes::AxisError>());
+        match axis.and_then(|a| sweep::file::locate(&origins, a)) {
+            Some(at) => anyhow::Error::new(at),
+            None => e,
+        }
+    })
+}
+
+fn sweep_input(a: SweepArgs, input: sweep::file::SweepInput) -> Result<u8> {
     let sweep::file::SweepInput {
         mut base,
         mut axes,
         samples: file_samples,
         seed: file_seed,
         find: file_find,
-    } = sweep::file::load(a.scenario.as_deref())?;
+        ..
+    } = input;
     let find_spec = find_spec(&a, file_find)?;
     // flags override the sweep file's axes and the scenario's own values; a flag not given
     // changes nothing
@@ -771,6 +805,9 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         EncodingArg::Cdr => Encoding::Cdr,
         EncodingArg::Json => Encoding::Json,
     };
+    if a.jobs == Some(0) {
+        anyhow::bail!("--jobs 0: need at least 1 thread (leave --jobs out for all cores)");
+    }
     let jobs = a
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -807,10 +844,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
             .context("cannot install the Ctrl-C handler")?;
     }
     if let Some(spec) = &find_spec {
-        if let Some(line) = &auto_integrator {
-            eprintln!("{line}");
-        }
-        return find::run(&study, spec, a.resume, a.dry_run, &cancel);
+        return find::run(&study, spec, a.resume, a.dry_run, &cancel, auto_integrator.as_deref());
     }
     let plan = match study.plan_cancellable(&cancel) {
         Err(sweep::StudyError::Interrupted) => {
@@ -851,6 +885,15 @@ fn sweep(a: SweepArgs) -> Result<u8> {
     );
     // the exit status is the whole sweep's, also when earlier invocations ran some of it
     let not_ok = failed + if a.strict { infeasible } else { 0 };
+    if let (0, Some((i, n))) = (report.total, study.shard) {
+        writeln!(
+            w,
+            "shard {i}/{n} holds no rows: shards split whole groups (a faultless twin with its faulty runs) \
+             and the sweep has fewer groups than shards; its empty summary in {} merges as usual",
+            a.out.display()
+        )?;
+        return Ok(0);
+    }
     if report.resumed == report.total && report.finished == 0 {
         writeln!(
             w,
@@ -860,7 +903,7 @@ fn sweep(a: SweepArgs) -> Result<u8> {
         )?;
         return Ok(u8::from(not_ok > 0));
     }
-    table.print(&mut w)?;
+    table.print(&mut w, &report.before)?;
     crate::population::print(&mut w, &a.out)?;
     writeln!(
         w,
@@ -877,9 +920,17 @@ fn sweep(a: SweepArgs) -> Result<u8> {
             String::new()
         },
         report.finished as f64 / wall.max(1e-9),
-        sweep::sink::final_summary(&a.out)
-            .unwrap_or_else(|| a.out.join(sweep::sink::SUMMARY))
-            .display()
+        match a.summary {
+            SummaryArg::Both => format!(
+                "{} and {}",
+                a.out.join(sweep::sink::SUMMARY).display(),
+                sweep::parquet_out::PARQUET
+            ),
+            _ => sweep::sink::final_summary(&a.out)
+                .unwrap_or_else(|| a.out.join(sweep::sink::SUMMARY))
+                .display()
+                .to_string(),
+        }
     )?;
     Ok(u8::from(not_ok > 0))
 }
@@ -981,12 +1032,21 @@ fn dry_run(plan: &Plan, record: RecordMode, format: SeriesFormat, encoding: Enco
             table::sig(per_run * 1e3, 3)
         )?,
     }
-    writeln!(
-        o,
-        "estimated output: {} ({files} time-series files of ~{})",
-        table::bytes(bytes as f64),
-        table::bytes(file_bytes as f64)
-    )?;
+    match record {
+        RecordMode::All => writeln!(
+            o,
+            "estimated output: {} ({files} time-series files of ~{}; --record summary writes the summary only)",
+            table::bytes(bytes as f64),
+            table::bytes(file_bytes as f64)
+        )?,
+        RecordMode::Summary => writeln!(o, "estimated output: {} (the summary only)", table::bytes(bytes as f64))?,
+        RecordMode::Failed => writeln!(
+            o,
+            "estimated output: {} for the summary, and ~{} per run that is not ok",
+            table::bytes(bytes as f64),
+            table::bytes(file_bytes as f64)
+        )?,
+    }
     Ok(0)
 }
 

@@ -26,12 +26,27 @@ Boundary search: --find AXIS=LO..HI --until PREDICATE [--find-tol TOL] [--find-c
   evdyn sweep --fault brake --wheels RL,RR --find mu=0.2..1.0 --until \"not unstable\" --out fmu
   evdyn sweep driver/straight_100 --find reaction-s=0.2..2.0 --until controllable --out ftr";
 
-/// Runs the search `spec` over `study` and prints its boundaries; the exit status.
+/// Runs the search `spec` over `study` and prints its boundaries; the exit status. The
+/// `integrator` line (auto's choice) goes to stderr once the output directory is accepted
+/// (with `dry_run`, at once).
 ///
 /// # Errors
 /// Bad input (before any run), a refused directory, I/O.
-pub fn run(study: &Study, spec: &FindSpec, resume: bool, dry_run: bool, cancel: &AtomicBool) -> Result<u8> {
+pub fn run(
+    study: &Study,
+    spec: &FindSpec,
+    resume: bool,
+    dry_run: bool,
+    cancel: &AtomicBool,
+    integrator: Option<&str>,
+) -> Result<u8> {
+    let print_integrator = || {
+        if let Some(line) = integrator {
+            eprintln!("{line}");
+        }
+    };
     if dry_run {
+        print_integrator();
         let combos = find::combinations(study, spec, cancel)?;
         let mut o = std::io::stdout().lock();
         writeln!(
@@ -49,7 +64,7 @@ pub fn run(study: &Study, spec: &FindSpec, resume: bool, dry_run: bool, cancel: 
     }
     let argv: Vec<String> = std::env::args().collect();
     let start = std::time::Instant::now();
-    let report = find::run(study, spec, resume, &argv, cancel)?;
+    let report = find::run(study, spec, resume, &argv, cancel, &mut || print_integrator())?;
     let wall = start.elapsed().as_secs_f64();
     let dir = &study.exec.out_dir;
     if report.interrupted {
@@ -61,6 +76,13 @@ pub fn run(study: &Study, spec: &FindSpec, resume: bool, dry_run: bool, cancel: 
         return Ok(130);
     }
     let mut w = std::io::stdout().lock();
+    if let (true, Some((i, n))) = (report.boundaries.is_empty(), study.shard) {
+        writeln!(
+            w,
+            "shard {i}/{n} holds no combination: shards split whole groups (a faultless twin with its \
+             faulty runs) and the search has fewer groups than shards; its empty files merge as usual"
+        )?;
+    }
     for b in report.boundaries.iter().take(40) {
         let keys: Vec<String> = b
             .keys

@@ -87,7 +87,7 @@ pub fn run(sc: &Scenario, spec: &RunSpec, kind: ProcedureKind, json: bool, out: 
                 ("step_ay_ss_m_s2", Some(m.step_ay_ss_m_s2), "m/s^2"),
                 ("step_response_time_s", m.step_response_time_s, "s"),
                 ("step_peak_response_time_s", m.step_peak_response_time_s, "s"),
-                ("step_overshoot_pct", Some(m.step_overshoot_pct), "%"),
+                ("step_overshoot_pct", m.step_overshoot_pct, "%"),
             ] {
                 writeln!(w, "  {name:<28}{:>12} {unit}", opt(v))?;
             }

@@ -123,7 +123,7 @@ pub fn print(w: &mut impl Write, sc: &Scenario, m: &Metrics, x: &Extras) -> io::
             let torque = f.torque_nm.map_or(String::new(), |t| format!(", {t} N m at the wheel"));
             writeln!(
                 w,
-                "fault: {} on {wheels} from {} s{torque}; differences against the faultless twin",
+                "fault: {} on {wheels} from {} s{torque}; the d..., lat_dev and off_ metrics are against the faultless twin",
                 f.kind.as_str(),
                 f.onset_s
             )?;

@@ -8,6 +8,7 @@ use std::io::{self, Write};
 
 use evdyn_scenario::sweep::axis::{AxisKind, AXES};
 use evdyn_scenario::sweep::plan::GroupAxisRef;
+use evdyn_scenario::sweep::sink::StatusCounts;
 use evdyn_scenario::sweep::{Plan, Row, Sink, Status};
 
 /// Rows shown.
@@ -131,10 +132,9 @@ pub struct TableSink {
     /// The plan has mitigation columns.
     mitigated: bool,
     rows: Vec<Vec<String>>,
-    worst: Option<(f64, String)>,
-    /// Per status that is not ok (failed, infeasible): the count and the first row's id and
-    /// reason (no per-row state: memory stays flat in the number of rows).
-    not_ok: [(usize, Option<(String, String)>); 2],
+    /// This invocation's rows: not-ok counts with the first of each, the largest deviation
+    /// (no per-row state: memory stays flat in the number of rows).
+    seen: StatusCounts,
     faulty: usize,
 }
 
@@ -179,18 +179,14 @@ impl Sink for TableSink {
     fn row(&mut self, plan: &Plan, row: &Row) -> io::Result<()> {
         let task = plan.task(row.index);
         let reason = row.outcome.as_ref().err().map(ToString::to_string);
-        if let (Err(e), Some(why)) = (&row.outcome, &reason) {
-            let slot = &mut self.not_ok[usize::from(e.status == Status::Infeasible)];
-            slot.0 += 1;
-            slot.1.get_or_insert_with(|| (row.run_id.clone(), why.clone()));
-        }
+        let faulty_dev = match (&task.fault, &row.outcome) {
+            (Some(_), Ok(m)) => Some(m.lat_dev_max_m),
+            _ => None,
+        };
+        self.seen
+            .note(&row.run_id, row.status(), reason.as_deref().unwrap_or(""), faulty_dev);
         let Some(f) = task.fault else { return Ok(()) };
         self.faulty += 1;
-        if let Ok(m) = &row.outcome {
-            if self.worst.as_ref().is_none_or(|(v, _)| m.lat_dev_max_m.abs() > v.abs()) {
-                self.worst = Some((m.lat_dev_max_m, row.run_id.clone()));
-            }
-        }
         if self.rows.len() >= SHOWN {
             return Ok(());
         }
@@ -242,11 +238,13 @@ impl Sink for TableSink {
 }
 
 impl TableSink {
-    /// Prints the table.
+    /// Prints the table. Its rows are this invocation's; the largest deviation and the
+    /// not-ok lines are the whole sweep's, adding what the rows an earlier invocation
+    /// finished hold (`before`; those come first in plan order, so they win a tie).
     ///
     /// # Errors
     /// I/O.
-    pub fn print(&self, w: &mut impl Write) -> io::Result<()> {
+    pub fn print(&self, w: &mut impl Write, before: &StatusCounts) -> io::Result<()> {
         if !self.rows.is_empty() {
             let widths: Vec<usize> = (0..self.header.len())
                 .map(|c| {
@@ -286,7 +284,8 @@ impl TableSink {
                 )?;
             }
         }
-        if let Some((d, id)) = &self.worst {
+        let all = before.then(&self.seen);
+        if let Some((d, id)) = &all.worst {
             let side = if *d > 0.0 {
                 "left of"
             } else if *d < 0.0 {
@@ -300,9 +299,10 @@ impl TableSink {
                 sig4(d.abs())
             )?;
         }
-        for (status, (n, first)) in [Status::Failed, Status::Infeasible].iter().zip(&self.not_ok) {
-            if let Some((id, why)) = first {
-                writeln!(w, "{n} {} row(s), e.g. {id}: {why}", status.as_str())?;
+        let counts = [all.failed, all.infeasible];
+        for (k, status) in [Status::Failed, Status::Infeasible].iter().enumerate() {
+            if let Some((id, why)) = &all.first[k] {
+                writeln!(w, "{} {} row(s), e.g. {id}: {why}", counts[k], status.as_str())?;
             }
         }
         Ok(())

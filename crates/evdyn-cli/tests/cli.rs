@@ -160,11 +160,19 @@ fn malformed_scenario_names_file_line_and_field() {
 
 #[test]
 fn scenarios_lists_the_bundled_files() {
-    evdyn()
+    let o = evdyn()
         .arg("scenarios")
         .assert()
         .success()
         .stdout(predicate::str::contains("paper/brake_rl").and(predicate::str::contains("braking_split_mu")));
+    // one column of descriptions, however long a name
+    let out = String::from_utf8(o.get_output().stdout.clone()).unwrap();
+    let column = |l: &str| {
+        let name_end = l.find(' ').unwrap();
+        name_end + l[name_end..].len() - l[name_end..].trim_start().len()
+    };
+    let starts: std::collections::BTreeSet<usize> = out.lines().map(column).collect();
+    assert_eq!(starts.len(), 1, "{out}");
 }
 
 #[test]
@@ -325,4 +333,21 @@ fn sweep_terminal_output_reads_well() {
     assert!(["min", "h", "days"].contains(&unit) && value < 1000.0, "{time}");
     let size = dry.lines().find(|l| l.starts_with("estimated output: ")).unwrap();
     assert!(size.contains(" GB ") || size.contains(" TB "), "{size}");
+    // a summary-only sweep says so, not "0 time-series files of ~1.6 MB"
+    let dry = evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--record",
+            "summary",
+            "--dry-run",
+        ])
+        .output()
+        .unwrap();
+    let dry = String::from_utf8(dry.stdout).unwrap();
+    let size = dry.lines().find(|l| l.starts_with("estimated output: ")).unwrap();
+    assert!(size.ends_with("(the summary only)"), "{size}");
 }

@@ -184,6 +184,37 @@ fn bad_predicates_are_refused_before_any_run() {
         assert!(err.contains(&format!("{token:?}")), "{until}: {err}");
         assert!(!dir.exists(), "{until}: nothing may run");
     }
+    // an end outside the axis's range is refused naming --find, not an axis flag not given
+    let out = evdyn()
+        .args(["sweep", "--fault", "brake", "--wheels", "RL", "--find", "mu=0..1.0"])
+        .args(["--until", "not unstable", "--out"])
+        .arg(tmp.path().join("y"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--find \"mu=0..1\"") && !err.contains("--mu"), "{err}");
+    // the same for a parameter axis by dotted path (not "--vary ...")
+    let out = evdyn()
+        .args([
+            "sweep",
+            "--fault",
+            "brake",
+            "--wheels",
+            "RL",
+            "--find",
+            "vehicle.mass_kg=-5..1500",
+        ])
+        .args(["--until", "not unstable", "--out"])
+        .arg(tmp.path().join("z"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--find \"vehicle.mass_kg=-5..1500\"") && !err.contains("--vary"),
+        "{err}"
+    );
     // the searched axis given values too, and --until without --find
     let out = evdyn()
         .args([
@@ -308,6 +339,124 @@ fn deterministic_in_the_thread_count_and_resumable() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains(&format!("({} run now, 7 replayed)", total - 7)), "{text}");
     assert_eq!(read(&d1), (s1, b1));
+}
+
+/// A search run as two shards and joined by `evdyn merge` writes the unsharded search's
+/// bytes: summary.csv and boundary.csv, each in combination order. Shards split whole
+/// groups: with one group (no --speed list) the first shard is empty, with the same
+/// boundary.csv header. A merge that fails leaves no output directory behind.
+#[test]
+fn shards_merge_into_the_unsharded_search() {
+    let tmp = tempfile::tempdir().unwrap();
+    let search = [
+        "paper/brake_rl",
+        "--integrator",
+        "rk45",
+        "--wheels",
+        "RL,RR,FL",
+        "--find",
+        "mu=0.2..1.0",
+        "--until",
+        "not unstable",
+        "--find-tol",
+        "0.02",
+    ];
+    let merge = |parts: &[std::path::PathBuf], out: &Path| {
+        evdyn().arg("merge").args(parts).arg("--out").arg(out).output().unwrap()
+    };
+    for (case, speeds, per_shard) in [("two", &["--speed", "10,13.9"][..], [3, 3]), ("one", &[][..], [0, 3])] {
+        let mut args = search.to_vec();
+        args.extend(speeds);
+        let whole = tmp.path().join(format!("{case}-whole"));
+        find(&whole, &args);
+        let mut parts = Vec::new();
+        for (k, want) in per_shard.iter().enumerate() {
+            let d = tmp.path().join(format!("{case}-part{k}"));
+            let shard = format!("{k}/2");
+            let mut a = args.clone();
+            a.extend(["--shard", &shard]);
+            let out = find(&d, &a);
+            assert_eq!(rows(&d.join("boundary.csv")).len(), *want, "{case} shard {k}");
+            if *want == 0 {
+                let text = String::from_utf8_lossy(&out.stdout);
+                assert!(text.contains("holds no combination"), "{text}");
+            }
+            parts.push(d);
+        }
+        let merged = tmp.path().join(format!("{case}-merged"));
+        if case == "one" {
+            // an existing empty directory is merged into in place
+            std::fs::create_dir(&merged).unwrap();
+        }
+        let out = merge(&parts, &merged);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        for f in ["summary.csv", "boundary.csv"] {
+            assert_eq!(
+                std::fs::read(merged.join(f)).unwrap(),
+                std::fs::read(whole.join(f)).unwrap(),
+                "{case}: {f}"
+            );
+        }
+        if case == "two" {
+            std::fs::remove_file(parts[1].join("boundary.csv")).unwrap();
+            let failed = tmp.path().join("failed-merge");
+            // the stage of a merge killed earlier (no such process) is removed
+            let stale = tmp.path().join(".failed-merge.merging-4000000000-0");
+            std::fs::create_dir_all(stale.join("runs")).unwrap();
+            let out = merge(&parts, &failed);
+            assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+            assert!(!failed.exists(), "a failed merge leaves its directory behind");
+            let staged = std::fs::read_dir(tmp.path())
+                .unwrap()
+                .filter_map(Result::ok)
+                .filter(|e| e.file_name().to_string_lossy().contains("merging"))
+                .count();
+            assert_eq!(staged, 0, "staging directory left behind");
+            // into an existing empty directory: it stays, empty
+            let empty = tmp.path().join("empty-out");
+            std::fs::create_dir(&empty).unwrap();
+            assert_eq!(merge(&parts, &empty).status.code(), Some(2));
+            assert_eq!(
+                std::fs::read_dir(&empty).unwrap().count(),
+                0,
+                "a failed merge left files"
+            );
+        }
+    }
+}
+
+/// The default integrator's line comes once the output directory is accepted: a search
+/// prints it, a refused --resume says only why it refuses.
+#[test]
+fn the_integrator_line_comes_after_the_directory_is_accepted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args = [
+        "paper/brake_rl",
+        "--wheels",
+        "RL",
+        "--find",
+        "mu=0.6..1.0",
+        "--until",
+        "not unstable",
+        "--find-tol",
+        "0.2",
+    ];
+    let out = find(&tmp.path().join("f"), &args);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("integrator: RK45"), "{e}");
+    let none = tmp.path().join("none");
+    let o = evdyn()
+        .arg("sweep")
+        .args(args)
+        .arg("--resume")
+        .arg("--out")
+        .arg(&none)
+        .assert()
+        .code(2);
+    let e = String::from_utf8(o.get_output().stderr.clone()).unwrap();
+    assert!(e.contains("holds no sweep to resume"), "{e}");
+    assert!(!e.contains("integrator:"), "{e}");
+    assert!(!none.exists());
 }
 
 /// A sweep file's `find:` is the flags' search.

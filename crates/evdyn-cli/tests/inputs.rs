@@ -147,6 +147,28 @@ fn i9_tiny_and_negative_steps_are_bad_input() {
         .assert()
         .code(2)
         .stderr(predicate::str::contains("metrics.lane_half_width_m"));
+    // a step too coarse for the run names the run's range, not the pre-roll's wider one
+    evdyn()
+        .args(["run", "paper/brake_rl", "--dt", "0.05"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "must be in [0.00001, 0.001] s and divide 1 ms",
+        ));
+    // no thread is no sweep
+    evdyn()
+        .args(["sweep", "--dry-run", "--jobs", "0"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--jobs 0: need at least 1 thread"));
+    // a malformed shard names the flag and its form
+    for shard in ["1/x", "1/2/3", "x"] {
+        evdyn()
+            .args(["sweep", "--dry-run", "--shard", shard])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(format!("--shard {shard:?}: expected i/n")));
+    }
 }
 
 /// Item 10: fault onsets outside [t0, t1) are refused, naming the field (scenario) or the
@@ -345,4 +367,52 @@ fn i12_ignored_inputs_warn_and_empty_files_are_refused() {
         .assert()
         .code(2)
         .stderr(predicate::str::contains("empty.yaml").and(predicate::str::contains("the file is empty")));
+}
+
+/// A sweep file's axis whose values are refused when the plan expands them is named at its
+/// place in the file (file:line:column: field), not as a flag the user did not give; a flag
+/// given for that axis replaces the file's values and is named as the flag.
+#[test]
+fn sweep_file_axis_values_are_refused_at_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = scenario_file(
+        dir.path(),
+        "study.yaml",
+        "base: paper/cornering\naxes:\n  fault: brake\n  wheels: RL\n  mu: [0.3, high]\n",
+    );
+    evdyn()
+        .args(["sweep", &f, "--dry-run"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "study.yaml:5:3: axes.mu: \"0.3,high\": \"high\" is not a number",
+        ));
+    evdyn()
+        .args(["sweep", &f, "--mu", "0", "--dry-run"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--mu \"0\"").and(predicate::str::contains("study.yaml").not()));
+    let v = scenario_file(
+        dir.path(),
+        "vary.yaml",
+        "base: paper/cornering\naxes: {fault: brake, wheels: RL}\nvary:\n  vehicle.mass_kg: -5..1500\n",
+    );
+    evdyn()
+        .args(["sweep", &v, "--dry-run"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "vary.yaml:3:1: vary.vehicle.mass_kg: \"-5..1500\"",
+        ));
+    // the find: section's errors carry its line
+    let f = scenario_file(
+        dir.path(),
+        "find.yaml",
+        "base: paper/cornering\naxes: {fault: brake, wheels: RL}\nfind:\n  axis: mu\n  range: 1..0.2\n  until: not unstable\n",
+    );
+    evdyn()
+        .args(["sweep", &f, "--dry-run"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("find.yaml:3:1: find: ").and(predicate::str::contains("LO < HI")));
 }

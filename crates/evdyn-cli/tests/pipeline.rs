@@ -192,6 +192,48 @@ fn interrupted_copy(from: &Path, summary: &str, rows: usize, to: &Path) -> std::
     to.to_path_buf()
 }
 
+/// The largest deviation a resumed sweep prints is the whole sweep's, also when the row that
+/// holds it was finished by the earlier invocation.
+#[test]
+fn a_resumed_sweep_names_the_largest_deviation_of_all_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "--fault", "brake", "--wheels", "RL,RR", "--mu", "0.3..1.0", "--record", "summary",
+    ];
+    let full = dir.path().join("full");
+    let o = evdyn()
+        .arg("sweep")
+        .args(args)
+        .arg("--out")
+        .arg(&full)
+        .assert()
+        .success();
+    let largest = |out: &str| -> String {
+        out.lines()
+            .find(|l| l.starts_with("largest |lat_dev_max_m|: "))
+            .unwrap_or_else(|| panic!("{out}"))
+            .to_string()
+    };
+    let want = largest(&String::from_utf8(o.get_output().stdout.clone()).unwrap());
+    let text = std::fs::read_to_string(full.join("summary.csv")).unwrap();
+    // the row with the largest |lat_dev_max_m|, and a cut just after it
+    let lines: Vec<&str> = text.lines().collect();
+    let id = want.rsplit('(').next().unwrap().trim_end_matches(')');
+    let at = lines.iter().position(|l| l.starts_with(id)).unwrap();
+    assert!(at + 1 < lines.len(), "the largest row is not the last");
+    let cut = interrupted_copy(&full, &text, at, &dir.path().join("cut"));
+    let o = evdyn()
+        .arg("sweep")
+        .args(args)
+        .args(["--resume", "--out"])
+        .arg(&cut)
+        .assert()
+        .success();
+    let out = String::from_utf8(o.get_output().stdout.clone()).unwrap();
+    assert_eq!(largest(&out), want, "{out}");
+    assert_eq!(std::fs::read_to_string(cut.join("summary.csv")).unwrap(), text);
+}
+
 /// A resumed sweep's exit status and summary line are the whole sweep's: rows an earlier
 /// invocation finished count too (here the two infeasible rows of 200 deg under --strict).
 #[test]
@@ -213,7 +255,12 @@ fn a_resumed_sweep_exits_and_reports_by_all_its_rows() {
         "--strict",
     ];
     let full = dir.path().join("full");
-    evdyn().arg("sweep").args(args).arg("--out").arg(&full).assert().code(1);
+    let o = evdyn().arg("sweep").args(args).arg("--out").arg(&full).assert().code(1);
+    let full_out = String::from_utf8(o.get_output().stdout.clone()).unwrap();
+    let example = full_out
+        .lines()
+        .find(|l| l.starts_with("2 infeasible row(s), e.g. "))
+        .unwrap_or_else(|| panic!("{full_out}"));
     let text = std::fs::read_to_string(full.join("summary.csv")).unwrap();
     assert_eq!(text.lines().count(), 1 + 4);
     assert!(
@@ -242,6 +289,8 @@ fn a_resumed_sweep_exits_and_reports_by_all_its_rows() {
         out.contains("2 rows (0 failed, 0 infeasible; 2 done before: 0 failed, 2 infeasible)"),
         "{out}"
     );
+    // the not-ok line names the whole sweep's rows, the ones done before included
+    assert!(out.lines().any(|l| l == example), "{example}\n{out}");
     assert!(std::fs::read_to_string(cut.join("summary.csv")).unwrap() == text);
     // complete: --resume has nothing to do and still exits by the rows
     let out = run(&["--resume"], 1);
@@ -506,7 +555,20 @@ fn parquet_summary_merges_and_resumes() {
         .get_output()
         .stdout
         .clone();
-    assert!(String::from_utf8(out).unwrap().contains("nothing to do"));
+    // and counts the statuses it finds (read from the Parquet file's status column alone)
+    let count = |s: &str| csv.lines().skip(1).filter(|l| l.split(',').nth(1) == Some(s)).count();
+    let said = String::from_utf8(out).unwrap();
+    let counts = format!(
+        "({} rows: {} failed, {} infeasible)",
+        csv.lines().count() - 1,
+        count("failed"),
+        count("infeasible")
+    );
+    assert!(count("infeasible") > 0, "the sweep has infeasible corners");
+    assert!(
+        said.contains("nothing to do") && said.contains(&counts),
+        "{said} lacks {counts}"
+    );
     // shards in parquet merge into the unsharded summary
     let parts: Vec<_> = (0..2).map(|i| dir.path().join(format!("part{i}"))).collect();
     for (i, p) in parts.iter().enumerate() {
@@ -730,5 +792,31 @@ fn huge_plans_are_refused_before_anything_is_allocated() {
             .clone();
         let e = String::from_utf8(o).unwrap();
         assert!(e.contains(why), "{args:?}: {e}");
+    }
+}
+
+/// A run's metrics do not depend on which files it writes: with RK45 (the default `auto`
+/// and `--integrator rk45`), the summary of `--record all` equals that of `--record summary`
+/// byte for byte (a_x and a_y at interior grid points come from the dense derivative in
+/// full records too, docs/model.md §10.3).
+#[test]
+fn metrics_do_not_depend_on_the_record_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    for integrator in [&[][..], &["--integrator", "rk45", "--rtol", "1e-6"][..]] {
+        let mut summaries = Vec::new();
+        for record in ["all", "summary"] {
+            let out = dir.path().join(format!("{}-{record}", integrator.len()));
+            evdyn()
+                .args([
+                    "sweep", "--fault", "brake", "--wheels", "RL,RR", "--mu", "0.4,0.9", "--rate", "100",
+                ])
+                .args(integrator)
+                .args(["--record", record, "--out"])
+                .arg(&out)
+                .assert()
+                .success();
+            summaries.push(std::fs::read_to_string(out.join("summary.csv")).unwrap());
+        }
+        assert_eq!(summaries[0], summaries[1], "{integrator:?}");
     }
 }

@@ -196,6 +196,36 @@ fn shards_merge_into_the_unsharded_sweep() {
         .assert()
         .code(2)
         .stderr(predicate::str::contains("cover"));
+    // shards split whole groups: of one group over two shards, the first holds no rows,
+    // says so (not "nothing to do") and merges as usual
+    let one = [
+        "sweep", "--fault", "brake", "--wheels", "RL,RR", "--mu", "0.5", "--record", "summary",
+    ];
+    let halves: Vec<PathBuf> = (0..2).map(|i| dir.path().join(format!("h{i}"))).collect();
+    for (i, p) in halves.iter().enumerate() {
+        let o = evdyn()
+            .args(one)
+            .args(["--shard", &format!("{i}/2"), "--out"])
+            .arg(p)
+            .assert()
+            .success();
+        let out = String::from_utf8(o.get_output().stdout.clone()).unwrap();
+        assert_eq!(out.contains("shard 0/2 holds no rows"), i == 0, "{out}");
+        assert!(!out.contains("nothing to do"), "{out}");
+    }
+    let (whole1, merged1) = (dir.path().join("whole1"), dir.path().join("merged1"));
+    evdyn().args(one).arg("--out").arg(&whole1).assert().success();
+    evdyn()
+        .arg("merge")
+        .args(&halves)
+        .arg("--out")
+        .arg(&merged1)
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(whole1.join("summary.csv")).unwrap(),
+        std::fs::read(merged1.join("summary.csv")).unwrap()
+    );
 }
 
 const LONG: &[&str] = &[

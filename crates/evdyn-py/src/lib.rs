@@ -125,6 +125,9 @@ impl StudyArgs<'_> {
                 return Err(bad_input("shard", "need 0 <= i < n".into()).into());
             }
         }
+        if self.jobs == Some(0) {
+            return Err(bad_input("jobs", "need at least 1 thread (None: all cores)".into()).into());
+        }
         let record = parse_enum(
             "record",
             self.record,
@@ -338,7 +341,7 @@ fn find_boundary(
         let spec = spec.clone();
         interruptible(py, "boundary search", move |cancel| {
             let argv = vec!["python".to_string(), "evdyn.find_boundary".to_string()];
-            sweep::find::run(&study, &spec, resume, &argv, cancel)
+            sweep::find::run(&study, &spec, resume, &argv, cancel, &mut || {})
         })?
         .map_err(PyEvdynErr::from)?
     };

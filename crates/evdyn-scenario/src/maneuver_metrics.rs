@@ -75,12 +75,22 @@ pub struct StepMetrics {
     pub step_r_ss_deg_s: f64,
     /// Mean a_y over the last second \[m/s^2\].
     pub step_ay_ss_m_s2: f64,
-    /// First crossing of 0.9 r_ss minus t_50 \[s\].
+    /// First crossing of 0.9 r_ss minus t_50 \[s\]. This and the peak metrics are empty when
+    /// the step is not inside the run (it starts before t0 or ends after the last second
+    /// began): there is no response to it to time.
     pub step_response_time_s: Option<f64>,
     /// Grid time of the first yaw-rate maximum minus t_50 \[s\] (empty: no overshoot).
     pub step_peak_response_time_s: Option<f64>,
-    /// 100 (r_max / r_ss - 1) \[%\] (0: no overshoot).
-    pub step_overshoot_pct: f64,
+    /// 100 (r_max / r_ss - 1) \[%\] (0: no overshoot; empty when the step is not inside the
+    /// run, as the response time).
+    pub step_overshoot_pct: Option<f64>,
+}
+
+/// Whether a step steer starting at `start_s` with ramp `ramp_s` \[s\] has its response timed
+/// in a run over `t0_s..t1_s` on a grid of `dt_s`: the run holds it whole before its last
+/// second (docs/model.md §15.6), else the response time, peak time and overshoot are empty.
+pub fn step_is_timed(start_s: f64, ramp_s: f64, t0_s: f64, t1_s: f64, dt_s: f64) -> bool {
+    start_s >= t0_s - 1e-9 * dt_s && start_s + ramp_s <= t1_s - 1.0 + 1e-9 * dt_s
 }
 
 /// The maneuver metrics of a run, by its steering input.
@@ -156,7 +166,7 @@ pub const STEP_COLUMNS: [ManeuverColumn; 5] = [
     column!("step_ay_ss_m_s2", Step, m => Cell::Number(Some(m.step_ay_ss_m_s2))),
     column!("step_response_time_s", Step, m => Cell::Number(m.step_response_time_s)),
     column!("step_peak_response_time_s", Step, m => Cell::Number(m.step_peak_response_time_s)),
-    column!("step_overshoot_pct", Step, m => Cell::Number(Some(m.step_overshoot_pct))),
+    column!("step_overshoot_pct", Step, m => Cell::Number(m.step_overshoot_pct)),
 ];
 
 /// The metric columns of runs steered by `s` (empty for the other inputs): what `evdyn run`
@@ -393,9 +403,17 @@ impl ManeuverAcc {
         };
         let r_ss = mean(&rn);
         let ay_ss = s * mean(&self.ay);
+        let mut m = StepMetrics {
+            step_r_ss_deg_s: math::rad_to_deg(s * r_ss),
+            step_ay_ss_m_s2: s * ay_ss,
+            ..StepMetrics::default()
+        };
+        if !step_is_timed(start_s, ramp_s, t0, self.t1, dt) {
+            return m;
+        }
         let t50 = start_s + 0.5 * ramp_s;
         let k_s = ((start_s - t0) / dt).round().max(0.0) as usize;
-        let response = g.crossing(0.9 * r_ss, 0).map(|t| t - t50);
+        m.step_response_time_s = g.crossing(0.9 * r_ss, 0).map(|t| t - t50);
         let first_max = (k_s..rn.len().saturating_sub(1)).find(|&k| rn[k + 1] < rn[k]);
         let (peak_time, overshoot) = match first_max {
             Some(k) if rn[k] > r_ss && g.t(k) < t_last - 1e-9 * dt => (
@@ -404,13 +422,9 @@ impl ManeuverAcc {
             ),
             _ => (None, 0.0),
         };
-        StepMetrics {
-            step_r_ss_deg_s: math::rad_to_deg(s * r_ss),
-            step_ay_ss_m_s2: s * ay_ss,
-            step_response_time_s: response,
-            step_peak_response_time_s: peak_time,
-            step_overshoot_pct: overshoot,
-        }
+        m.step_peak_response_time_s = peak_time;
+        m.step_overshoot_pct = Some(overshoot);
+        m
     }
 }
 

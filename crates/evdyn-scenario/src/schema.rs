@@ -893,13 +893,14 @@ pub const MIN_RK4_DT_S: f64 = 1e-5;
 /// The largest RK4 step \[s\].
 pub const MAX_RK4_DT_S: f64 = 0.01;
 
-/// An RK4 step: in [[`MIN_RK4_DT_S`], [`MAX_RK4_DT_S`]] and, below 1 ms, a whole fraction of
-/// the 1 ms metric grid (records are taken on that grid).
-fn check_rk4_dt(field: &str, dt: f64) -> Result<(), ScenarioError> {
-    if !(dt.is_finite() && (MIN_RK4_DT_S..=MAX_RK4_DT_S).contains(&dt)) {
+/// An RK4 step: in [[`MIN_RK4_DT_S`], `max_s`] (the run's: 1 ms; the pre-roll's:
+/// [`MAX_RK4_DT_S`]) and, below 1 ms, a whole fraction of the 1 ms metric grid (records are
+/// taken on that grid).
+fn check_rk4_dt(field: &str, dt: f64, max_s: f64) -> Result<(), ScenarioError> {
+    if !(dt.is_finite() && (MIN_RK4_DT_S..=max_s).contains(&dt)) {
         return Err(ScenarioError::new(
             field,
-            format!("{dt} is out of range: must be in [{MIN_RK4_DT_S}, {MAX_RK4_DT_S}] s"),
+            format!("{dt} is out of range: must be in [{MIN_RK4_DT_S}, {max_s}] s"),
         ));
     }
     if dt < METRIC_DT_S {
@@ -1135,18 +1136,20 @@ impl Scenario {
         }
         let i = &self.integrator;
         let rk4 = || {
-            check_rk4_dt("integrator.dt", i.dt)?;
             // the run's records are its step points, and the metrics read them on the
-            // 1 ms grid: a coarser RK4 step would put "t_f + 1 s" at the wrong record
+            // 1 ms grid: a coarser RK4 step would put "t_f + 1 s" at the wrong record (checked
+            // first: the pre-roll's wider range below does not apply to the run's step)
             if i.dt > METRIC_DT_S * (1.0 + 1e-9) {
                 return Err(ScenarioError::new(
                     "integrator.dt",
                     format!(
-                        "{} s is coarser than the 1 ms metric grid; RK4 steps must divide 1 ms (use rk45 for coarse steps)",
+                        "{} s is coarser than the 1 ms metric grid: an RK4 step must be in [{MIN_RK4_DT_S}, {METRIC_DT_S}] s \
+                         and divide 1 ms (use rk45 for coarse steps)",
                         i.dt
                     ),
                 ));
             }
+            check_rk4_dt("integrator.dt", i.dt, METRIC_DT_S)?;
             Ok(Method::Rk4 { dt_s: i.dt })
         };
         let fallback = match (i.method, i.fallback) {
@@ -1219,7 +1222,7 @@ impl Scenario {
                         format!("{d} is out of range: must be in (0, {MAX_RUN_DURATION_S}] s"),
                     ));
                 }
-                check_rk4_dt("initial.dt", dt)?;
+                check_rk4_dt("initial.dt", dt, MAX_RK4_DT_S)?;
                 Initial::PreRoll {
                     duration_s: d,
                     dt_s: dt,

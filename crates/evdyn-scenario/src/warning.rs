@@ -5,7 +5,7 @@
 use std::fmt;
 
 use crate::mitigation_spec::{MitigationSpec, StrategyName};
-use crate::schema::{FaultKindName, MethodName, Scenario};
+use crate::schema::{FaultKindName, MethodName, Scenario, SteerSpec};
 use crate::sweep::axes;
 use crate::sweep::{SeriesFormat, Study};
 
@@ -36,10 +36,11 @@ pub struct Given {
     pub encoding: bool,
 }
 
-/// Integrator options that the scenario's integrator does not use, and scenario fields that
-/// another field overrides (`road.mu` beside `road.mu_per_wheel`).
+/// Integrator options that the scenario's integrator does not use, scenario fields that
+/// another field overrides (`road.mu` beside `road.mu_per_wheel`), and a steering maneuver
+/// outside the run ([`steer_outside_run`]).
 pub fn integrator(sc: &Scenario, given: Given) -> Vec<Warning> {
-    let mut out = Vec::new();
+    let mut out: Vec<Warning> = steer_outside_run(sc).into_iter().collect();
     if sc.road.mu_ignored() {
         out.push(Warning {
             field: "road.mu".into(),
@@ -59,6 +60,49 @@ pub fn integrator(sc: &Scenario, given: Given) -> Vec<Warning> {
         _ => {}
     }
     out
+}
+
+/// A time-varying steering maneuver of a single run whose start lies outside the run: before
+/// t0 (`time.start_s`), where the initial steady state holds the inputs of t0 (docs/model.md
+/// §8.0), so what the maneuver does before t0 (a step's ramp, the first part of a sine) is not
+/// simulated; or at or after t1 (`time.end_s`), where it never acts; or a step that ends
+/// within the run's last second, whose response metrics stay empty. A standard procedure
+/// (`maneuver.kind`) sets its own times and is not checked.
+pub fn steer_outside_run(sc: &Scenario) -> Option<Warning> {
+    if sc.maneuver.kind.is_some() {
+        return None;
+    }
+    let (what, start_s) = match sc.maneuver.steer {
+        SteerSpec::Constant { .. } => return None,
+        SteerSpec::Sine { start_s, .. } => ("sine", start_s),
+        SteerSpec::SlowlyIncreasing { start_s, .. } => ("slowly increasing steer", start_s),
+        SteerSpec::Step { start_s, .. } => ("step steer", start_s),
+        SteerSpec::SineWithDwell { start_s, .. } => ("sine with dwell", start_s),
+    };
+    let (t0, t1) = (sc.time.start_s, sc.time.end_s);
+    let message = if start_s < t0 {
+        format!(
+            "the {what} starts at {start_s} s, before the run (time.start_s = {t0} s): the run \
+             begins in the steady state of t0's steering angle, and the maneuver before t0 is not simulated"
+        )
+    } else if start_s >= t1 {
+        format!("the {what} starts at {start_s} s, at or after the run's end (time.end_s = {t1} s): it never acts")
+    } else if let SteerSpec::Step { ramp_s, .. } = sc.maneuver.steer {
+        if crate::maneuver_metrics::step_is_timed(start_s, ramp_s, t0, t1, crate::schema::METRIC_DT_S) {
+            return None;
+        }
+        format!(
+            "the step steer ends at {} s, within the run's last second (time.end_s = {t1} s): \
+             its response time, peak time and overshoot stay empty",
+            start_s + ramp_s
+        )
+    } else {
+        return None;
+    };
+    Some(Warning {
+        field: "maneuver.steer.start_s".into(),
+        message,
+    })
 }
 
 /// A `mitigation:` block of `sc` that has nothing to act on (no fault: `faulty` false), or
@@ -224,5 +268,48 @@ mod tests {
         let w = integrator(&sc, all);
         assert_eq!(w.len(), 1);
         assert!(w[0].to_string().starts_with("--dt is ignored: the integrator is rk45"));
+    }
+
+    #[test]
+    fn a_steer_maneuver_outside_the_run_is_named() {
+        let mut sc = Scenario::default();
+        assert!(steer_outside_run(&sc).is_none(), "constant steer has no start");
+        let t0 = sc.time.start_s;
+        let t1 = sc.time.end_s;
+        for (start_s, warned) in [
+            (t0 - 0.5, true),
+            (t0, false),
+            (t0 + 1.0, false),
+            (t1 - 1.05, true),
+            (t1, true),
+        ] {
+            sc.maneuver.steer = SteerSpec::Step {
+                angle_deg: 90.0,
+                start_s,
+                ramp_s: 0.1,
+            };
+            let w = steer_outside_run(&sc);
+            assert_eq!(w.is_some(), warned, "start {start_s}");
+            if let Some(w) = w {
+                assert_eq!(w.field, "maneuver.steer.start_s");
+                let why = if start_s < t0 {
+                    "starts at -1.5 s, before"
+                } else if start_s < t1 {
+                    "within the run's last second"
+                } else {
+                    "never acts"
+                };
+                assert!(w.message.contains(why), "{}", w.message);
+                assert_eq!(integrator(&sc, Given::default()), [w]);
+            }
+        }
+        sc.maneuver.steer = SteerSpec::Sine {
+            amplitude_deg: 30.0,
+            start_s: t0 - 1.0,
+            period_s: 2.0,
+        };
+        assert!(steer_outside_run(&sc).is_some());
+        sc.maneuver.kind = Some(crate::maneuvers::ProcedureKind::StepSteer);
+        assert!(steer_outside_run(&sc).is_none(), "a procedure sets its own times");
     }
 }

@@ -305,6 +305,8 @@ pub struct ParamShortcut {
     pub unit: &'static str,
     /// One-line help.
     pub help: &'static str,
+    /// Whether its values are numbers (a boundary search can bisect it).
+    pub numeric: bool,
 }
 
 /// The parameter axes with a flag of their own (docs/model.md §13: the driver's reaction
@@ -315,18 +317,21 @@ pub const PARAM_SHORTCUTS: &[ParamShortcut] = &[
         path: "driver.reaction_s",
         unit: "s",
         help: "Driver reaction time t_r after the fault (scenarios with a driver)",
+        numeric: true,
     },
     ParamShortcut {
         name: "path",
         path: "driver.path",
         unit: "",
         help: "Driver path: straight, circle, iso3888_2, iso3888_1, polyline (scenarios with a driver)",
+        numeric: false,
     },
     ParamShortcut {
         name: "driver-preview-s",
         path: "driver.preview_s",
         unit: "s",
         help: "Driver preview time T_p of the look-ahead (scenarios with a driver)",
+        numeric: true,
     },
 ];
 
@@ -337,6 +342,15 @@ pub fn param_flag(path: &str) -> String {
         .iter()
         .find(|p| p.path == path)
         .map_or_else(|| format!("vary {path}"), |p| p.name.to_string())
+}
+
+/// How errors name the axis of key `key` (a built-in name or alias, a parameter flag, or a
+/// dotted path): the built-in's name, else [`param_flag`] of its field.
+pub fn error_name(key: &str) -> String {
+    match builtin(key) {
+        Some(d) => d.name.to_string(),
+        None => param_flag(shortcut(key).map_or(key.trim(), |p| p.path)),
+    }
 }
 
 /// The parameter shortcut with this flag name (`-` and `_` are interchangeable).
@@ -354,9 +368,25 @@ pub fn builtin(key: &str) -> Option<&'static AxisDef> {
         .find(|d| norm(d.name) == k || d.aliases.iter().any(|a| norm(a) == k))
 }
 
-/// The names of the built-in axes, for messages.
-pub fn builtin_names() -> String {
-    AXES.iter().map(|d| d.name).collect::<Vec<_>>().join(", ")
+/// What an axis name may be, for the message that refuses an unknown one: the built-in
+/// axes, the parameter flags with the field each varies, and dotted paths. With
+/// `numeric_only`, only the axes a boundary search can bisect.
+pub fn known_axes(numeric_only: bool) -> String {
+    let builtins = AXES
+        .iter()
+        .filter(|d| !numeric_only || !matches!(d.kind, AxisKind::FaultKinds | AxisKind::Wheels | AxisKind::Strategy))
+        .map(|d| d.name)
+        .collect::<Vec<_>>()
+        .join(", ");
+    let shortcuts = PARAM_SHORTCUTS
+        .iter()
+        .filter(|p| !numeric_only || p.numeric)
+        .map(|p| format!("{} ({})", p.name, p.path))
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!(
+        "built-in axes: {builtins}; parameter axes: {shortcuts}; or any numeric scenario field by dotted path, e.g. vehicle.mass_kg"
+    )
 }
 
 /// The axes of a study as the user wrote them (CLI flags, sweep-file keys, Python), in the
@@ -392,10 +422,7 @@ impl AxisTexts {
             return Err(AxisError {
                 axis: key.into(),
                 text,
-                reason: format!(
-                    "unknown axis (built-in axes: {}; or a scenario field by dotted path, e.g. vehicle.mass_kg)",
-                    builtin_names()
-                ),
+                reason: format!("unknown axis ({})", known_axes(false)),
             });
         }
         Ok(())

@@ -119,7 +119,7 @@ pub struct ExecOptions {
 }
 
 /// What a sweep did.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct SweepReport {
     /// Rows in the plan.
     pub total: usize,
@@ -131,8 +131,8 @@ pub struct SweepReport {
     pub failed: usize,
     /// Infeasible rows (no steady state) among those finished now.
     pub infeasible: usize,
-    /// Failed and infeasible rows among the `resumed` ones (an exit status or a summary line
-    /// of the whole sweep adds them).
+    /// What the `resumed` rows hold: failed and infeasible counts, the first of each, the
+    /// largest deviation (an exit status or a summary line of the whole sweep adds them).
     pub before: super::sink::StatusCounts,
     /// True if cancelled before the end.
     pub interrupted: bool,

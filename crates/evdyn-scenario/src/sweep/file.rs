@@ -57,6 +57,38 @@ pub struct SweepInput {
     pub seed: Option<u64>,
     /// A boundary search.
     pub find: Option<super::find::FindSpec>,
+    /// Where each axis of the file was written, for errors found when its values are
+    /// expanded later (the plan): [`locate`].
+    pub origins: Vec<AxisOrigin>,
+}
+
+/// One axis of a sweep file: the name and text an [`super::axes::AxisError`] of it carries,
+/// and where it stands in the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisOrigin {
+    /// The axis as its errors name it (`mu`, `reaction-s`, `vary vehicle.mass_kg`).
+    pub axis: String,
+    /// Its grammar text.
+    pub text: String,
+    /// The file's field (`axes.mu`, `vary.vehicle.mass_kg`).
+    pub field: String,
+    /// The file.
+    pub path: std::path::PathBuf,
+    /// 1-based line and column of its key, when found.
+    pub at: Option<(usize, usize)>,
+}
+
+/// An axis error of one of a file's axes (`origins`; same name, same text: not replaced by
+/// a flag) as an error at its place in the file: `study.yaml:5:3: axes.mu: "0.3,high": ...`.
+pub fn locate(origins: &[AxisOrigin], e: &super::axes::AxisError) -> Option<ScenarioError> {
+    let o = origins.iter().find(|o| o.axis == e.axis && o.text == e.text)?;
+    Some(ScenarioError {
+        path: Some(o.path.clone()),
+        line: o.at.map(|a| a.0),
+        column: o.at.map(|a| a.1),
+        field: o.field.clone(),
+        reason: format!("{:?}: {}", e.text, e.reason),
+    })
 }
 
 /// An axis value as grammar text.
@@ -83,6 +115,7 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
         samples: None,
         seed: None,
         find: None,
+        origins: Vec::new(),
     };
     let Some(p) = path else {
         return Ok(plain(Scenario::bundled("paper/cornering")?));
@@ -135,20 +168,41 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
             })?
         }
     };
+    // the line of a key (a dotted `vary` path: the line of its section)
+    let at = |section: &str, key: &str| {
+        crate::locate::locate(&text, &format!("{section}.{key}"))
+            .filter(|_| !key.contains('.'))
+            .or_else(|| crate::locate::locate(&text, section))
+    };
+    let here = |field: String, at: Option<(usize, usize)>, reason: String| ScenarioError {
+        path: Some(file.into()),
+        line: at.map(|a| a.0),
+        column: at.map(|a| a.1),
+        field,
+        reason,
+    };
     let mut axes = AxisTexts::default();
+    let mut origins = Vec::new();
     for (section, map) in [("axes", &sf.axes), ("vary", &sf.vary)] {
         for (k, v) in map {
             let field = format!("{section}.{k}");
-            let t = axis_text(v).map_err(|r| ScenarioError::new(field.clone(), r).in_file(file))?;
+            let pos = at(section, k);
+            let t = axis_text(v).map_err(|r| here(field.clone(), pos, r))?;
             if section == "vary" && !k.contains('.') {
-                return Err(ScenarioError::new(
+                return Err(here(
                     field,
-                    "a parameter axis is a dotted scenario path, e.g. vehicle.mass_kg",
-                )
-                .in_file(file));
+                    pos,
+                    "a parameter axis is a dotted scenario path, e.g. vehicle.mass_kg".into(),
+                ));
             }
-            axes.set(k, t)
-                .map_err(|e| ScenarioError::new(field, e.reason).in_file(file))?;
+            axes.set(k, t.clone()).map_err(|e| here(field.clone(), pos, e.reason))?;
+            origins.push(AxisOrigin {
+                axis: super::axis::error_name(k),
+                text: t,
+                field,
+                path: file.into(),
+                at: pos,
+            });
         }
     }
     let zips: Vec<&Value> = match sf.zip.first() {
@@ -164,15 +218,15 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
     };
     for (i, z) in zips.into_iter().enumerate() {
         let field = format!("zip[{i}]");
-        let names = axis_text(z).map_err(|r| ScenarioError::new(field.clone(), r).in_file(file))?;
-        axes.add_zip(&names)
-            .map_err(|e| ScenarioError::new(field, e.reason).in_file(file))?;
+        let pos = crate::locate::locate(&text, "zip");
+        let names = axis_text(z).map_err(|r| here(field.clone(), pos, r))?;
+        axes.add_zip(&names).map_err(|e| here(field, pos, e.reason))?;
     }
     let find = match &sf.find {
         None => None,
         Some(f) => Some(
             super::find::FindSpec::parse(&format!("{}={}", f.axis, f.range), &f.until, f.tol, f.check)
-                .map_err(|e| ScenarioError::new("find", e.to_string()).in_file(file))?,
+                .map_err(|e| here("find".into(), crate::locate::locate(&text, "find"), e.to_string()))?,
         ),
     };
     Ok(SweepInput {
@@ -181,5 +235,6 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
         samples: sf.samples,
         seed: sf.seed,
         find,
+        origins,
     })
 }

@@ -91,15 +91,19 @@ fn canonical(key: &str) -> Result<String, String> {
         };
     }
     if let Some(p) = axis::shortcut(key) {
-        return Ok(p.path.to_string());
+        return if p.numeric {
+            Ok(p.path.to_string())
+        } else {
+            Err(format!("{} is not a numeric axis", p.name))
+        };
     }
-    if key.contains('.') && !key.starts_with('.') && !key.ends_with('.') {
+    if key.contains('.') && !key.starts_with('.') && !key.ends_with('.') && !key.contains(char::is_whitespace) {
+        if super::param::choices(key).is_some() {
+            return Err(format!("{key} is not a numeric axis"));
+        }
         return Ok(key.to_string());
     }
-    Err(format!(
-        "unknown axis {key:?} (built-in axes: {}; or a scenario field by dotted path, e.g. driver.reaction_s)",
-        axis::builtin_names()
-    ))
+    Err(format!("unknown axis {key:?} ({})", axis::known_axes(true)))
 }
 
 impl FindSpec {
@@ -592,6 +596,9 @@ fn read_replay(dir: &Path, header: &str) -> Result<HashMap<String, Vec<String>>,
 
 /// Runs the boundary search `spec` over `study`'s other axes into `study.exec.out_dir`
 /// (`summary.csv`, `boundary.csv`, `manifest.yaml`, run files as `record` wants).
+/// `accepted` is called once, when the output directory has been locked and accepted (a new
+/// study, or one to resume), before any run: the CLI prints its integrator line there, not
+/// before a refusal.
 ///
 /// # Errors
 /// Bad input before any run (axis, predicate, a `--samples` study, Parquet summaries), a
@@ -602,12 +609,14 @@ pub fn run(
     resume: bool,
     command_line: &[String],
     cancel: &AtomicBool,
+    accepted: &mut dyn FnMut(),
 ) -> Result<FindReport, StudyError> {
     let (p0, searched, cells, pred) = plan(study, spec, cancel)?;
     let def = definition(study, spec);
     let dir = &study.exec.out_dir;
     let _lock = manifest::lock(dir, resume)?;
     manifest::prepare(dir, &def, 0, resume, command_line)?;
+    accepted();
     if study.exec.record != RecordMode::Summary {
         fs::create_dir_all(dir.join("runs"))?;
     }
@@ -675,7 +684,13 @@ pub fn run(
         report.rows += 1;
     }
     f.commit_durable()?;
-    write_boundary(&dir.join(BOUNDARY), spec, &report.boundaries)?;
+    // the key columns from the plan, not from the rows: a shard without combinations writes
+    // the same header as the others
+    let keys: Vec<String> = key_columns(study, &p0, &searched)
+        .into_iter()
+        .map(|(name, _)| name)
+        .collect();
+    write_boundary(&dir.join(BOUNDARY), spec, &keys, &report.boundaries)?;
     fs::remove_file(&partial)?;
     manifest::write(dir, &def, report.rows, true, command_line)?;
     Ok(report)
@@ -752,7 +767,13 @@ fn plan(
         shard: None,
         exec: study.exec.clone(),
     };
-    let p0 = s0.plan_cancellable(cancel)?;
+    // the search's own ends are checked as an axis of two values: a refusal names --find
+    let range = format!("{}={}..{}", spec.axis, spec.lo, spec.hi);
+    let flag = axis::error_name(&spec.axis);
+    let p0 = s0.plan_cancellable(cancel).map_err(|e| match e {
+        StudyError::Axis(a) if a.axis == flag => StudyError::Axis(find_err(&range, a.reason)),
+        e => e,
+    })?;
     let until_err = |e: super::predicate::PredicateError| AxisError {
         axis: "until".into(),
         text: spec.until.clone(),
@@ -917,13 +938,9 @@ fn boundary_rows(
 
 /// `boundary.csv` header: the key columns, then `axis,boundary,bracket_lo,bracket_hi,
 /// holds_below,runs,status`.
-fn write_boundary(path: &Path, spec: &FindSpec, rows: &[BoundaryRow]) -> std::io::Result<()> {
+fn write_boundary(path: &Path, spec: &FindSpec, keys: &[String], rows: &[BoundaryRow]) -> std::io::Result<()> {
     let mut f = AtomicFile::create(path)?;
-    let keys: Vec<&str> = rows
-        .first()
-        .map(|r| r.keys.iter().map(|k| k.0.as_str()).collect())
-        .unwrap_or_default();
-    let mut head: Vec<&str> = keys.clone();
+    let mut head: Vec<&str> = keys.iter().map(String::as_str).collect();
     head.extend([
         "axis",
         "boundary",
@@ -1011,9 +1028,27 @@ mod tests {
             ("mu=a..1", "not a number"),
             ("wheels=0..1", "not a numeric"),
             ("bogus=0..1", "unknown axis"),
+            ("path=0..1", "path is not a numeric"),
+            ("driver.path=0..1", "driver.path is not a numeric"),
         ] {
             let e = FindSpec::parse(f, "not unstable", None, false).unwrap_err();
             assert!(e.to_string().contains(why), "{f}: {e}");
+        }
+        // the refusal names every axis a search can bisect, the parameter flags included,
+        // and none it cannot
+        let e = FindSpec::parse("tork=1..2", "x", None, false).unwrap_err().to_string();
+        for named in [
+            "torque",
+            "mu",
+            "fault-time",
+            "reaction-s (driver.reaction_s)",
+            "driver-preview-s",
+            "dotted path",
+        ] {
+            assert!(e.contains(named), "{named}: {e}");
+        }
+        for not_named in ["wheels", "mitigation,", "path (driver.path)"] {
+            assert!(!e.contains(not_named), "{not_named}: {e}");
         }
         assert!(FindSpec::parse("mu=0.2..1", "x", Some(0.0), false).is_err());
         assert!(FindSpec::parse("mu=0.2..1", " ", None, false).is_err());

@@ -4,7 +4,7 @@
 
 use std::fs;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -385,9 +385,44 @@ pub fn write(dir: &Path, def: &SweepDef, rows: usize, complete: bool, command_li
     f.commit_durable()
 }
 
+/// The file `name` of every directory in `dirs`, joined into `out` (atomically): the
+/// first file's header once, then every file's rows in order.
+///
+/// # Errors
+/// A missing file, a header that differs from the first, I/O.
+fn concat_csv(dirs: &[&Path], name: &str, out: &Path) -> Result<(), String> {
+    let mut f = AtomicFile::create(out).map_err(|e| e.to_string())?;
+    let mut header: Option<String> = None;
+    for d in dirs {
+        let path = d.join(name);
+        let text = fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut lines = text.lines();
+        let h = lines.next().unwrap_or_default();
+        match &header {
+            None => {
+                writeln!(f.writer(), "{h}").map_err(|e| e.to_string())?;
+                header = Some(h.to_string());
+            }
+            Some(first) if first != h => {
+                return Err(format!(
+                    "{}: its columns differ from the first shard's (a shard without combinations \
+                     written by an older evdyn lacks the key columns: run it again)",
+                    path.display()
+                ));
+            }
+            Some(_) => {}
+        }
+        for line in lines {
+            writeln!(f.writer(), "{line}").map_err(|e| e.to_string())?;
+        }
+    }
+    f.commit_durable().map_err(|e| e.to_string())
+}
+
 /// Joins complete shard outputs into `out`: one summary in shard order (which is plan
 /// order), the run files copied, a population sweep's `population.csv` with each fault
-/// case's counts added over the shards, and a manifest with the unsharded definition.
+/// case's counts added over the shards, a boundary search's `boundary.csv` joined in shard
+/// order, and a manifest with the unsharded definition.
 ///
 /// # Errors
 /// Missing, incomplete, foreign or overlapping shards; I/O.
@@ -426,6 +461,93 @@ pub fn merge(dirs: &[&Path], out: &Path, command_line: &[String]) -> Result<usiz
     {
         return Err(format!("{} is not empty; merge into a new directory", out.display()));
     }
+    // a merge that fails half-way leaves no partial study: into an existing (empty) `out`
+    // it is built in place and what it wrote is removed on failure (the directory itself,
+    // which may be a mount point or a symlink, stays); a new `out` is built in a fresh
+    // sibling directory and renamed to `out` at the end
+    if out.exists() {
+        let r = merge_into(&shards, &unsharded, out, command_line);
+        if r.is_err() {
+            if let Ok(entries) = fs::read_dir(out) {
+                for e in entries.flatten() {
+                    let _ = fs::remove_dir_all(e.path()).or_else(|_| fs::remove_file(e.path()));
+                }
+            }
+        }
+        r
+    } else {
+        let stage = new_stage(out)?;
+        let r = merge_into(&shards, &unsharded, &stage, command_line).and_then(|rows| {
+            fs::rename(&stage, out).map_err(|e| format!("{}: {e}", out.display()))?;
+            // the rename itself made durable, as the files inside are
+            if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+                let _ = fs::File::open(parent).and_then(|d| d.sync_all());
+            }
+            Ok(rows)
+        });
+        if r.is_err() {
+            let _ = fs::remove_dir_all(&stage);
+        }
+        r
+    }
+}
+
+/// A new, empty sibling directory of `out` (`.NAME.merging-PID-N`, created here: never one
+/// that exists), with `out`'s parent created if missing.
+fn new_stage(out: &Path) -> Result<PathBuf, String> {
+    let name = out
+        .file_name()
+        .ok_or_else(|| format!("{}: not a directory name", out.display()))?
+        .to_string_lossy()
+        .into_owned();
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+    }
+    remove_stale_stages(out, &name);
+    for k in 0..1000 {
+        let stage = out.with_file_name(format!(".{name}.merging-{}-{k}", std::process::id()));
+        match fs::create_dir(&stage) {
+            Ok(()) => return Ok(stage),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            Err(e) => return Err(format!("{}: {e}", stage.display())),
+        }
+    }
+    Err(format!("{}: no free staging directory name", out.display()))
+}
+
+/// Removes the staging directories of merges into `out` whose process is gone (killed before
+/// it could clean up): `.NAME.merging-PID-N` with no `/proc/PID`. A live process's stage, or
+/// one whose name does not parse, is left alone.
+fn remove_stale_stages(out: &Path, name: &str) {
+    let dir = match out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(p) => p.to_path_buf(),
+        None => PathBuf::from("."),
+    };
+    let prefix = format!(".{name}.merging-");
+    let Ok(entries) = fs::read_dir(&dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let pid = file
+            .strip_prefix(&prefix)
+            .and_then(|rest| rest.split_once('-'))
+            .and_then(|(pid, _)| pid.parse::<u32>().ok());
+        if let Some(pid) = pid {
+            if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+                let _ = fs::remove_dir_all(e.path());
+            }
+        }
+    }
+}
+
+/// The writing half of [`merge`], into `out` (a new directory).
+fn merge_into(
+    shards: &[(usize, usize, Manifest, &Path)],
+    unsharded: &SweepDef,
+    out: &Path,
+    command_line: &[String],
+) -> Result<usize, String> {
     fs::create_dir_all(out.join("runs")).map_err(|e| e.to_string())?;
     let mut f = AtomicFile::create(&out.join(SUMMARY)).map_err(|e| e.to_string())?;
     let mut rows = 0;
@@ -476,6 +598,12 @@ pub fn merge(dirs: &[&Path], out: &Path, command_line: &[String]) -> Result<usiz
         let dirs: Vec<&Path> = shards.iter().map(|s| s.3).collect();
         super::population::merge_csv(&dirs, &out.join(super::population::POPULATION_CSV))?;
     }
-    write(out, &unsharded, rows, true, command_line).map_err(|e| e.to_string())?;
+    if unsharded.find.is_some() {
+        // a boundary search's shards hold consecutive blocks of its combinations (in plan
+        // order), so their boundary.csv rows joined in shard order are the unsharded file's
+        let dirs: Vec<&Path> = shards.iter().map(|s| s.3).collect();
+        concat_csv(&dirs, super::find::BOUNDARY, &out.join(super::find::BOUNDARY))?;
+    }
+    write(out, unsharded, rows, true, command_line).map_err(|e| e.to_string())?;
     Ok(rows)
 }

@@ -198,17 +198,62 @@ pub fn read_cells(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<String>>)> {
         let row = row.map_err(io_err)?;
         let cells = row
             .get_column_iter()
-            .map(|(_, f)| match f {
-                Field::Null => Ok(String::new()),
-                Field::Bool(b) => Ok(b.to_string()),
-                Field::Double(v) => Ok(format!("{v:?}")),
-                Field::Str(s) => Ok(s.clone()),
-                other => Err(io::Error::other(format!("{}: unexpected cell {other}", path.display()))),
-            })
+            .map(|(_, f)| cell(path, f))
             .collect::<io::Result<Vec<String>>>()?;
         rows.push(cells);
     }
     Ok((names, rows))
+}
+
+/// The first `n` rows of the columns `names` of a Parquet summary, as CSV cells (as
+/// [`read_cells`] writes them), read by projection: no other column is decoded.
+///
+/// # Errors
+/// I/O, a file that is not a summary, or one without a column of `names`.
+pub fn read_columns(path: &Path, names: &[&str], n: usize) -> io::Result<Vec<Vec<String>>> {
+    let reader = SerializedFileReader::new(File::open(path)?).map_err(io_err)?;
+    let schema = reader.metadata().file_metadata().schema();
+    // the projection keeps the file's column order; `at[k]` is where names[k] lands in it
+    let fields: Vec<_> = schema
+        .get_fields()
+        .iter()
+        .filter(|f| names.contains(&f.name()))
+        .cloned()
+        .collect();
+    let at = names
+        .iter()
+        .map(|name| {
+            fields
+                .iter()
+                .position(|f| f.name() == *name)
+                .ok_or_else(|| io::Error::other(format!("{} has no {name} column", path.display())))
+        })
+        .collect::<io::Result<Vec<usize>>>()?;
+    let projection = Type::group_type_builder(schema.name())
+        .with_fields(fields)
+        .build()
+        .map_err(io_err)?;
+    let mut rows = Vec::with_capacity(n.min(reader.metadata().file_metadata().num_rows().max(0) as usize));
+    for row in reader.get_row_iter(Some(projection)).map_err(io_err)?.take(n) {
+        let row = row.map_err(io_err)?;
+        let got = row
+            .get_column_iter()
+            .map(|(_, f)| cell(path, f))
+            .collect::<io::Result<Vec<String>>>()?;
+        rows.push(at.iter().map(|&i| got[i].clone()).collect());
+    }
+    Ok(rows)
+}
+
+/// One Parquet cell as the CSV summary writes it.
+fn cell(path: &Path, f: &Field) -> io::Result<String> {
+    match f {
+        Field::Null => Ok(String::new()),
+        Field::Bool(b) => Ok(b.to_string()),
+        Field::Double(v) => Ok(format!("{v:?}")),
+        Field::Str(s) => Ok(s.clone()),
+        other => Err(io::Error::other(format!("{}: unexpected cell {other}", path.display()))),
+    }
 }
 
 /// Writes the sweep's Parquet summary as rows arrive.

@@ -122,33 +122,82 @@ impl CsvJournal {
     }
 }
 
-/// Failed and infeasible rows among rows that an earlier invocation finished.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// What the rows an earlier invocation finished hold, for the lines that describe the whole
+/// sweep: the failed and infeasible counts (the exit status), the first row of each with its
+/// error, and the faulty row with the largest |lat_dev_max_m|.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct StatusCounts {
     /// Rows with status `failed`.
     pub failed: usize,
     /// Rows with status `infeasible`.
     pub infeasible: usize,
+    /// The first failed and the first infeasible row: (run id, error).
+    pub first: [Option<(String, String)>; 2],
+    /// The faulty ok row with the largest |lat_dev_max_m|: (lat_dev_max_m \[m\], run id); the
+    /// first on a tie.
+    pub worst: Option<(f64, String)>,
 }
 
+/// The summary columns [`StatusCounts`] reads, in this order.
+const PRIOR_COLUMNS: [&str; 5] = ["run_id", "status", "error", "fault", "lat_dev_max_m"];
+
 impl StatusCounts {
-    /// Counts one row's status; an unknown one is an error (an exit status must not pass it).
-    fn add(&mut self, status: &str) -> io::Result<()> {
-        match super::row::Status::parse(status) {
-            Some(super::row::Status::Failed) => self.failed += 1,
-            Some(super::row::Status::Infeasible) => self.infeasible += 1,
-            Some(super::row::Status::Ok) => {}
-            None => {
-                return Err(io::Error::other(format!(
-                    "a summary row has the unknown status {status:?}"
-                )))
+    /// Notes one row: its status (`error` kept for the first failed and the first infeasible
+    /// row) and, for an ok faulty row, its `lat_dev_max_m` \[m\] (`faulty_dev`).
+    pub fn note(&mut self, run_id: &str, status: super::row::Status, error: &str, faulty_dev: Option<f64>) {
+        use super::row::Status;
+        let slot = match status {
+            Status::Ok => {
+                if let Some(d) = faulty_dev {
+                    if self.worst.as_ref().is_none_or(|(v, _)| d.abs() > v.abs()) {
+                        self.worst = Some((d, run_id.to_string()));
+                    }
+                }
+                return;
             }
+            Status::Failed => {
+                self.failed += 1;
+                0
+            }
+            Status::Infeasible => {
+                self.infeasible += 1;
+                1
+            }
+        };
+        self.first[slot].get_or_insert_with(|| (run_id.to_string(), error.to_string()));
+    }
+
+    /// These rows followed by `later`'s, as one tally (the earlier first row and, on a tie,
+    /// the earlier largest deviation).
+    #[must_use]
+    pub fn then(&self, later: &StatusCounts) -> StatusCounts {
+        let worst = match (&self.worst, &later.worst) {
+            (Some(a), Some(b)) if b.0.abs() > a.0.abs() => Some(b.clone()),
+            (a, b) => a.clone().or_else(|| b.clone()),
+        };
+        StatusCounts {
+            failed: self.failed + later.failed,
+            infeasible: self.infeasible + later.infeasible,
+            first: [0, 1].map(|k| self.first[k].clone().or_else(|| later.first[k].clone())),
+            worst,
         }
+    }
+
+    /// Notes one summary row (cells in the order of [`PRIOR_COLUMNS`]; the last two may be
+    /// absent); an unknown status is an error (an exit status must not pass it).
+    fn add(&mut self, cells: &[&str]) -> io::Result<()> {
+        let cell = |i: usize| cells.get(i).copied().unwrap_or("");
+        let status = super::row::Status::parse(cell(1))
+            .ok_or_else(|| io::Error::other(format!("a summary row has the unknown status {:?}", cell(1))))?;
+        let faulty = !matches!(cell(3), "" | "none");
+        let dev = cell(4).parse::<f64>().ok().filter(|_| faulty);
+        self.note(cell(0), status, cell(2), dev);
         Ok(())
     }
 
-    /// The counts of the first `n` rows of `dir`'s summary: its journal while the sweep is
-    /// unfinished, else its complete summary (CSV or Parquet).
+    /// What the first `n` rows of `dir`'s summary hold: its journal while the sweep is
+    /// unfinished, else its complete summary (CSV or Parquet; of a Parquet file only the
+    /// columns read are decoded).
     ///
     /// # Errors
     /// I/O, or a summary whose first columns are not `run_id,status`.
@@ -165,27 +214,30 @@ impl StatusCounts {
         };
         if let Some(path) = csv {
             let text = complete_lines(&path, false)?;
-            let mut lines = BufReader::new(&text[..]).lines();
-            let lead = format!("{},{},", summary::LEAD_COLUMNS[0], summary::LEAD_COLUMNS[1]);
-            if !lines.next().transpose()?.is_some_and(|h| h.starts_with(&lead)) {
+            let mut rdr = csv::ReaderBuilder::new().has_headers(true).from_reader(&text[..]);
+            let bad = |e: csv::Error| io::Error::other(format!("{}: {e}", path.display()));
+            let header = rdr.headers().map_err(bad)?.clone();
+            if header.get(0) != Some(summary::LEAD_COLUMNS[0]) || header.get(1) != Some(summary::LEAD_COLUMNS[1]) {
                 return Err(io::Error::other(format!(
-                    "{} does not start with {lead}",
-                    path.display()
+                    "{} does not start with {},{}",
+                    path.display(),
+                    summary::LEAD_COLUMNS[0],
+                    summary::LEAD_COLUMNS[1]
                 )));
             }
-            // the run id is never quoted (letters, digits, '-' and '+'), so the status is the
-            // second field whatever the later cells hold
-            for line in lines.take(n) {
-                c.add(line?.split(',').nth(1).unwrap_or(""))?;
+            let at: Vec<Option<usize>> = PRIOR_COLUMNS
+                .iter()
+                .map(|name| header.iter().position(|h| h == *name))
+                .collect();
+            for rec in rdr.records().take(n) {
+                let rec = rec.map_err(bad)?;
+                let cells: Vec<&str> = at.iter().map(|i| i.and_then(|i| rec.get(i)).unwrap_or("")).collect();
+                c.add(&cells)?;
             }
         } else if let Some(path) = final_summary(dir) {
-            let (names, rows) = super::parquet_out::read_cells(&path)?;
-            let k = names
-                .iter()
-                .position(|n| n == "status")
-                .ok_or_else(|| io::Error::other(format!("{} has no status column", path.display())))?;
-            for row in rows.iter().take(n) {
-                c.add(&row[k])?;
+            for row in super::parquet_out::read_columns(&path, &PRIOR_COLUMNS, n)? {
+                let cells: Vec<&str> = row.iter().map(String::as_str).collect();
+                c.add(&cells)?;
             }
         }
         Ok(c)
