@@ -24,7 +24,7 @@ use std::sync::{mpsc, Arc, OnceLock};
 
 use evdyn_core::Record;
 
-use super::group::{self, Inits, Prepared, TwinSeries};
+use super::group::{self, Prepared, Starts, TwinSeries};
 use super::parquet_out::ParquetSink;
 use super::plan::{Plan, Task};
 use super::row::{Row, Status};
@@ -243,7 +243,7 @@ impl Gate {
 struct Worker<'a> {
     plan: &'a Plan,
     opts: &'a ExecOptions,
-    inits: &'a Inits,
+    starts: &'a Starts,
     /// Rows before this one were done before this invocation (their files exist).
     resumed: usize,
     records: Vec<Record>,
@@ -266,7 +266,7 @@ impl Worker<'_> {
         if self.opts.record != RecordMode::All || start < self.resumed || stop() {
             let buffer = self.opts.record == RecordMode::Failed;
             return Group {
-                prepared: group::prepare(self.plan, g, buffer, self.inits),
+                prepared: group::prepare(self.plan, g, buffer, self.starts),
                 twin_file: Ok(()),
             };
         }
@@ -276,13 +276,13 @@ impl Worker<'_> {
             Ok(f) => f,
             Err(e) => {
                 return Group {
-                    prepared: group::prepare(self.plan, g, false, self.inits),
+                    prepared: group::prepare(self.plan, g, false, self.starts),
                     twin_file: Err((e.kind(), e.to_string())),
                 }
             }
         };
         let mut push = |r: &Record| file.push(r);
-        let prepared = group::prepare_into(self.plan, g, TwinSeries::Sink(&mut push), self.inits);
+        let prepared = group::prepare_into(self.plan, g, TwinSeries::Sink(&mut push), self.starts);
         let row = Row {
             index: start,
             run_id,
@@ -480,7 +480,7 @@ pub fn execute(
     let jobs = opts.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
     let (work, slots) = units(plan, resumed, jobs);
     let shared: Vec<OnceLock<Arc<Group>>> = (0..slots).map(|_| OnceLock::new()).collect();
-    let inits = Inits::default();
+    let starts = Starts::default();
     let next = AtomicUsize::new(0);
     let failed_io = AtomicBool::new(false);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -493,12 +493,12 @@ pub fn execute(
     pool.in_place_scope(|s| {
         for _ in 0..jobs {
             let tx = tx.clone();
-            let (next, work, shared, failed_io, gate, inits) = (&next, &work, &shared, &failed_io, &gate, &inits);
+            let (next, work, shared, failed_io, gate, starts) = (&next, &work, &shared, &failed_io, &gate, &starts);
             s.spawn(move |_| {
                 let mut w = Worker {
                     plan,
                     opts,
-                    inits,
+                    starts,
                     resumed,
                     records: Vec::new(),
                 };

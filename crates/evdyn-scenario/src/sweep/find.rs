@@ -424,7 +424,7 @@ impl Ctx<'_> {
         type Cache = (Vec<Option<f64>>, Arc<[FaultPoint]>, Arc<Prepared>);
         let mut twin_cache: Option<Cache> = None;
         // a search over a group-level value that does not enter the trim (driver.*) trims once
-        let inits = group::Inits::default();
+        let starts = group::Starts::default();
         let record = self.opts.record != RecordMode::Summary;
         loop {
             if self.stop() {
@@ -496,7 +496,7 @@ impl Ctx<'_> {
                     if let Some(p) = prepared {
                         return p.clone();
                     }
-                    let p = Arc::new(group::prepare(&mini, 0, record, &inits));
+                    let p = Arc::new(group::prepare(&mini, 0, record, &starts));
                     twin_cache = Some((values.clone(), mini.groups[0].faults.clone(), p.clone()));
                     *prepared = Some(p.clone());
                     p

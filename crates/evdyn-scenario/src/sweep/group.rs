@@ -2,7 +2,7 @@
 //! faultless twin run (split at the fault onset), then each faulty run from the twin's state
 //! at the onset against the twin's track.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 use evdyn_core::{Record, State};
@@ -100,21 +100,39 @@ impl Prepared {
     }
 }
 
-/// The initial steady states of one sweep, shared by its groups: driven groups that differ
-/// only in what does not enter the initial state (the driver's parameters of a population or
-/// a `--vary driver.*` axis, the lane width) trim or pre-roll once ([`run::initial_state_key`]).
-/// A state is a pure function of its key, so which group computes it first changes no bit.
-/// At most [`Inits::MAX_KEYS`] keys are kept; beyond, groups compute their own.
+/// What the groups of one sweep start from, shared between them: initial steady states and
+/// faultless twins.
+///
+/// Initial states: driven groups that differ only in what does not enter the initial state
+/// (the driver's parameters of a population or a `--vary driver.*` axis, the lane width) trim
+/// or pre-roll once ([`run::initial_state_key`]). At most [`Starts::MAX_KEYS`] keys are kept;
+/// beyond, groups compute their own.
+///
+/// Twins: driven groups whose twin specs differ only in the driver's reaction time t_r run
+/// one twin. A faultless run never opens a reaction window (it opens at a fault, docs/model.md
+/// §13.4), so its records and metrics do not depend on t_r; a `--reaction-s` axis or a
+/// boundary search over it ran the same twin once per value before. The last
+/// [`Starts::MAX_TWINS`] twins are kept (a sweep's threads each work through consecutive
+/// groups, where such twins follow each other); a twin is only shared when its records are
+/// not written to a file.
+///
+/// Every state and twin is a pure function of its key, so which group computes it first
+/// changes no bit.
 #[derive(Default)]
-pub struct Inits {
+pub struct Starts {
     cells: Mutex<HashMap<String, Arc<InitCell>>>,
+    twins: Mutex<VecDeque<(String, Arc<TwinCell>)>>,
 }
 
 type InitCell = OnceLock<Result<(State, InitInfo), RunError>>;
+type TwinCell = OnceLock<Result<(Metrics, TwinTrack), RunError>>;
 
-impl Inits {
+impl Starts {
     /// Keys kept (each a few kB of text).
     pub const MAX_KEYS: usize = 4096;
+
+    /// Twins kept (each holds its track: 9 numbers per millisecond of the run).
+    pub const MAX_TWINS: usize = 16;
 
     /// The initial state of `spec`, computed once per key.
     ///
@@ -140,10 +158,59 @@ impl Inits {
         cell.get_or_init(|| run::initial_state(spec)).clone()
     }
 
+    /// The twin of `spec` (its metrics and track), run by `run` once per key: driven specs
+    /// equal but for the driver's reaction time (and `share_onset`) share it. The track is
+    /// each caller's own copy (its cache of the faulty runs' common prefix starts empty).
+    ///
+    /// # Errors
+    /// The twin's failure.
+    pub fn twin(
+        &self,
+        spec: &RunSpec,
+        share_onset: bool,
+        run: impl FnOnce() -> Result<(Metrics, TwinTrack), RunError>,
+    ) -> Result<(Metrics, TwinTrack), RunError> {
+        let Some(driver) = spec.driver else { return run() };
+        let key = format!(
+            "{:?}|{share_onset}",
+            RunSpec {
+                driver: Some(evdyn_core::Driver {
+                    params: evdyn_core::DriverParams {
+                        reaction_s: 0.0,
+                        ..driver.params
+                    },
+                    ..driver
+                }),
+                ..spec.clone()
+            }
+        );
+        let cell = {
+            let mut twins = self.twins.lock().unwrap_or_else(PoisonError::into_inner);
+            match twins.iter().find(|(k, _)| *k == key) {
+                Some((_, c)) => c.clone(),
+                None => {
+                    if twins.len() == Self::MAX_TWINS {
+                        twins.pop_front();
+                    }
+                    let c = Arc::new(TwinCell::default());
+                    twins.push_back((key, c.clone()));
+                    c
+                }
+            }
+        };
+        cell.get_or_init(run).clone()
+    }
+
     /// Keys held.
     #[cfg(test)]
     pub fn keys(&self) -> usize {
         self.cells.lock().unwrap_or_else(PoisonError::into_inner).len()
+    }
+
+    /// Twins held.
+    #[cfg(test)]
+    pub fn twins(&self) -> usize {
+        self.twins.lock().unwrap_or_else(PoisonError::into_inner).len()
     }
 }
 
@@ -157,19 +224,19 @@ pub enum TwinSeries<'a> {
     Sink(SeriesSink<'a>),
 }
 
-/// Trims group `g` (or takes its initial state from `inits`) and runs its twin (keeping its
+/// Trims group `g` (or takes its initial state from `starts`) and runs its twin (keeping its
 /// records when `record`).
-pub fn prepare(plan: &Plan, g: usize, record: bool, inits: &Inits) -> Prepared {
+pub fn prepare(plan: &Plan, g: usize, record: bool, starts: &Starts) -> Prepared {
     prepare_into(
         plan,
         g,
         if record { TwinSeries::Buffer } else { TwinSeries::None },
-        inits,
+        starts,
     )
 }
 
 /// [`prepare`], with the twin's records sent to `twin`.
-pub fn prepare_into(plan: &Plan, g: usize, twin: TwinSeries<'_>, inits: &Inits) -> Prepared {
+pub fn prepare_into(plan: &Plan, g: usize, twin: TwinSeries<'_>, starts: &Starts) -> Prepared {
     let (slot_of, counterparts, keys) = slots(&plan.groups[g].faults);
     let fail = |e: RunError| {
         let e = RowError::of(e, false);
@@ -186,7 +253,7 @@ pub fn prepare_into(plan: &Plan, g: usize, twin: TwinSeries<'_>, inits: &Inits) 
         Ok(s) => s,
         Err(e) => return fail(RunError::Scenario(e)),
     };
-    let (x0, init) = match inits.get(&spec) {
+    let (x0, init) = match starts.get(&spec) {
         Ok(s) => s,
         Err(e) => return fail(e),
     };
@@ -198,9 +265,16 @@ pub fn prepare_into(plan: &Plan, g: usize, twin: TwinSeries<'_>, inits: &Inits) 
         TwinSeries::Sink(s) => Some(s),
     };
     let share = !plan.groups[g].faults.is_empty();
-    match run::run_twin(&spec, &x0, init.clone(), share, sink) {
-        Ok((out, track)) => Prepared {
-            twin_row: Ok(out.metrics),
+    let twin = match sink {
+        // a twin written to a file runs for its records
+        Some(sink) => run::run_twin(&spec, &x0, init.clone(), share, Some(sink)).map(|(out, t)| (out.metrics, t)),
+        None => starts.twin(&spec, share, || {
+            run::run_twin(&spec, &x0, init.clone(), share, None).map(|(out, t)| (out.metrics, t))
+        }),
+    };
+    match twin {
+        Ok((metrics, track)) => Prepared {
+            twin_row: Ok(metrics),
             ready: Ok(Ready { spec, x0, init, track }),
             twin_records,
             slot_of,
@@ -250,4 +324,54 @@ pub fn fault_row(
         *cell.get_or_init(|| run::unmitigated_lat_dev_max_m(&spec, &ready.x0, ready.init.clone(), Some(&ready.track)));
     m.mitigation = unmitigated_dev.map(|u| MitigationMetrics::new(m.lat_dev_max_m, u));
     Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::{AxisTexts, Sampling};
+    use crate::Scenario;
+
+    /// Groups that differ only in t_r run one twin, and every group's twin row, track and
+    /// faulty rows equal those of a group that ran its own twin, bit for bit.
+    #[test]
+    fn twins_equal_but_for_the_reaction_time_run_once_and_equal_their_own() {
+        let base = Scenario::bundled("driver/straight_100").expect("bundled");
+        let mut a = AxisTexts::default();
+        a.set("fault", "brake").unwrap();
+        a.set("wheels", "RL,RR").unwrap();
+        a.set("reaction-s", "0.5,1.0,2.0").unwrap();
+        let plan = Plan::new(&base, &a, Sampling::Grid).expect("plan");
+        assert_eq!(plan.groups.len(), 3);
+        let shared = Starts::default();
+        for g in 0..plan.groups.len() {
+            let p = prepare(&plan, g, false, &shared);
+            let own = prepare(&plan, g, false, &Starts::default());
+            assert_eq!(format!("{:?}", p.twin_row), format!("{:?}", own.twin_row), "group {g}");
+            let (r, o) = (p.ready.as_ref().expect("twin"), own.ready.as_ref().expect("twin"));
+            assert_eq!(r.track, o.track, "group {g}");
+            assert_eq!(r.spec, o.spec, "each group keeps its own spec (its t_r)");
+            for j in 0..plan.groups[g].faults.len() {
+                let (x, y) = (fault_row(&plan, g, j, &p, None), fault_row(&plan, g, j, &own, None));
+                assert!(x.is_ok(), "{x:?}");
+                assert_eq!(format!("{x:?}"), format!("{y:?}"), "group {g}, row {j}");
+            }
+        }
+        assert_eq!(shared.twins(), 1, "one twin for three reaction times");
+        // a twin whose records go to a file runs for them (and is not kept)
+        let mut n = 0;
+        let mut count = |_: &Record| n += 1;
+        let p = prepare_into(&plan, 0, TwinSeries::Sink(&mut count), &Starts::default());
+        assert!(p.twin_row.is_ok() && n > 0);
+        // undriven groups share no twin
+        let base = Scenario::bundled("paper/brake_rl").expect("bundled");
+        let mut a = AxisTexts::default();
+        a.set("mu", "0.9,1.0").unwrap();
+        let plan = Plan::new(&base, &a, Sampling::Grid).expect("plan");
+        let starts = Starts::default();
+        for g in 0..plan.groups.len() {
+            assert!(prepare(&plan, g, false, &starts).twin_row.is_ok());
+        }
+        assert_eq!(starts.twins(), 0);
+    }
 }

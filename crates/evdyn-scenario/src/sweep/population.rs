@@ -639,12 +639,12 @@ mod tests {
         let p = pop_plan(6);
         p.validate().unwrap();
         let g = (0..p.groups.len()).max_by_key(|&g| p.groups[g].faults.len()).unwrap();
-        // the group's initial state is the one another cell computed (Inits)
-        let inits = super::super::group::Inits::default();
+        // the group's initial state is the one another cell computed (Starts)
+        let starts = super::super::group::Starts::default();
         let other = usize::from(g == 0);
-        let _ = super::super::group::prepare(&p, other, false, &inits);
-        let prepared = super::super::group::prepare(&p, g, false, &inits);
-        assert_eq!(inits.keys(), 1);
+        let _ = super::super::group::prepare(&p, other, false, &starts);
+        let prepared = super::super::group::prepare(&p, g, false, &starts);
+        assert_eq!(starts.keys(), 1);
         let twin = p.twin_spec(g).unwrap();
         for j in [0, p.groups[g].faults.len() - 1] {
             let f = &p.groups[g].faults[j];
@@ -674,14 +674,14 @@ mod tests {
         let specs: Vec<_> = (0..p.groups.len()).map(|g| p.twin_spec(g).unwrap()).collect();
         assert!(specs.len() > 3, "{} cells", specs.len());
         assert!(specs.windows(2).any(|w| w[0].driver != w[1].driver));
-        let inits = super::super::group::Inits::default();
+        let starts = super::super::group::Starts::default();
         for s in &specs {
-            let (x, info) = inits.get(s).unwrap();
+            let (x, info) = starts.get(s).unwrap();
             let (own, own_info) = run::initial_state(s).unwrap();
             assert!(x.iter().zip(own.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
             assert_eq!(info, own_info);
         }
-        assert_eq!(inits.keys(), 1);
+        assert_eq!(starts.keys(), 1);
         // what enters it makes another key; a bad driver parameter is refused though its
         // key is known
         let mut later = specs[0].clone();
@@ -690,7 +690,7 @@ mod tests {
         let mut bad = specs[0].clone();
         bad.driver.as_mut().unwrap().params.lag_s = 0.0;
         assert_eq!(run::initial_state_key(&bad), run::initial_state_key(&specs[0]));
-        assert!(inits.get(&bad).is_err());
+        assert!(starts.get(&bad).is_err());
     }
 
     #[test]
