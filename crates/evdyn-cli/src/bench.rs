@@ -1,8 +1,9 @@
 //! `evdyn bench`: this machine's speed, so a study can be sized before it starts. Times one
 //! run of the paper's cornering case (brake fault on RL with its faultless twin, RK4 at 1 ms,
-//! 4 s) and a short summary-only sweep of it on all cores, prints the realtime factor and
-//! rows/s, and stores them in `bench.json` under the cache directory ([`store_path`]), where
-//! `evdyn sweep --dry-run` finds the sweep rate for its time estimate.
+//! 4 s) and a short summary-only sweep of it on all cores and on one, prints the realtime
+//! factor, rows/s and the threads' speed-up, and stores them in `bench.json` under the cache
+//! directory ([`store_path`]), where `evdyn sweep --dry-run` finds the speed-up: its estimate
+//! times a sample of the sweep itself on one thread and divides by it.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -40,6 +41,9 @@ pub struct BenchFigure {
     pub run_s: f64,
     /// Simulated time of one run over its wall time (twin included).
     pub realtime_factor: f64,
+    /// Rows/s on `jobs` threads over rows/s on one (`None`: one thread, or a figure stored
+    /// before it was measured).
+    pub speedup: Option<f64>,
 }
 
 /// Where the figure is kept: `$EVDYN_CACHE_DIR/bench.json`, else `<cache>/evdyn/bench.json`
@@ -62,6 +66,7 @@ pub fn load() -> Option<(BenchFigure, PathBuf)> {
         jobs: v["jobs"].as_u64().filter(|&j| j > 0)? as usize,
         run_s: num("run_s")?,
         realtime_factor: num("realtime_factor")?,
+        speedup: num("speedup"),
     };
     Some((fig, path))
 }
@@ -77,6 +82,7 @@ fn store(fig: &BenchFigure) -> Result<PathBuf> {
         "jobs": fig.jobs,
         "run_s": fig.run_s,
         "realtime_factor": fig.realtime_factor,
+        "speedup": fig.speedup,
     }))?;
     let mut f = AtomicFile::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
     writeln!(f.writer(), "{text}")?;
@@ -112,33 +118,44 @@ pub fn run(a: &BenchArgs) -> Result<u8> {
     axes.set("mu", if a.quick { "0.6..1.0/3" } else { "0.6..1.0/5" })?;
     axes.set("speed", if a.quick { "10,14" } else { "10..16/4" })?;
     axes.set("steer-deg", if a.quick { "40,60" } else { "40..80/8" })?;
-    let out_dir = std::env::temp_dir().join(format!("evdyn-bench-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out_dir);
-    let study = sweep::Study {
-        base: Scenario::bundled("paper/cornering")?,
-        axes,
-        sampling: Sampling::Grid,
-        shard: None,
-        exec: ExecOptions {
-            out_dir: out_dir.clone(),
-            jobs: Some(jobs),
-            record: RecordMode::Summary,
-            format: SeriesFormat::Mcap,
-            encoding: evdyn_scenario::mcap_out::Encoding::Cdr,
-            summary: SummaryFormat::Csv,
-        },
-    };
     let cancel = AtomicBool::new(false);
-    let start = Instant::now();
-    let result = study.run(false, &[], &cancel, &mut [], &mut |_, _| {});
-    let sweep_s = start.elapsed().as_secs_f64();
-    let _ = std::fs::remove_dir_all(&out_dir);
-    let (_, report) = result?;
+    // the sweep on `threads`: (rows, wall time)
+    let sweep_on = |threads: usize| -> Result<(usize, f64)> {
+        let out_dir = std::env::temp_dir().join(format!("evdyn-bench-{}-{threads}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out_dir);
+        let study = sweep::Study {
+            base: Scenario::bundled("paper/cornering")?,
+            axes: axes.clone(),
+            sampling: Sampling::Grid,
+            shard: None,
+            exec: ExecOptions {
+                out_dir: out_dir.clone(),
+                jobs: Some(threads),
+                record: RecordMode::Summary,
+                format: SeriesFormat::Mcap,
+                encoding: evdyn_scenario::mcap_out::Encoding::Cdr,
+                summary: SummaryFormat::Csv,
+            },
+        };
+        let start = Instant::now();
+        let result = study.run(false, &[], &cancel, &mut [], &mut |_, _| {});
+        let wall_s = start.elapsed().as_secs_f64();
+        let _ = std::fs::remove_dir_all(&out_dir);
+        Ok((result?.1.finished, wall_s.max(1e-9)))
+    };
+    let (rows, sweep_s) = sweep_on(jobs)?;
+    let speedup = if jobs > 1 {
+        let (rows_1, one_s) = sweep_on(1)?;
+        Some((rows as f64 / sweep_s) / (rows_1 as f64 / one_s))
+    } else {
+        None
+    };
     let fig = BenchFigure {
-        rows_per_s: report.finished as f64 / sweep_s.max(1e-9),
+        rows_per_s: rows as f64 / sweep_s,
         jobs,
         run_s,
         realtime_factor: sim_s / run_s,
+        speedup,
     };
     let path = store(&fig)?;
     let mut o = std::io::stdout().lock();
@@ -150,9 +167,12 @@ pub fn run(a: &BenchArgs) -> Result<u8> {
     )?;
     writeln!(
         o,
-        "sweep (paper/cornering, {} rows, summary only): {:.2} s on {jobs} thread(s), {:.0} rows/s",
-        report.finished, sweep_s, fig.rows_per_s
+        "sweep (paper/cornering, {rows} rows, summary only): {sweep_s:.2} s on {jobs} thread(s), {:.0} rows/s",
+        fig.rows_per_s
     )?;
+    if let Some(s) = speedup {
+        writeln!(o, "the same sweep on one thread: {jobs} threads are {s:.2}x faster")?;
+    }
     writeln!(o, "stored in {} (used by evdyn sweep --dry-run)", path.display())?;
     Ok(0)
 }

@@ -54,7 +54,7 @@ pub enum Command {
     #[command(after_help = compare::COMPARE_HELP)]
     Compare(compare::CompareArgs),
     /// Measure this machine: realtime factor of one run, rows/s of a short sweep on all
-    /// cores (stored for `evdyn sweep --dry-run`).
+    /// cores and the speed-up over one thread (stored for `evdyn sweep --dry-run`).
     Bench(bench::BenchArgs),
 }
 
@@ -199,7 +199,8 @@ pub struct SweepArgs {
     /// Finish an interrupted sweep in --out without redoing finished runs.
     #[arg(long)]
     pub resume: bool,
-    /// Print the number of runs and estimates of time and output size, then exit.
+    /// Print the number of runs and estimates of time (from about a second of the sweep's own
+    /// work, timed now) and output size, then exit. Writes nothing.
     #[arg(long = "dry-run")]
     pub dry_run: bool,
     /// Exit 1 when any row is not `ok` (infeasible operating points included).
@@ -857,7 +858,7 @@ fn sweep_input(a: SweepArgs, input: sweep::file::SweepInput) -> Result<u8> {
         if let Some(line) = &auto_integrator {
             eprintln!("{line}");
         }
-        return dry_run(&plan, record, format, encoding, jobs);
+        return dry_run(&plan, &study.exec, jobs, &cancel);
     }
     let argv: Vec<String> = std::env::args().collect();
     let start = std::time::Instant::now();
@@ -969,33 +970,36 @@ fn find_spec(a: &SweepArgs, file: Option<sweep::find::FindSpec>) -> Result<Optio
     })
 }
 
-fn dry_run(plan: &Plan, record: RecordMode, format: SeriesFormat, encoding: Encoding, jobs: usize) -> Result<u8> {
-    // time one representative faulty row (twin included) and size its file
-    let probe = (0..plan.len())
-        .map(|i| plan.task(i))
-        .find(|t| t.fault.is_some())
-        .unwrap_or_else(|| plan.task(0));
-    let sc = plan.row_scenario(&probe)?;
-    let spec = sc.resolve()?;
-    let mut recs = Vec::new();
-    let mut push = |r: &evdyn_core::Record| recs.push(*r);
-    let start = std::time::Instant::now();
-    let out = run::run(&spec, Some(&mut push), None);
-    let per_run = start.elapsed().as_secs_f64() / 2.0;
-    let file_bytes = match format {
-        SeriesFormat::Mcap => {
-            let file = evdyn_scenario::mcap_out::RunFile {
-                records: &recs,
-                t0_s: sc.time.start_s,
-                fault: None,
-                detection: None,
-                metrics: out.as_ref().ok().map(|o| &o.metrics),
-                status: ("ok", ""),
-                scenario_yaml: &sc.to_yaml(),
-            };
-            evdyn_scenario::mcap_out::mcap_bytes(&file, encoding).map_or(0, |b| b.len())
+fn dry_run(plan: &Plan, exec: &ExecOptions, jobs: usize, cancel: &std::sync::atomic::AtomicBool) -> Result<u8> {
+    let (record, format, encoding) = (exec.record, exec.format, exec.encoding);
+    // size one representative faulty row's file (only when files are written)
+    let file_bytes = if record == RecordMode::Summary {
+        0
+    } else {
+        let probe = (0..plan.len())
+            .map(|i| plan.task(i))
+            .find(|t| t.fault.is_some())
+            .unwrap_or_else(|| plan.task(0));
+        let sc = plan.row_scenario(&probe)?;
+        let spec = sc.resolve()?;
+        let mut recs = Vec::new();
+        let mut push = |r: &evdyn_core::Record| recs.push(*r);
+        let out = run::run(&spec, Some(&mut push), None);
+        match format {
+            SeriesFormat::Mcap => {
+                let file = evdyn_scenario::mcap_out::RunFile {
+                    records: &recs,
+                    t0_s: sc.time.start_s,
+                    fault: None,
+                    detection: None,
+                    metrics: out.as_ref().ok().map(|o| &o.metrics),
+                    status: ("ok", ""),
+                    scenario_yaml: &sc.to_yaml(),
+                };
+                evdyn_scenario::mcap_out::mcap_bytes(&file, encoding).map_or(0, |b| b.len())
+            }
+            SeriesFormat::Csv => recs.len() * 62 * 20,
         }
-        SeriesFormat::Csv => recs.len() * 62 * 20,
     };
     let files = match record {
         RecordMode::Summary | RecordMode::Failed => 0,
@@ -1014,23 +1018,45 @@ fn dry_run(plan: &Plan, record: RecordMode, format: SeriesFormat, encoding: Enco
     for (name, n) in table::axis_counts(plan) {
         writeln!(o, "  {name:<24} {n} value(s)")?;
     }
-    match bench::load() {
-        // the sweep rate `evdyn bench` measured here, scaled to the threads asked for (no
-        // gain assumed beyond the bench's own)
-        Some((fig, path)) => writeln!(
-            o,
-            "estimated time: {} on {jobs} thread(s) (evdyn bench: {:.0} rows/s on {} thread(s), from {})",
-            table::duration(plan.len() as f64 / (fig.rows_per_s * jobs.min(fig.jobs) as f64 / fig.jobs as f64)),
-            fig.rows_per_s,
-            fig.jobs,
-            path.display()
-        )?,
-        None => writeln!(
-            o,
-            "estimated time: {} on {jobs} thread(s) ({} ms per run, timed once now; `evdyn bench` measures a sweep rate)",
-            table::duration(per_run * plan.len() as f64 / jobs as f64),
-            table::sig(per_run * 1e3, 3)
-        )?,
+    o.flush()?;
+    let ms = |s: f64| format!("{} ms", table::sig(s * 1e3, 3));
+    // time a spread sample of this sweep's own work (about a second), files included
+    let written = (record == RecordMode::All).then_some(exec);
+    match sweep::estimate::sample(plan, written, 1.0, cancel)? {
+        None => writeln!(o, "estimated time: not timed (interrupted)")?,
+        Some(e) => {
+            let timed = format!(
+                "timed {} of {} groups and {} of {} faulty rows on one thread{}: {} per trim and twin, {} per faulty row",
+                e.groups_timed,
+                plan.groups.len(),
+                e.rows_timed,
+                plan.faulty_runs(),
+                if written.is_some() { ", files written" } else { "" },
+                ms(e.group_s),
+                ms(e.row_s),
+            );
+            // the thread scaling `evdyn bench` measured on this machine, for the same threads
+            let measured = bench::load().and_then(|(fig, path)| {
+                fig.speedup
+                    .filter(|_| fig.jobs == jobs && jobs > 1 && plan.len() >= jobs)
+                    .map(|s| (s, path))
+            });
+            match measured {
+                Some((speedup, path)) => writeln!(
+                    o,
+                    "estimated time: {} on {jobs} thread(s) ({timed}; {jobs} threads {}x one, by evdyn bench in {})",
+                    table::duration(e.total_s / speedup),
+                    table::sig(speedup, 3),
+                    path.display()
+                )?,
+                None if jobs > 1 => writeln!(
+                    o,
+                    "estimated time: {} on {jobs} thread(s) ({timed}; threads assumed to scale linearly, `evdyn bench --jobs {jobs}` measures how they do)",
+                    table::duration(e.wall_s(plan, jobs)),
+                )?,
+                None => writeln!(o, "estimated time: {} on 1 thread ({timed})", table::duration(e.total_s))?,
+            }
+        }
     }
     match record {
         RecordMode::All => writeln!(

@@ -24,40 +24,95 @@ const DRY: &[&str] = &[
     "1",
 ];
 
+/// The seconds of the estimate line, and the per-trim and per-row milliseconds it timed.
+fn estimate(stdout: &[u8]) -> (f64, f64, f64) {
+    let text = String::from_utf8_lossy(stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("estimated time: "))
+        .unwrap_or_else(|| panic!("no estimate in {text}"));
+    // the number just before `unit` in the line
+    let before = |unit: &str| -> f64 {
+        let head = &line[..line.find(unit).unwrap_or_else(|| panic!("{unit:?} in {line}"))];
+        let n = head.rsplit(' ').next().unwrap();
+        n.parse().unwrap_or_else(|e| panic!("{e}: {n:?} in {line}"))
+    };
+    (
+        before(" s on "),
+        before(" ms per trim and twin"),
+        before(" ms per faulty row"),
+    )
+}
+
 #[test]
-fn bench_prints_both_figures_and_dry_run_uses_the_stored_one() {
+fn bench_prints_its_figures_and_dry_run_times_the_sweep_itself() {
     let tmp = tempfile::tempdir().unwrap();
-    // nothing stored yet: the estimate times one run
-    evdyn(tmp.path())
+    // one thread: the sample of the sweep's own work (8 groups of 2 faulty rows), added up
+    let out = evdyn(tmp.path())
         .args(DRY)
         .assert()
         .success()
-        .stdout(predicate::str::contains("timed once now"));
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8_lossy(&out).to_string();
+    assert!(text.contains("runs: 24 (16 faulty + 8 faultless twins)"), "{text}");
+    assert!(text.contains("on 1 thread (timed "), "{text}");
+    let (total, group_ms, row_ms) = estimate(&out);
+    let want = (8.0 * group_ms + 16.0 * row_ms) * 1e-3;
+    assert!(
+        (total - want).abs() <= 0.02 * want,
+        "{total} s against {want} s: {text}"
+    );
+
     evdyn(tmp.path())
         .args(["bench", "--quick", "--jobs", "2"])
         .assert()
         .success()
         .stdout(predicate::str::is_match(r"realtime factor \d+").unwrap())
-        .stdout(predicate::str::is_match(r"\d+ rows/s").unwrap());
+        .stdout(predicate::str::is_match(r"\d+ rows/s").unwrap())
+        .stdout(predicate::str::is_match(r"2 threads are \d+\.\d\dx faster").unwrap());
     let stored = tmp.path().join("bench.json");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stored).unwrap()).unwrap();
     assert_eq!(v["jobs"], 2);
     assert!(v["rows_per_s"].as_f64().unwrap() > 0.0);
     assert!(v["realtime_factor"].as_f64().unwrap() > 0.0);
+    assert!(v["speedup"].as_f64().unwrap() > 0.0);
 
-    // a stored figure of 100 rows/s on 2 threads: 24 rows on 1 thread take 0.48 s
+    // a stored speed-up of 1.6 on 2 threads divides the one-thread sample by 1.6
+    std::fs::write(
+        &stored,
+        r#"{"rows_per_s": 100.0, "jobs": 2, "run_s": 0.002, "realtime_factor": 2000.0, "speedup": 1.6}"#,
+    )
+    .unwrap();
+    let mut two: Vec<&str> = DRY.to_vec();
+    *two.last_mut().unwrap() = "2";
+    let out = evdyn(tmp.path())
+        .args(&two)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8_lossy(&out).to_string();
+    assert!(text.contains("2 threads 1.60x one, by evdyn bench in"), "{text}");
+    assert!(text.contains("bench.json"), "{text}");
+    let (total, group_ms, row_ms) = estimate(&out);
+    let want = (8.0 * group_ms + 16.0 * row_ms) * 1e-3 / 1.6;
+    assert!(
+        (total - want).abs() <= 0.02 * want,
+        "{total} s against {want} s: {text}"
+    );
+
+    // a figure without a speed-up (stored by an older evdyn), or for other threads: linear
     std::fs::write(
         &stored,
         r#"{"rows_per_s": 100.0, "jobs": 2, "run_s": 0.002, "realtime_factor": 2000.0}"#,
     )
     .unwrap();
     evdyn(tmp.path())
-        .args(DRY)
+        .args(&two)
         .assert()
         .success()
-        .stdout(predicate::str::contains("runs: 24"))
-        .stdout(predicate::str::contains(
-            "estimated time: 0.480 s on 1 thread(s) (evdyn bench: 100 rows/s on 2 thread(s), from",
-        ))
-        .stdout(predicate::str::contains("bench.json"));
+        .stdout(predicate::str::contains("threads assumed to scale linearly"));
 }

@@ -5,6 +5,7 @@
 pub mod axes;
 pub mod axis;
 pub mod columns;
+pub mod estimate;
 pub mod exec;
 pub mod file;
 pub mod find;
