@@ -14,7 +14,7 @@ use evdyn_scenario::sweep::{
     PARAM_SHORTCUTS,
 };
 use evdyn_scenario::timeseries::CsvStream;
-use evdyn_scenario::{bundled, run, warning, Scenario};
+use evdyn_scenario::{bundled, run, warning, Scenario, ScenarioError};
 
 use crate::{bench, compare, find, table};
 
@@ -514,9 +514,31 @@ pub struct RunArgs {
     pub json: bool,
 }
 
-/// Loads a scenario from a path, or by bundled name if no such file exists.
+/// Loads a scenario from a path, or by bundled name if no such file exists (saying so on
+/// stderr when the argument was written as a path).
 fn load(s: &str) -> Result<Scenario> {
+    note_bundled(s);
     Ok(Scenario::load(s)?)
+}
+
+/// A resolve error of a value that a flag set names the flag and its value (`--dt 0.0007
+/// (integrator.dt): ...`), not the scenario file that did not hold it; any other error names the file `file`
+/// (when the scenario came from one).
+fn flag_or_file(e: ScenarioError, flags: &[(&str, &str, Option<f64>)], file: Option<&str>) -> anyhow::Error {
+    if let Some((_, flag, Some(v))) = flags.iter().find(|(field, _, v)| *field == e.field && v.is_some()) {
+        return anyhow::anyhow!("{flag} {v} ({}): {}", e.field, e.reason);
+    }
+    match file {
+        Some(f) => e.in_file(f).into(),
+        None => e.into(),
+    }
+}
+
+/// The note for a path argument that runs the bundled copy.
+fn note_bundled(arg: &str) {
+    if let Some(name) = Scenario::bundled_in_place_of(arg) {
+        eprintln!("note: no file {arg} here; using the bundled scenario {name} (`evdyn scenarios` lists them)");
+    }
 }
 
 /// Executes the parsed command; returns the process exit code.
@@ -581,7 +603,14 @@ fn run_one(args: RunArgs) -> Result<u8> {
     if let Some(r) = args.rate {
         sc.record.rate_hz = r;
     }
-    let spec = sc.resolve().map_err(|e| e.in_file(&args.scenario))?;
+    let flags = [
+        ("integrator.dt", "--dt", args.integrator.steps.dt),
+        ("integrator.rtol", "--rtol", args.integrator.steps.rtol),
+        ("record.rate_hz", "--rate", args.rate),
+    ];
+    let spec = sc
+        .resolve()
+        .map_err(|e| flag_or_file(e, &flags, Some(&args.scenario)))?;
     print_warnings(&warning::integrator(&sc, args.integrator.given()));
     print_warnings(&warning::run_mitigation(&sc));
     if let Some(kind) = sc.maneuver.kind {
@@ -738,6 +767,9 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 }
 
 fn sweep(a: SweepArgs) -> Result<u8> {
+    if let Some(arg) = a.scenario.as_deref() {
+        note_bundled(arg);
+    }
     let input = sweep::file::load(a.scenario.as_deref())?;
     let origins = input.origins.clone();
     // an axis of the sweep file whose values are refused when they are expanded (the plan)
@@ -780,7 +812,14 @@ fn sweep_input(a: SweepArgs, input: sweep::file::SweepInput) -> Result<u8> {
     if let Some(r) = a.rate {
         base.record.rate_hz = r;
     }
-    base.resolve()?;
+    let flags = [
+        ("integrator.dt", "--dt", a.integrator.steps.dt),
+        ("integrator.rtol", "--rtol", a.integrator.steps.rtol),
+        ("record.rate_hz", "--rate", a.rate),
+        ("metrics.lane_half_width_m", "--lane-half-width", a.lane_half_width),
+        ("metrics.beta_limit_deg", "--beta-limit", a.beta_limit),
+    ];
+    base.resolve().map_err(|e| flag_or_file(e, &flags, None))?;
     let sampling = match (a.population, a.samples.or(file_samples)) {
         (Some(drivers), _) => Sampling::Population {
             drivers,

@@ -416,3 +416,88 @@ fn sweep_file_axis_values_are_refused_at_their_line() {
         .code(2)
         .stderr(predicate::str::contains("find.yaml:3:1: find: ").and(predicate::str::contains("LO < HI")));
 }
+
+/// A path argument that does not exist here runs the bundled scenario of that name, and says
+/// so (a mistyped path to an edited copy used to run the bundled one silently); a bundled name
+/// or an existing file gets no note.
+#[test]
+fn a_missing_path_that_names_a_bundled_scenario_runs_it_with_a_note() {
+    let dir = tempfile::tempdir().unwrap();
+    let note = "note: no file scenarios/paper/brake_rl.yaml here; using the bundled scenario paper/brake_rl";
+    evdyn()
+        .current_dir(dir.path())
+        .args(["run", "scenarios/paper/brake_rl.yaml"])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains(note))
+        .stdout(predicate::str::contains("paper/brake_rl"));
+    evdyn()
+        .current_dir(dir.path())
+        .args(["sweep", "scenarios/paper/brake_rl.yaml", "--mu", "0.9,1.0", "--dry-run"])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains(note));
+    evdyn()
+        .current_dir(dir.path())
+        .args(["run", "paper/brake_rl"])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("note:").not());
+    // from the repository the file exists: it is read, no note
+    evdyn()
+        .current_dir(ROOT)
+        .args(["run", "scenarios/paper/brake_rl.yaml"])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("note:").not());
+    // a missing path with no bundled match is an error naming the file
+    evdyn()
+        .current_dir(dir.path())
+        .args(["run", "scenarios/paper/brake_rl_edited.yaml"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "scenarios/paper/brake_rl_edited.yaml: cannot read",
+        ));
+}
+
+/// A bad value given by a flag is reported under the flag and its value, not as the
+/// scenario's (`<scenario>: integrator.dt: ...` before, or the scenario file's name).
+#[test]
+fn a_bad_flag_value_names_the_flag() {
+    for (cmd, flag, value, says) in [
+        (
+            ["sweep", "paper/brake_rl"],
+            "--dt",
+            "0.0007",
+            "does not divide the 1 ms metric grid",
+        ),
+        (["sweep", "paper/brake_rl"], "--rate", "300", "must divide 1000 Hz"),
+        (["sweep", "paper/brake_rl"], "--lane-half-width", "0", "must be > 0"),
+        (
+            ["run", "scenarios/paper/brake_rl.yaml"],
+            "--rate",
+            "300",
+            "must divide 1000 Hz",
+        ),
+        (
+            ["run", "scenarios/paper/brake_rl.yaml"],
+            "--dt",
+            "0.0007",
+            "does not divide",
+        ),
+    ] {
+        let mut c = evdyn();
+        c.current_dir(ROOT).args(cmd).args([flag, value]);
+        if cmd[0] == "sweep" {
+            c.arg("--dry-run");
+        }
+        let out = c.assert().code(2);
+        let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert!(
+            err.contains(&format!("evdyn: {flag} {value} (")) && err.contains(says),
+            "{cmd:?} {flag}: {err}"
+        );
+        assert!(!err.contains("<scenario>") && !err.contains("brake_rl.yaml:"), "{err}");
+    }
+}

@@ -44,6 +44,27 @@ impl Scenario {
         }
     }
 
+    /// The bundled scenario [`Scenario::load`] takes for an argument written as a file path
+    /// (`scenarios/paper/brake_rl.yaml`, `brake_rl.yaml`) where no such file exists, so that a
+    /// front end can say so: the README's paths work from any directory, and a user who
+    /// mistyped the path to an edited copy learns that the bundled one ran. `None` for a
+    /// bundled name (`paper/brake_rl`), an existing file, or no bundled match.
+    pub fn bundled_in_place_of(path_or_name: &str) -> Option<&'static str> {
+        let looks_like_path = path_or_name.ends_with(".yaml")
+            || path_or_name.ends_with(".yml")
+            || path_or_name.starts_with("scenarios/")
+            || path_or_name.starts_with('.')
+            || path_or_name.starts_with('/');
+        if !looks_like_path || std::path::Path::new(path_or_name).exists() {
+            return None;
+        }
+        let src = bundled::bundled(path_or_name)?;
+        bundled::BUNDLED
+            .iter()
+            .find(|(_, y)| std::ptr::eq(*y, src))
+            .map(|(n, _)| *n)
+    }
+
     /// A bundled scenario by name, e.g. `paper/cornering`.
     ///
     /// # Errors
