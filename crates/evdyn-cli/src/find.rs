@@ -46,8 +46,8 @@ pub fn run(
         }
     };
     if dry_run {
-        print_integrator();
         let combos = find::combinations(study, spec, cancel)?;
+        print_integrator();
         let mut o = std::io::stdout().lock();
         writeln!(
             o,

@@ -402,19 +402,47 @@ fn sweep_file_axis_values_are_refused_at_their_line() {
         .assert()
         .code(2)
         .stderr(predicate::str::contains(
-            "vary.yaml:3:1: vary.vehicle.mass_kg: \"-5..1500\"",
+            "vary.yaml:4:3: vary.vehicle.mass_kg: \"-5..1500\"",
         ));
-    // the find: section's errors carry its line
-    let f = scenario_file(
+    // a vary: entry's line, not its section's, also in flow style and for the second entry
+    let v = scenario_file(
         dir.path(),
-        "find.yaml",
-        "base: paper/cornering\naxes: {fault: brake, wheels: RL}\nfind:\n  axis: mu\n  range: 1..0.2\n  until: not unstable\n",
+        "vary2.yaml",
+        "base: paper/cornering\naxes: {fault: brake, wheels: RL}\nvary:\n  vehicle.mass_kg: 1300,1400\n  vehicle.nothing_m: 1,2\n",
     );
     evdyn()
-        .args(["sweep", &f, "--dry-run"])
+        .args(["sweep", &v, "--dry-run"])
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("find.yaml:3:1: find: ").and(predicate::str::contains("LO < HI")));
+        .stderr(predicate::str::contains("vary2.yaml:5:3: vary.vehicle.nothing_m: "));
+    // the find: section's errors name the field at its line: the range, the predicate
+    // (checked against the summary's columns once the plan is built), the range as an axis
+    let find = |name: &str, range: &str, until: &str| {
+        scenario_file(
+            dir.path(),
+            name,
+            &format!("base: paper/cornering\naxes: {{fault: brake, wheels: RL}}\nfind:\n  axis: mu\n  range: {range}\n  until: {until}\n"),
+        )
+    };
+    for (f, says) in [
+        (
+            find("f1.yaml", "1..0.2", "not unstable"),
+            "f1.yaml:5:3: find.range: \"1..0.2\": need LO < HI",
+        ),
+        (
+            find("f2.yaml", "0.2..1", "not unstabl"),
+            "f2.yaml:6:3: find.until: \"not unstabl\": \"unstabl\": unknown metric",
+        ),
+        (
+            find("f3.yaml", "0..1", "not unstable"),
+            "f3.yaml:5:3: find.range: \"mu=0..1\"",
+        ),
+    ] {
+        let out = evdyn().args(["sweep", &f, "--dry-run"]).assert().code(2);
+        let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert!(err.contains(says), "{says}: {err}");
+        assert!(!err.contains("integrator:"), "nothing before the refusal: {err}");
+    }
 }
 
 /// A path argument that does not exist here runs the bundled scenario of that name, and says

@@ -8,6 +8,12 @@
 /// 1-based (line, column) of the key at `path`, if found.
 pub fn locate(src: &str, path: &str) -> Option<(usize, usize)> {
     let parts: Vec<&str> = path.split('.').filter(|p| !p.is_empty()).collect();
+    locate_keys(src, &parts)
+}
+
+/// 1-based (line, column) of the key at the path of keys `parts`, each a whole key (a sweep
+/// file's `vary:` keys are dotted paths themselves: `["vary", "vehicle.mass_kg"]`), if found.
+pub fn locate_keys(src: &str, parts: &[&str]) -> Option<(usize, usize)> {
     if parts.is_empty() {
         return None;
     }
@@ -29,7 +35,7 @@ pub fn locate(src: &str, path: &str) -> Option<(usize, usize)> {
             stack.pop();
         }
         stack.push((indent, key));
-        let depth = stack.iter().zip(&parts).take_while(|((_, k), p)| k == *p).count();
+        let depth = stack.iter().zip(parts.iter()).take_while(|((_, k), p)| k == *p).count();
         if depth == stack.len() && depth > best.map_or(0, |b| b.0) {
             best = Some((depth, ln + 1, indent + 1));
             if depth == parts.len() {
@@ -58,6 +64,10 @@ mod tests {
             "name: x\nvehicle:\n  mass_kg: -1\n  wheelbase_m: 2\nroad:\n  mu: 0\nintegrator: {method: rk4, dt: 0}\n";
         assert_eq!(locate(src, "vehicle.mass_kg"), Some((3, 3)));
         assert_eq!(locate(src, "road.mu"), Some((6, 3)));
+        let sweep = "base: paper/brake_rl\nvary:\n  vehicle.mass_kg: 1300..1600:100\n  vehicle.cg_height_m: 0.5,0.6\n";
+        assert_eq!(locate_keys(sweep, &["vary", "vehicle.cg_height_m"]), Some((4, 3)));
+        let flow = "vary: {vehicle.mass_kg: 1300..1600:100, vehicle.cg_height_m: 0.5}\n";
+        assert_eq!(locate_keys(flow, &["vary", "vehicle.cg_height_m"]), Some((1, 41)));
         assert_eq!(locate(src, "integrator.dt"), Some((7, 27)));
         // a missing leaf points at its parent
         assert_eq!(locate(src, "vehicle.cg_height_m"), Some((2, 1)));

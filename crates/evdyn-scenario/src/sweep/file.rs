@@ -168,11 +168,9 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
             })?
         }
     };
-    // the line of a key (a dotted `vary` path: the line of its section)
+    // the line of a key (a `vary` key is a dotted path: one key), else of its section
     let at = |section: &str, key: &str| {
-        crate::locate::locate(&text, &format!("{section}.{key}"))
-            .filter(|_| !key.contains('.'))
-            .or_else(|| crate::locate::locate(&text, section))
+        crate::locate::locate_keys(&text, &[section, key]).or_else(|| crate::locate::locate(&text, section))
     };
     let here = |field: String, at: Option<(usize, usize)>, reason: String| ScenarioError {
         path: Some(file.into()),
@@ -224,10 +222,39 @@ pub fn load(path: Option<&str>) -> Result<SweepInput, ScenarioError> {
     }
     let find = match &sf.find {
         None => None,
-        Some(f) => Some(
-            super::find::FindSpec::parse(&format!("{}={}", f.axis, f.range), &f.until, f.tol, f.check)
-                .map_err(|e| here("find".into(), crate::locate::locate(&text, "find"), e.to_string()))?,
-        ),
+        Some(f) => {
+            // an error names the field of the section it comes from, at its line
+            let field_of = |axis: &str| match axis {
+                "until" => "until",
+                "find-tol" => "tol",
+                _ => "range",
+            };
+            let at_key = |key: &str| crate::locate::locate_keys(&text, &["find", key]);
+            let spec = super::find::FindSpec::parse(&format!("{}={}", f.axis, f.range), &f.until, f.tol, f.check)
+                .map_err(|e| {
+                    let key = field_of(&e.axis);
+                    let shown = match key {
+                        "range" => f.range.clone(),
+                        _ => e.text.clone(),
+                    };
+                    here(format!("find.{key}"), at_key(key), format!("{shown:?}: {}", e.reason))
+                })?;
+            // what the search refuses later (the predicate against the summary's columns, the
+            // range as an axis of the plan) is named here too ([`locate`])
+            for (axis, text, key) in [
+                ("until", spec.until.clone(), "until"),
+                ("find", format!("{}={}..{}", spec.axis, spec.lo, spec.hi), "range"),
+            ] {
+                origins.push(AxisOrigin {
+                    axis: axis.into(),
+                    text,
+                    field: format!("find.{key}"),
+                    path: file.into(),
+                    at: at_key(key),
+                });
+            }
+            Some(spec)
+        }
     };
     Ok(SweepInput {
         base,
