@@ -14,13 +14,20 @@ use crate::sweep::{SeriesFormat, Study};
 pub struct Warning {
     /// The field or option as the user wrote it (`integrator.rtol`, `--torque`).
     pub field: String,
-    /// Why it has no effect.
+    /// Why it has no effect, or (`ignored` false) what of it is lost.
     pub message: String,
+    /// The input has no effect at all (`X is ignored: ...`); false: it acts, but what the
+    /// message says is lost (`X: ...`).
+    pub ignored: bool,
 }
 
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} is ignored: {}", self.field, self.message)
+        if self.ignored {
+            write!(f, "{} is ignored: {}", self.field, self.message)
+        } else {
+            write!(f, "{}: {}", self.field, self.message)
+        }
     }
 }
 
@@ -46,16 +53,19 @@ pub fn integrator(sc: &Scenario, given: Given) -> Vec<Warning> {
             field: "road.mu".into(),
             message: "road.mu_per_wheel gives every wheel's friction (drop road.mu, or mu_per_wheel for one value)"
                 .into(),
+            ignored: true,
         });
     }
     match sc.integrator.method {
         MethodName::Rk45 if given.dt => out.push(Warning {
             field: "--dt".into(),
             message: "the integrator is rk45 (adaptive); the step applies to rk4".into(),
+            ignored: true,
         }),
         MethodName::Rk4 if given.rtol => out.push(Warning {
             field: "--rtol".into(),
             message: "the integrator is rk4 (fixed step); the tolerance applies to rk45".into(),
+            ignored: true,
         }),
         _ => {}
     }
@@ -80,6 +90,8 @@ pub fn steer_outside_run(sc: &Scenario) -> Option<Warning> {
         SteerSpec::SineWithDwell { start_s, .. } => ("sine with dwell", start_s),
     };
     let (t0, t1) = (sc.time.start_s, sc.time.end_s);
+    // the last-second case: the step acts, only its timed metrics are lost
+    let mut ignored = true;
     let message = if start_s < t0 {
         format!(
             "the {what} starts at {start_s} s, before the run (time.start_s = {t0} s): the run \
@@ -91,10 +103,12 @@ pub fn steer_outside_run(sc: &Scenario) -> Option<Warning> {
         if crate::maneuver_metrics::step_is_timed(start_s, ramp_s, t0, t1, crate::schema::METRIC_DT_S) {
             return None;
         }
+        ignored = false;
+        // rounded to the nanosecond: 0.1 + 0.2 s prints as 0.3 s
         format!(
             "the step steer ends at {} s, within the run's last second (time.end_s = {t1} s): \
              its response time, peak time and overshoot stay empty",
-            start_s + ramp_s
+            ((start_s + ramp_s) * 1e9).round() / 1e9
         )
     } else {
         return None;
@@ -102,6 +116,7 @@ pub fn steer_outside_run(sc: &Scenario) -> Option<Warning> {
     Some(Warning {
         field: "maneuver.steer.start_s".into(),
         message,
+        ignored,
     })
 }
 
@@ -117,6 +132,7 @@ pub fn mitigation(sc: &Scenario, strategies: &[StrategyName], faulty: bool) -> V
         return vec![Warning {
             field: "mitigation".into(),
             message: "there is no fault to detect (add a fault: block, or --fault)".into(),
+            ignored: true,
         }];
     }
     let d = MitigationSpec::default();
@@ -125,6 +141,7 @@ pub fn mitigation(sc: &Scenario, strategies: &[StrategyName], faulty: bool) -> V
         out.push(Warning {
             field: "mitigation.detect_s".into(),
             message: "strategy none never acts, so there is nothing to detect".into(),
+            ignored: true,
         });
     }
     if !strategies.contains(&StrategyName::Yaw) {
@@ -145,6 +162,7 @@ pub fn mitigation(sc: &Scenario, strategies: &[StrategyName], faulty: bool) -> V
                 out.push(Warning {
                     field: field.into(),
                     message: "only strategy yaw uses it".into(),
+                    ignored: true,
                 });
             }
         }
@@ -172,6 +190,7 @@ pub fn study(s: &Study, given: Given) -> Vec<Warning> {
         out.push(Warning {
             field: "--encoding".into(),
             message: "time series are written as CSV; the encoding applies to MCAP".into(),
+            ignored: true,
         });
     }
     if s.axes.axes.contains_key("torque") {
@@ -183,6 +202,7 @@ pub fn study(s: &Study, given: Given) -> Vec<Warning> {
             out.push(Warning {
                 field: "--torque".into(),
                 message: "the sweep has no brake fault; the torque applies to brake faults only".into(),
+                ignored: true,
             });
         }
     }
@@ -300,6 +320,17 @@ mod tests {
                     "never acts"
                 };
                 assert!(w.message.contains(why), "{}", w.message);
+                // a step in the last second acts: the warning does not call it ignored
+                let acts = start_s >= t0 && start_s < t1;
+                assert_eq!(w.to_string().contains(" is ignored: "), !acts, "{w}");
+                if acts {
+                    // t1 - 1.05 + 0.1 = 1.9500000000000002 for t1 = 3; printed rounded
+                    assert!(
+                        w.message.contains(&format!("ends at {} s", t1 - 0.95)) || w.message.contains("ends at 1.95 s"),
+                        "{w}"
+                    );
+                    assert!(!w.message.contains("00000"), "{w}");
+                }
                 assert_eq!(integrator(&sc, Given::default()), [w]);
             }
         }
