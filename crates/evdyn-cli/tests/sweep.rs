@@ -226,6 +226,9 @@ fn shards_merge_into_the_unsharded_sweep() {
         std::fs::read(whole1.join("summary.csv")).unwrap(),
         std::fs::read(merged1.join("summary.csv")).unwrap()
     );
+    // summary-only shards merge into a directory without runs/, like the sweep's own
+    assert!(!whole1.join("runs").exists() && !merged1.join("runs").exists());
+    assert!(merged.join("runs").is_dir(), "shards with run files keep them");
 }
 
 const LONG: &[&str] = &[

@@ -548,7 +548,11 @@ fn merge_into(
     out: &Path,
     command_line: &[String],
 ) -> Result<usize, String> {
-    fs::create_dir_all(out.join("runs")).map_err(|e| e.to_string())?;
+    fs::create_dir_all(out).map_err(|e| e.to_string())?;
+    // runs/ only when a shard has one (a summary-only sweep has none)
+    if shards.iter().any(|s| s.3.join("runs").is_dir()) {
+        fs::create_dir_all(out.join("runs")).map_err(|e| e.to_string())?;
+    }
     let mut f = AtomicFile::create(&out.join(SUMMARY)).map_err(|e| e.to_string())?;
     let mut rows = 0;
     for (k, s) in shards.iter().enumerate() {
