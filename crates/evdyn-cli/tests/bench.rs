@@ -44,26 +44,27 @@ fn estimate(stdout: &[u8]) -> (f64, f64, f64) {
     )
 }
 
-#[test]
-fn bench_prints_its_figures_and_dry_run_times_the_sweep_itself() {
-    let tmp = tempfile::tempdir().unwrap();
-    // one thread: the sample of the sweep's own work (8 groups of 2 faulty rows), added up
-    let out = evdyn(tmp.path())
-        .args(DRY)
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
+/// Runs the dry run `args` (8 groups, 16 faulty rows) and checks that its estimate is what it
+/// timed, added up over the plan and divided by `speedup`; returns its stdout.
+fn dry_run_adds_up(cache: &std::path::Path, args: &[&str], speedup: f64) -> String {
+    let out = evdyn(cache).args(args).assert().success().get_output().stdout.clone();
     let text = String::from_utf8_lossy(&out).to_string();
-    assert!(text.contains("runs: 24 (16 faulty + 8 faultless twins)"), "{text}");
-    assert!(text.contains("on 1 thread (timed "), "{text}");
     let (total, group_ms, row_ms) = estimate(&out);
-    let want = (8.0 * group_ms + 16.0 * row_ms) * 1e-3;
+    let want = (8.0 * group_ms + 16.0 * row_ms) * 1e-3 / speedup;
     assert!(
         (total - want).abs() <= 0.02 * want,
         "{total} s against {want} s: {text}"
     );
+    text
+}
+
+#[test]
+fn bench_prints_its_figures_and_dry_run_times_the_sweep_itself() {
+    let tmp = tempfile::tempdir().unwrap();
+    // one thread: the sample of the sweep's own work (8 groups of 2 faulty rows), added up
+    let text = dry_run_adds_up(tmp.path(), DRY, 1.0);
+    assert!(text.contains("runs: 24 (16 faulty + 8 faultless twins)"), "{text}");
+    assert!(text.contains("on 1 thread (timed "), "{text}");
 
     evdyn(tmp.path())
         .args(["bench", "--quick", "--jobs", "2"])
@@ -87,22 +88,9 @@ fn bench_prints_its_figures_and_dry_run_times_the_sweep_itself() {
     .unwrap();
     let mut two: Vec<&str> = DRY.to_vec();
     *two.last_mut().unwrap() = "2";
-    let out = evdyn(tmp.path())
-        .args(&two)
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    let text = String::from_utf8_lossy(&out).to_string();
+    let text = dry_run_adds_up(tmp.path(), &two, 1.6);
     assert!(text.contains("2 threads 1.60x one, by evdyn bench in"), "{text}");
     assert!(text.contains("bench.json"), "{text}");
-    let (total, group_ms, row_ms) = estimate(&out);
-    let want = (8.0 * group_ms + 16.0 * row_ms) * 1e-3 / 1.6;
-    assert!(
-        (total - want).abs() <= 0.02 * want,
-        "{total} s against {want} s: {text}"
-    );
 
     // a figure without a speed-up (stored by an older evdyn), or for other threads: linear
     std::fs::write(
