@@ -122,6 +122,43 @@ pub fn axis_counts(plan: &Plan) -> Vec<(String, usize)> {
     out
 }
 
+/// The axes every faulty row of `plan` shares, as `name value unit` (torque when it is not a
+/// column, group axes not in `shown`).
+fn same_in_every_row(plan: &Plan, shown: &[usize], torque_shown: bool) -> Vec<String> {
+    let mut out = Vec::new();
+    if plan.is_empty() {
+        return out;
+    }
+    if !torque_shown {
+        if let Some(t) = plan
+            .groups
+            .iter()
+            .flat_map(|g| g.faults.iter())
+            .find_map(|f| f.torque_nm)
+        {
+            out.push(format!("torque {} N m", sig4(t)));
+        }
+    }
+    let first = plan.task(0);
+    for (k, a) in plan.group_axes.iter().enumerate() {
+        let v = plan.value(&first, k);
+        if shown.contains(&k) || !v.is_finite() {
+            continue;
+        }
+        out.push(match a {
+            GroupAxisRef::Param(p) => match evdyn_scenario::sweep::param::choices(p) {
+                Some(_) => format!("{p} {}", evdyn_scenario::sweep::param::cell(p, v)),
+                None => format!("{p} {}", sig4(v)),
+            },
+            GroupAxisRef::Builtin(i) if !AXES[*i].unit.is_empty() => {
+                format!("{} {} {}", AXES[*i].name, sig4(v), AXES[*i].unit)
+            }
+            GroupAxisRef::Builtin(_) => format!("{} {}", a.name(), sig4(v)),
+        });
+    }
+    out
+}
+
 /// Collects what the terminal summary prints.
 #[derive(Default)]
 pub struct TableSink {
@@ -132,6 +169,10 @@ pub struct TableSink {
     /// The plan has mitigation columns.
     mitigated: bool,
     rows: Vec<Vec<String>>,
+    /// What every row shares and the table leaves out (`speed 13.9 m/s`).
+    same: Vec<String>,
+    /// Faultless twins in the plan (rows of the summary the table leaves out).
+    twins: usize,
     /// This invocation's rows: not-ok counts with the first of each, the largest deviation
     /// (no per-row state: memory stays flat in the number of rows).
     seen: StatusCounts,
@@ -166,6 +207,8 @@ impl Sink for TableSink {
                 });
             }
         }
+        self.same = same_in_every_row(plan, &self.shown_axes, self.torque);
+        self.twins = plan.groups.len();
         for h in ["dyaw_rate_1s [deg/s]", "lat_dev_1s [m]", "lat_dev_max [m]"] {
             self.header.push(h.into());
         }
@@ -282,6 +325,17 @@ impl TableSink {
                     "... {} more faulty rows in summary.csv",
                     self.faulty - self.rows.len()
                 )?;
+            }
+            // what the columns leave out, so that the table is not read as the whole sweep
+            let mut left_out = Vec::new();
+            if !self.same.is_empty() {
+                left_out.push(format!("every row has {}", self.same.join(", ")));
+            }
+            if self.twins > 0 {
+                left_out.push(format!("the {} faultless twin row(s) are in the summary", self.twins));
+            }
+            if !left_out.is_empty() {
+                writeln!(w, "({})", left_out.join("; "))?;
             }
         }
         let all = before.then(&self.seen);

@@ -537,3 +537,27 @@ fn integrator_auto_says_what_it_chose_and_stays_within_1e6_of_rk4() {
         "{e}"
     );
 }
+
+/// The terminal table says what its columns leave out: the values every row shares (torque,
+/// speed, ...; a swept axis is a column, not in the list) and the faultless twin rows.
+#[test]
+fn the_table_names_what_every_row_shares_and_the_twins() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = evdyn()
+        .args(["sweep", "--fault", "brake", "--wheels", "RL,RR", "--mu", "0.5,1.0"])
+        .args(["--record", "summary", "--out"])
+        .arg(dir.path().join("t"))
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("(every row has "))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert_eq!(
+        line,
+        "(every row has torque 255.0 N m, speed 13.90 m/s, steer-deg 74.00 deg, fault-time 0 s; \
+         the 2 faultless twin row(s) are in the summary)"
+    );
+    assert!(text.lines().next().unwrap().contains("mu"), "mu is a column: {text}");
+}
