@@ -67,6 +67,12 @@ pub const BUNDLED: &[(&str, &str)] = &[
 
 /// The YAML of a bundled scenario by name (`paper/cornering`), if it exists.
 pub fn bundled(name: &str) -> Option<&'static str> {
+    entry(name).map(|(_, y)| y)
+}
+
+/// The bundled (name, YAML) that `name` (`paper/cornering`, also written
+/// `scenarios/paper/cornering.yaml`) stands for, if any.
+pub fn entry(name: &str) -> Option<(&'static str, &'static str)> {
     let name = name.trim_end_matches(".yaml").trim_start_matches("scenarios/");
-    BUNDLED.iter().find(|(n, _)| *n == name).map(|(_, y)| *y)
+    BUNDLED.iter().find(|(n, _)| *n == name).copied()
 }

@@ -58,11 +58,7 @@ impl Scenario {
         if !looks_like_path || std::path::Path::new(path_or_name).exists() {
             return None;
         }
-        let src = bundled::bundled(path_or_name)?;
-        bundled::BUNDLED
-            .iter()
-            .find(|(_, y)| std::ptr::eq(*y, src))
-            .map(|(n, _)| *n)
+        bundled::entry(path_or_name).map(|(name, _)| name)
     }
 
     /// A bundled scenario by name, e.g. `paper/cornering`.
